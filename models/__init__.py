@@ -1,0 +1,1 @@
+"""MJCF models of the rig, shipped as package data of onewheel_mj.models."""

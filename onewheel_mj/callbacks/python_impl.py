@@ -1,0 +1,106 @@
+"""Reference implementation of the rig's callbacks, in plain Python.
+
+Readable, and slow (MuJoCo takes the GIL on every call). The compiled twin in
+:mod:`onewheel_mj.callbacks.compiled` must give identical trajectories.
+
+Both callbacks read everything they need from the ``onewheel_rig`` numeric
+(see :func:`onewheel_mj.model.write_tag`) and do nothing for any other model.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from onewheel_mj.model import (
+    RIG_MAGIC,
+    TAG_A,
+    TAG_BODY_DOF,
+    TAG_CYL_ACT,
+    TAG_K1X,
+    TAG_SPRING_ON,
+    TAG_WHEEL_DOF,
+    TAG_WN,
+    TAG_ZETA,
+)
+
+
+def _rig_tag(m: mujoco.MjModel) -> np.ndarray | None:
+    if m.nnumeric == 0:
+        return None
+    adr = m.numeric_adr[0]
+    if m.numeric_data[adr] != RIG_MAGIC:
+        return None
+    return m.numeric_data[adr:]
+
+
+def extra_spring_force(k1x: float, a: float, susp_defl: float) -> float:
+    """Force of the extra stiffness k1' along z1 - z2: zero inside +-a (SPEC 1)."""
+    if susp_defl > a:
+        return k1x * (susp_defl - a)
+    if susp_defl < -a:
+        return k1x * (susp_defl + a)
+    return 0.0
+
+
+def filter_step(wn: float, zeta: float, h: float, y: float, ydot: float, v: float) -> tuple:
+    """Exact solution over one step h of y'' + 2 zeta wn y' + wn^2 y = wn^2 v, v held constant.
+
+    Returns (y(h), y'(h)). Closed form for any zeta > 0 (trigonometric below 1,
+    hyperbolic above, the limit at 1).
+    """
+    sigma = zeta * wn
+    e0 = y - v
+    disc = 1.0 - zeta * zeta
+    if disc > 1e-12:
+        wd = wn * math.sqrt(disc)
+        c, s_over = math.cos(wd * h), math.sin(wd * h) / wd
+    elif disc < -1e-12:
+        wh = wn * math.sqrt(-disc)
+        c, s_over = math.cosh(wh * h), math.sinh(wh * h) / wh
+    else:
+        c, s_over = 1.0, h
+    decay = math.exp(-sigma * h)
+    y_next = v + decay * (e0 * c + (ydot + sigma * e0) * s_over)
+    ydot_next = decay * (ydot * c - (wn * wn * e0 + sigma * ydot) * s_over)
+    return y_next, ydot_next
+
+
+def passive(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+    """mjcb_passive: add the extra suspension stiffness k1' outside the soft zone."""
+    tag = _rig_tag(m)
+    if tag is None or tag[TAG_SPRING_ON] == 0.0:
+        return
+    body, wheel = int(tag[TAG_BODY_DOF]), int(tag[TAG_WHEEL_DOF])
+    force = extra_spring_force(tag[TAG_K1X], tag[TAG_A], d.qpos[body] - d.qpos[wheel])
+    d.qfrc_passive[body] -= force
+    d.qfrc_passive[wheel] += force
+
+
+_ctrl_buf = np.zeros(1)
+
+
+def act_dyn(m: mujoco.MjModel, d: mujoco.MjData, actuator_id: int) -> float:
+    """mjcb_act_dyn: valve/pressure dynamics 900/(s^2+30s+900) of the cylinder.
+
+    act = [y', y]; the force is gain * y (the last act element). The input is
+    the *delayed* valve voltage from the history buffer (mj_readCtrl; d.ctrl
+    is the undelayed command). act_dot is written so that MuJoCo's Euler
+    update of act over one step lands on the filter's exact solution for the
+    step's (held) input, which makes the actuator exact at every step.
+    """
+    tag = _rig_tag(m)
+    if tag is None or actuator_id != int(tag[TAG_CYL_ACT]):
+        return 0.0
+    v = float(mujoco.mj_readCtrl(m, d, actuator_id, d.time, _ctrl_buf, 0)[0])
+    lo, hi = m.actuator_ctrlrange[actuator_id]
+    v = min(max(v, lo), hi)
+    adr = m.actuator_actadr[actuator_id]
+    ydot, y = d.act[adr], d.act[adr + 1]
+    h = m.opt.timestep
+    y_next, ydot_next = filter_step(tag[TAG_WN], tag[TAG_ZETA], h, y, ydot, v)
+    d.act_dot[adr] = (ydot_next - ydot) / h
+    d.act_dot[adr + 1] = (y_next - y) / h
+    return 0.0

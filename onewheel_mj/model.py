@@ -1,0 +1,217 @@
+"""Build the MuJoCo rig from the MJCF and the parameter dataclasses.
+
+``models/onewheel_rig.xml`` (installed as ``onewheel_mj/models``) holds the
+rig's structure; :func:`build_spec` rewrites every physical number from
+:class:`~onewheel_mj.params.RigParams` through MjSpec, so the MJCF used at run
+time always carries the dataclass's numbers, and configures the friction mode.
+
+Variants (keyword arguments of :func:`build_model`):
+
+* ``spring``: ``"callback"`` (default) puts the extra stiffness k1' outside
+  +-a in the ``mjcb_passive`` callback; ``"native"`` uses a second fixed
+  tendon on z1 - z2 with stiffness k1' and a springlength dead band (-a, a),
+  MuJoCo's own equivalent (a cross-check, and no callback is needed for it).
+* ``actuator``: ``"callback"`` (default) gives the cylinder its 2nd-order
+  valve dynamics via ``mjcb_act_dyn``; ``"bare"`` drops that stage (force =
+  77 * delayed voltage, no callback) and is only for the benchmark's limit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from importlib import resources
+
+import mujoco
+import numpy as np
+
+from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
+
+RIG_TAG = "onewheel_rig"
+RIG_MAGIC = 20040517.0
+TAG_VERSION = 1.0
+# Layout of the tag numeric (the compiled callbacks read the same indices).
+TAG_MAGIC, TAG_VERSION_IDX, TAG_BODY_DOF, TAG_WHEEL_DOF, TAG_K1X, TAG_A = range(6)
+TAG_CYL_ACT, TAG_WN, TAG_ZETA, TAG_SPRING_ON = range(6, 10)
+TAG_SIZE = 10
+
+MIN_TIMESTEP = 1e-4  # s; the XML's history buffer is sized for it
+MAX_TIMESTEP = 1e-3  # s
+CONTROL_DT = 0.01  # s; the paper's 10 ms sampling
+BUSHING_MASS = 0.05  # kg per bushing (taken out of the body/wheel mass in contact mode)
+BUSHING_STIFFNESS = 1000.0  # N/m, horizontal preload spring of a bushing
+SPRINGS = ("callback", "native")
+ACTUATORS = ("callback", "bare")
+BUSHINGS = {
+    "body": ("body_bushing_left", "body_bushing_right"),
+    "wheel": ("wheel_bushing_left", "wheel_bushing_right"),
+}
+
+
+def model_path() -> str:
+    """Filesystem path of the rig's MJCF (works from a checkout and from an installed wheel)."""
+    return str(resources.files("onewheel_mj.models").joinpath("onewheel_rig.xml"))
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """Everything that selects a variant of the compiled model."""
+
+    params: RigParams = RigParams()
+    friction: FrictionConfig = FrictionConfig()
+    timestep: float = 5e-4
+    spring: str = "callback"
+    actuator: str = "callback"
+
+    def __post_init__(self) -> None:
+        validate_timestep(self.timestep, self.params.actuator.dead_time)
+        if self.spring not in SPRINGS:
+            raise ParameterError(f"unknown spring implementation {self.spring!r}; choose {SPRINGS}")
+        if self.actuator not in ACTUATORS:
+            raise ParameterError(
+                f"unknown actuator implementation {self.actuator!r}; choose {ACTUATORS}"
+            )
+
+
+def validate_timestep(timestep: float, dead_time: float) -> None:
+    """The physics step must lie in [0.1, 1] ms, divide the 10 ms control step and the dead time."""
+    if not (
+        isinstance(timestep, int | float)
+        and math.isfinite(timestep)
+        and MIN_TIMESTEP - 1e-15 <= timestep <= MAX_TIMESTEP + 1e-15
+    ):
+        raise ParameterError(
+            f"timestep must be between {MIN_TIMESTEP} and {MAX_TIMESTEP} s, got {timestep!r}"
+        )
+    for what, span in (("the 10 ms control step", CONTROL_DT), ("the dead time", dead_time)):
+        ratio = span / timestep
+        if abs(ratio - round(ratio)) > 1e-6:
+            raise ParameterError(
+                f"timestep {timestep!r} s must divide {what} ({span!r} s) into whole steps"
+            )
+
+
+def build_spec(options: ModelOptions) -> mujoco.MjSpec:
+    """The rig's MjSpec with every number taken from ``options``."""
+    p = options.params
+    act = p.actuator
+    spec = mujoco.MjSpec.from_file(model_path())
+    spec.option.timestep = options.timestep
+
+    contact = options.friction.mode == "contact"
+    bushing_total = 2 * BUSHING_MASS if contact else 0.0
+    spec.body("body").mass = p.body_mass - bushing_total
+    spec.body("wheel").mass = p.wheel_mass - bushing_total
+    spec.body("table").mass = p.table_mass
+    if contact and min(p.body_mass, p.wheel_mass) <= bushing_total:
+        raise ParameterError(
+            f"contact mode needs body and wheel masses above the bushings' {bushing_total} kg"
+        )
+
+    # MuJoCo 4 stiffness/damping are polynomial coefficients [a, b, c]: linear term only.
+    spec.joint("table_z").stiffness = _linear(p.support_stiffness)
+    susp = spec.tendon("suspension")
+    susp.stiffness = _linear(p.susp_stiffness)
+    susp.damping = _linear(p.susp_damping)
+    spec.tendon("tyre").stiffness = _linear(p.tyre_stiffness)
+
+    if options.spring == "native" and p.susp_extra_stiffness > 0:
+        extra = spec.add_tendon()
+        extra.name = "suspension_extra"
+        extra.stiffness = _linear(p.susp_extra_stiffness)
+        extra.springlength = np.array([-p.soft_zone, p.soft_zone])
+        extra.wrap_joint("body_z", 1.0)
+        extra.wrap_joint("wheel_z", -1.0)
+
+    cyl = spec.actuator("cylinder")
+    cyl.gainprm[0] = act.force_per_volt
+    cyl.ctrlrange = np.array([-act.max_voltage, act.max_voltage])
+    # mj_readCtrl's zero-order hold looks up t - delay among timestamps that carry d.time's
+    # accumulated rounding; at exactly t - dead_time it picks the sample one step too old about
+    # half the time after ~0.5 s (measured: 18964 of 40000 steps). Half a step of margin makes it
+    # select the sample pushed exactly dead_time ago, every step.
+    cyl.delay = act.dead_time - 0.5 * options.timestep if act.dead_time > 0 else 0.0
+    cyl.nsample = int(round(act.dead_time / options.timestep)) + 2 if act.dead_time > 0 else 0
+    if options.actuator == "bare":
+        cyl.dyntype = mujoco.mjtDyn.mjDYN_NONE
+        cyl.actdim = 0
+
+    _configure_friction(spec, options.friction)
+    return spec
+
+
+def _linear(coefficient: float) -> np.ndarray:
+    return np.array([coefficient, 0.0, 0.0])
+
+
+def _configure_friction(spec: mujoco.MjSpec, friction: FrictionConfig) -> None:
+    mode = friction.mode
+    if mode == "coulomb":
+        spec.joint("body_z").frictionloss = friction.body_force
+        spec.joint("wheel_z").frictionloss = friction.wheel_force
+    if mode == "contact":
+        for mass, names in BUSHINGS.items():
+            for name in names:
+                side = -1.0 if name.endswith("left") else 1.0
+                joint = spec.joint(f"{name}_x")
+                joint.stiffness = _linear(BUSHING_STIFFNESS)
+                # The spring's rest point lies beyond the pole, so at contact it presses
+                # with `preload` newtons towards the pole.
+                joint.springref = side * friction.preload / BUSHING_STIFFNESS
+                spec.body(name).mass = BUSHING_MASS
+            for pair in spec.pairs:
+                if pair.name.startswith(mass):
+                    pair.friction = np.array([friction.mu, friction.mu, 0.005, 1e-4, 1e-4])
+        return
+    for names in BUSHINGS.values():
+        for name in names:
+            spec.delete(spec.body(name))
+    for pair in list(spec.pairs):
+        spec.delete(pair)
+
+
+def build_model(options: ModelOptions | None = None, **kwargs) -> mujoco.MjModel:
+    """Compile the rig and write the callback tag.
+
+    Compile *before* installing Python callbacks (compiling with a Python
+    ``mjcb_passive``/``mjcb_act_dyn`` installed raises in MuJoCo 4.0).
+    """
+    if options is None:
+        options = ModelOptions(**kwargs)
+    elif kwargs:
+        raise TypeError("pass either options or keyword arguments, not both")
+    from onewheel_mj.callbacks import suspended
+
+    spec = build_spec(options)
+    with suspended():
+        model = spec.compile()
+    write_tag(model, options)
+    return model
+
+
+def write_tag(model: mujoco.MjModel, options: ModelOptions) -> None:
+    """Fill the ``onewheel_rig`` numeric read by the callbacks."""
+    p = options.params
+    tag_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, RIG_TAG)
+    adr = model.numeric_adr[tag_id]
+    if model.numeric_size[tag_id] != TAG_SIZE:
+        raise RuntimeError(f"rig tag has {model.numeric_size[tag_id]} entries, expected {TAG_SIZE}")
+    tag = model.numeric_data[adr : adr + TAG_SIZE]
+    tag[TAG_MAGIC] = RIG_MAGIC
+    tag[TAG_VERSION_IDX] = TAG_VERSION
+    tag[TAG_BODY_DOF] = model.jnt_dofadr[model.joint("body_z").id]
+    tag[TAG_WHEEL_DOF] = model.jnt_dofadr[model.joint("wheel_z").id]
+    tag[TAG_K1X] = p.susp_extra_stiffness
+    tag[TAG_A] = p.soft_zone
+    tag[TAG_CYL_ACT] = model.actuator("cylinder").id
+    tag[TAG_WN] = p.actuator.natural_freq
+    tag[TAG_ZETA] = p.actuator.damping_ratio
+    tag[TAG_SPRING_ON] = 1.0 if options.spring == "callback" else 0.0
+
+
+def is_rig(model: mujoco.MjModel) -> bool:
+    """True for a model built by :func:`build_model` (the callbacks' guard, in Python)."""
+    if model.nnumeric == 0:
+        return False
+    return model.numeric_data[model.numeric_adr[0]] == RIG_MAGIC
+

@@ -1,0 +1,179 @@
+"""The rig's physical parameters: one source of truth for the MJCF and the ODE.
+
+Every number defaults to the paper's value (../shared/SPEC.md sections 1-2).
+SI units throughout; the valve voltage is in volts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+FRICTION_MODES = ("none", "coulomb", "contact")
+
+
+class ParameterError(ValueError):
+    """A parameter has an invalid value; the message names it."""
+
+
+def _check_positive(owner: str, name: str, value: float) -> None:
+    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+        raise ParameterError(f"{owner}.{name} must be a finite number > 0, got {value!r}")
+
+
+def _check_nonnegative(owner: str, name: str, value: float) -> None:
+    if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+        raise ParameterError(f"{owner}.{name} must be a finite number >= 0, got {value!r}")
+
+
+@dataclass(frozen=True)
+class ActuatorParams:
+    """Pneumatic cylinder: valve voltage -> dead time -> 2nd-order filter -> force.
+
+    ``u = force_per_volt * y``, ``y = wn^2 / (s^2 + 2 zeta wn s + wn^2) * v(t - dead_time)``.
+    """
+
+    dead_time: float = 0.035  # s; Reference: SPEC 2, exp(-0.035 s)
+    natural_freq: float = 30.0  # rad/s; Reference: SPEC 2, 900 = 30^2
+    damping_ratio: float = 0.5  # -; Reference: SPEC 2, 30 s = 2 * 0.5 * 30 s
+    force_per_volt: float = 77.0  # N/V; Reference: SPEC 2, u = 77.0 y
+    max_voltage: float = 10.0  # V; valve saturation, symmetric (our documented choice)
+
+    def __post_init__(self) -> None:
+        _check_nonnegative("ActuatorParams", "dead_time", self.dead_time)
+        for name in ("natural_freq", "damping_ratio", "force_per_volt", "max_voltage"):
+            _check_positive("ActuatorParams", name, getattr(self, name))
+
+
+@dataclass(frozen=True)
+class RigParams:
+    """Masses, springs and damper of the one-wheel car rig (quarter car).
+
+    Attributes follow the paper's symbols with readable names:
+    ``body_mass`` m1 (sprung), ``wheel_mass`` m2 (unsprung), ``table_mass`` m3,
+    ``susp_stiffness`` k1, ``susp_extra_stiffness`` k1', ``soft_zone`` a,
+    ``susp_damping`` c, ``tyre_stiffness`` k2', ``support_stiffness`` K.
+    """
+
+    body_mass: float = 46.16  # kg; Reference: SPEC 1, m1
+    wheel_mass: float = 13.4  # kg; Reference: SPEC 1, m2
+    table_mass: float = 1.28  # kg; Reference: SPEC 1, m3
+    susp_stiffness: float = 6.8e3  # N/m; Reference: SPEC 1, k1
+    susp_extra_stiffness: float = 20.0e3  # N/m; Reference: SPEC 1, k1'
+    soft_zone: float = 1.4e-3  # m; Reference: SPEC 1, a
+    susp_damping: float = 400.0  # N s/m; Reference: SPEC 1, c
+    tyre_stiffness: float = 100.0e3  # N/m; Reference: SPEC 1, k2'
+    support_stiffness: float = 100.0e3  # N/m; Reference: SPEC 1, K
+    actuator: ActuatorParams = field(default_factory=ActuatorParams)
+
+    def __post_init__(self) -> None:
+        for name in (
+            "body_mass",
+            "wheel_mass",
+            "table_mass",
+            "susp_stiffness",
+            "tyre_stiffness",
+            "support_stiffness",
+        ):
+            _check_positive("RigParams", name, getattr(self, name))
+        for name in ("susp_extra_stiffness", "soft_zone", "susp_damping"):
+            _check_nonnegative("RigParams", name, getattr(self, name))
+        if not isinstance(self.actuator, ActuatorParams):
+            raise ParameterError(
+                f"RigParams.actuator must be an ActuatorParams, got {type(self.actuator).__name__}"
+            )
+
+    @property
+    def reduced_tyre_stiffness(self) -> float:
+        """k2 = k2' K / (k2' + K): tyre and support springs in series (reduced 2-DOF model)."""
+        return self.tyre_stiffness * self.support_stiffness / (
+            self.tyre_stiffness + self.support_stiffness
+        )
+
+    def replace(self, **changes: float) -> RigParams:
+        """A copy with some fields changed; ``actuator.dead_time=...`` style keys reach the actuator."""
+        actuator_changes = {
+            k.split(".", 1)[1]: v for k, v in changes.items() if k.startswith("actuator.")
+        }
+        rig_changes = {k: v for k, v in changes.items() if not k.startswith("actuator.")}
+        unknown = [k for k in rig_changes if k not in _field_names(RigParams)] + [
+            f"actuator.{k}" for k in actuator_changes if k not in _field_names(ActuatorParams)
+        ]
+        if unknown:
+            raise ParameterError(
+                f"unknown parameter {unknown[0]!r}; known: {', '.join(parameter_names())}"
+            )
+        actuator = dataclasses.replace(self.actuator, **actuator_changes)
+        return dataclasses.replace(self, actuator=actuator, **rig_changes)
+
+
+def susp_spring_force(params: RigParams, susp_defl):
+    """Piecewise suspension spring force f(d) [N], d = z1 - z2 (SPEC 1); vectorised.
+
+    Continuous, k1 inside the soft zone |d| <= a and k1 + k1' outside it.
+    """
+    d = np.asarray(susp_defl, dtype=float)
+    k1, k1x, a = params.susp_stiffness, params.susp_extra_stiffness, params.soft_zone
+    extra = np.where(d > a, k1x * (d - a), np.where(d < -a, k1x * (d + a), 0.0))
+    return k1 * d + extra
+
+
+@dataclass(frozen=True)
+class FrictionConfig:
+    """How the masses rub on the guide poles (SPEC 6).
+
+    ``mode``:
+      * ``none``: ideal guides.
+      * ``coulomb``: joint ``frictionloss`` on the body and wheel slide joints, a
+        Coulomb force in newtons (``body_force``, ``wheel_force``).
+      * ``contact``: bushing geoms on body and wheel pressed against the pole geoms
+        by a normal ``preload`` (N per bushing, two bushings per mass) with friction
+        coefficient ``mu``: real MuJoCo contacts. The resulting sliding friction per
+        mass is ``2 * mu * preload``.
+    """
+
+    mode: str = "none"
+    body_force: float = 0.0  # N, Coulomb friction of the body on its guides (coulomb mode)
+    wheel_force: float = 0.0  # N, Coulomb friction of the wheel on its guides (coulomb mode)
+    mu: float = 0.3  # contact mode: bushing-pole friction coefficient
+    preload: float = 0.0  # N, contact mode: normal force per bushing
+
+    def __post_init__(self) -> None:
+        if self.mode not in FRICTION_MODES:
+            raise ParameterError(
+                f"unknown friction mode {self.mode!r}; choose one of {', '.join(FRICTION_MODES)}"
+            )
+        for name in ("body_force", "wheel_force", "preload"):
+            _check_nonnegative("FrictionConfig", name, getattr(self, name))
+        _check_positive("FrictionConfig", "mu", self.mu)
+
+    @classmethod
+    def from_level(cls, mode: str, level: float = 0.0, mu: float = 0.3) -> FrictionConfig:
+        """The same sliding friction force ``level`` [N] on body and wheel, in either mode."""
+        if mode == "contact":
+            _check_nonnegative("FrictionConfig", "level", level)
+            _check_positive("FrictionConfig", "mu", mu)
+            return cls(mode=mode, mu=mu, preload=level / (2.0 * mu))
+        return cls(mode=mode, body_force=level, wheel_force=level)
+
+    @property
+    def sliding_force(self) -> float:
+        """Nominal sliding friction force on each of body and wheel [N]."""
+        if self.mode == "coulomb":
+            return max(self.body_force, self.wheel_force)
+        if self.mode == "contact":
+            return 2.0 * self.mu * self.preload
+        return 0.0
+
+
+def _field_names(cls: type) -> list[str]:
+    return [f.name for f in dataclasses.fields(cls)]
+
+
+def parameter_names() -> list[str]:
+    """All names accepted by :meth:`RigParams.replace` (``actuator.*`` for the actuator)."""
+    names = [n for n in _field_names(RigParams) if n != "actuator"]
+    return names + [f"actuator.{n}" for n in _field_names(ActuatorParams)]
