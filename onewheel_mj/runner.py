@@ -75,6 +75,7 @@ class RunResult:
     diverged: str | None = None
     wall_time: float = 0.0
     meta: dict = field(default_factory=dict)
+    model_options: ModelOptions | None = None
 
     def save_npz(self, path: str | Path) -> None:
         """Write the series as named arrays (numpy .npz)."""
@@ -133,6 +134,7 @@ def simulate(
     n_settle: int,
     n_record: int,
     progress=None,
+    on_record=None,
 ) -> tuple[dict[str, np.ndarray], int, str | None]:
     """Drive ``backend`` with ``controller`` for ``n_settle + n_record`` samples.
 
@@ -170,6 +172,8 @@ def simulate(
             r["fuzzy_s"][j] = getattr(controller, "fuzzy_variable", np.nan)
             saturated += abs(command) > max_voltage
             n_done = j + 1
+            if on_record is not None:
+                on_record(j, rec)
         if progress is not None:
             progress(k + 1, n_settle + n_record)
         try:
@@ -212,6 +216,7 @@ def run(
     method_options: dict | None = None,
     mu: float = 0.3,
     progress=None,
+    on_record=None,
     **model_kwargs,
 ) -> RunResult:
     """Run the rig once and return the recorded series and their RMS values.
@@ -262,7 +267,7 @@ def run(
     guard = callbacks.installed(callbacks_impl) if backend == "mujoco" else contextlib.nullcontext()
     with guard as impl:
         series, saturated, diverged = simulate(
-            sim, controller, params.actuator.max_voltage, n_settle, n_record, progress
+            sim, controller, params.actuator.max_voltage, n_settle, n_record, progress, on_record
         )
     wall = wallclock.perf_counter() - start
     meta = {
@@ -279,4 +284,5 @@ def run(
         "timestep": timestep if backend == "mujoco" else None,
         "callbacks": impl if backend == "mujoco" else None,
     }
-    return RunResult(series, summarize(series), saturated, diverged, wall, meta)
+    options = getattr(sim, "options", None)
+    return RunResult(series, summarize(series), saturated, diverged, wall, meta, options)

@@ -90,6 +90,46 @@ def suspended() -> Iterator[None]:
             _set(*previous)
 
 
+class Installation:
+    """A long-lived installation (e.g. for the lifetime of a dm-control environment).
+
+    ``acquire()`` installs on first use; ``release()`` restores the previous
+    callbacks when the last holder lets go. Prefer :func:`installed` where a
+    ``with`` block fits.
+    """
+
+    def __init__(self) -> None:
+        self._count = 0
+        self._previous: tuple | None = None
+        self._impl: str | None = None
+
+    def acquire(self, impl: str = DEFAULT_IMPLEMENTATION) -> str:
+        with _lock:
+            if self._count == 0:
+                passive, act_dyn = get_callbacks(impl)
+                self._previous = _current()
+                _set(passive, act_dyn)
+                self._impl = "python" if _is_python(passive) else impl
+            elif impl != self._impl and not (impl == "compiled" and self._impl == "python"):
+                raise ParameterError(
+                    f"callbacks {self._impl!r} are already installed; cannot also install {impl!r}"
+                )
+            self._count += 1
+            return self._impl
+
+    def release(self) -> None:
+        with _lock:
+            if self._count == 0:
+                return
+            self._count -= 1
+            if self._count == 0:
+                _set(*self._previous)
+                self._previous, self._impl = None, None
+
+
+shared_installation = Installation()
+
+
 def _is_python(callback) -> bool:
     from onewheel_mj.callbacks import python_impl
 
