@@ -111,12 +111,15 @@ def band_limited_noise(
     nyquist = 0.5 / sample_dt if nyquist_limit is None else nyquist_limit
     if not (math.isfinite(bandwidth) and 0 < bandwidth < nyquist):
         raise ParameterError(
-            f"bandwidth must be > 0 and below the Nyquist frequency {nyquist:g} Hz, got {bandwidth!r}"
+            f"bandwidth must be > 0 and below the Nyquist frequency {nyquist:g} Hz, "
+            f"got {bandwidth!r}"
         )
     if not (math.isfinite(road_rms) and road_rms >= 0):
         raise ParameterError(f"road_rms must be a finite number >= 0 m, got {road_rms!r}")
     if shape not in SHAPES:
-        raise ParameterError(f"unknown excitation shape {shape!r}; choose one of {', '.join(SHAPES)}")
+        raise ParameterError(
+            f"unknown excitation shape {shape!r}; choose one of {', '.join(SHAPES)}"
+        )
     if not (isinstance(seed, int | np.integer) and seed >= 0):
         raise ParameterError(f"seed must be an integer >= 0, got {seed!r}")
     rng = np.random.default_rng(int(seed))

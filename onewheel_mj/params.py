@@ -94,7 +94,7 @@ class RigParams:
         )
 
     def replace(self, **changes: float) -> RigParams:
-        """A copy with some fields changed; ``actuator.dead_time=...`` style keys reach the actuator."""
+        """A copy with some fields changed; ``actuator.dead_time=...`` keys reach the actuator."""
         actuator_changes = {
             k.split(".", 1)[1]: v for k, v in changes.items() if k.startswith("actuator.")
         }

@@ -141,6 +141,10 @@ def simulate(
     Returns the recorded series, the number of saturated samples in the record
     and the divergence message (None if the run completed). On divergence the
     series are cut to what was recorded.
+
+    ``progress(k, n)`` is called after every sample; ``on_record(j, series)``
+    after every recorded sample j (the arrays are filled up to index j), e.g.
+    to stream a run live.
     """
     names = (*SERIES, *EXTRA_SERIES)
     rec = {name: np.full(n_record, np.nan) for name in names}
@@ -151,6 +155,10 @@ def simulate(
     for k in range(n_settle + n_record):
         reading = backend.read()
         command = float(controller.step(reading))
+        if not np.isfinite(command):
+            diverged = str(SimulationDiverged(reading.time, "valve_voltage", command,
+                                              "controller output not finite"))
+            break
         voltage = min(max(command, -max_voltage), max_voltage)
         if applied is not None:
             applied(voltage)

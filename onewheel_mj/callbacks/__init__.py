@@ -46,7 +46,9 @@ def get_callbacks(impl: str) -> tuple:
         from onewheel_mj.callbacks import compiled
 
         return compiled.callbacks()
-    raise ParameterError(f"unknown callbacks implementation {impl!r}; choose one of {IMPLEMENTATIONS}")
+    raise ParameterError(
+        f"unknown callbacks implementation {impl!r}; choose one of {IMPLEMENTATIONS}"
+    )
 
 
 def _current() -> tuple:

@@ -25,6 +25,19 @@ def _constant(params: RigParams, voltage: float = 1.0, t_on: float = 0.0) -> Con
 METHODS: dict[str, Callable[..., Controller]] = {"A": _passive, "const": _constant}
 
 
+def options_for(method: str, options: dict) -> dict:
+    """The subset of ``options`` that ``method``'s factory accepts (for study-wide options)."""
+    import inspect
+
+    factory = METHODS.get(method)
+    if factory is None:
+        return {}
+    parameters = inspect.signature(factory).parameters
+    if any(p.kind is p.VAR_KEYWORD for p in parameters.values()) and method != "A":
+        return dict(options)
+    return {k: v for k, v in options.items() if k in parameters}
+
+
 def make_controller(method: str, params: RigParams | None = None, **options) -> Controller:
     """The controller for ``method`` (see ``METHODS``) on a rig with ``params``."""
     if method not in METHODS:

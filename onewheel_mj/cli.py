@@ -1,0 +1,252 @@
+"""The ``onewheel`` command: a thin layer over the Python API.
+
+Subcommands: ``run`` (one run), ``reproduce`` (the paper's experiment, Methods
+A-D against Table 2), ``sweep`` (sensitivity of A-D to one parameter),
+``compare`` (contact and Coulomb friction against the ideal ODE), ``replay``
+(open a Rerun recording). ``onewheel SUBCOMMAND --help`` lists the options.
+
+Exit codes: 0 success, 2 bad input (one line naming the bad value),
+3 the simulation diverged (what was recorded is still written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from onewheel_mj.params import FRICTION_MODES, ParameterError, RigParams
+
+EXIT_BAD_INPUT = 2
+EXIT_DIVERGED = 3
+
+
+def _writable_file(path: str, what: str) -> Path:
+    """Fail before any work if ``path`` cannot be written (no file is left behind)."""
+    target = Path(path)
+    if target.is_dir():
+        raise ParameterError(f"{what} {path!r} is a directory, not a file")
+    parent = target.parent if str(target.parent) else Path(".")
+    if not parent.is_dir():
+        raise ParameterError(f"{what} {path!r}: directory {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
+        raise ParameterError(f"{what} {path!r} is not writable")
+    return target
+
+
+def _writable_dir(path: str, what: str) -> Path:
+    target = Path(path)
+    if target.exists() and not target.is_dir():
+        raise ParameterError(f"{what} {path!r} exists and is not a directory")
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ParameterError(f"{what} {path!r} cannot be created: {exc.strerror}") from None
+    if not os.access(target, os.W_OK):
+        raise ParameterError(f"{what} {path!r} is not writable")
+    return target
+
+
+def _parse_value(text: str):
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def _key_values(items: list[str] | None, what: str) -> dict:
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ParameterError(f"{what} {item!r} must look like NAME=VALUE")
+        key, value = item.split("=", 1)
+        out[key.strip()] = _parse_value(value.strip())
+    return out
+
+
+def _params_from(args) -> RigParams:
+    changes = _key_values(args.set, "--set")
+    for key, value in changes.items():
+        if not isinstance(value, int | float):
+            raise ParameterError(f"--set {key}={value!r}: the value must be a number")
+    return RigParams().replace(**changes) if changes else RigParams()
+
+
+def _add_rig_options(p: argparse.ArgumentParser, backend: bool = True) -> None:
+    if backend:
+        p.add_argument("--backend", default="mujoco", choices=("mujoco", "ode", "ode2"),
+                       help="MuJoCo rig, 3-DOF ODE or reduced 2-DOF ODE (default: mujoco)")
+    p.add_argument("--friction", default="none", choices=FRICTION_MODES,
+                   help="guide friction mode, MuJoCo only (default: none)")
+    p.add_argument("--friction-level", type=float, default=0.0, metavar="N",
+                   help="sliding friction force on body and wheel [N] (default: 0)")
+    p.add_argument("--mu", type=float, default=0.3,
+                   help="contact mode: bushing-pole friction coefficient (default: 0.3)")
+    p.add_argument("--timestep", type=float, default=5e-4,
+                   help="MuJoCo physics step [s], dividing 10 ms (default: 0.0005)")
+    p.add_argument("--callbacks", default="compiled", choices=("compiled", "python"),
+                   help="MuJoCo callback implementation (default: compiled)")
+    p.add_argument("--set", action="append", metavar="PARAM=VALUE",
+                   help="override a rig parameter, e.g. --set actuator.dead_time=0.012 "
+                        "(repeatable)")
+
+
+def _add_excitation_options(p: argparse.ArgumentParser, bandwidth_nargs: str | None = None) -> None:
+    if bandwidth_nargs:
+        p.add_argument("--bandwidth", type=float, nargs=bandwidth_nargs, default=[5.0, 2.5],
+                       metavar="HZ", help="excitation band limits [Hz] (default: 5 2.5)")
+    else:
+        p.add_argument("--bandwidth", type=float, default=5.0, metavar="HZ",
+                       help="excitation band limit [Hz] (default: 5)")
+    p.add_argument("--duration", type=float, default=10.0, help="recorded time [s] (default: 10)")
+    p.add_argument("--settle", type=float, default=2.0,
+                   help="settling time before the record, not recorded [s] (default: 2)")
+    p.add_argument("--shape", default="ideal", choices=("ideal", "butterworth"),
+                   help="excitation spectrum shape (default: ideal band limit)")
+    p.add_argument("--order", type=int, default=4, help="Butterworth order (default: 4)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="onewheel",
+        description="MuJoCo one-wheel car (quarter-car) pneumatic active-suspension rig.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("run", help="one run of the rig", description="One run of the rig: "
+                       "excitation, backend and controller; prints the RMS table.")
+    p.add_argument("--method", default="A",
+                   help="A (passive), B, C, D (the paper's), skyhook, lqr, const (default: A)")
+    p.add_argument("--voltage", type=float, default=None,
+                   help="const method: valve voltage [V] (default: 1)")
+    p.add_argument("--t-on", type=float, default=None,
+                   help="const method: time the voltage is switched on [s] (default: 0)")
+    p.add_argument("--option", action="append", metavar="KEY=VALUE",
+                   help="controller option, e.g. --option g_d=-3500 (repeatable)")
+    _add_rig_options(p)
+    _add_excitation_options(p)
+    p.add_argument("--seed", type=int, default=0, help="excitation seed (default: 0)")
+    p.add_argument("--road-rms", type=float, default=None, metavar="M",
+                   help="process RMS of the road input w = fe/K [m] (default: calibrated 1.43 mm)")
+    p.add_argument("--save", metavar="RUN.npz", help="write the recorded series (.npz)")
+    p.add_argument("--json", metavar="OUT.json", help="write RMS values and J (.json)")
+    p.add_argument("--rerun-save", metavar="RUN.rrd", help="write a Rerun recording")
+    p.add_argument("--rerun-live", action="store_true",
+                   help="stream to a Rerun viewer while the run goes (spawns one if needed)")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("replay", help="open a Rerun recording",
+                       description="Open a Rerun recording (.rrd) in the Rerun viewer.")
+    p.add_argument("path", help="the .rrd file")
+    p.set_defaults(func=cmd_replay)
+
+    from onewheel_mj.experiments import cli as experiments_cli
+
+    experiments_cli.add_subcommands(sub, _add_rig_options, _add_excitation_options)
+    return parser
+
+
+def _print_table(rms: dict[str, float]) -> None:
+    from onewheel_mj.report.tables import format_rms
+
+    print(format_rms(rms))
+
+
+def cmd_run(args) -> int:
+    import onewheel_mj
+
+    params = _params_from(args)
+    options = _key_values(args.option, "--option")
+    if args.method == "const":
+        if args.voltage is not None:
+            options["voltage"] = args.voltage
+        if args.t_on is not None:
+            options["t_on"] = args.t_on
+    elif args.voltage is not None or args.t_on is not None:
+        raise ParameterError("--voltage and --t-on belong to --method const")
+    for flag, path in (("--save", args.save), ("--json", args.json)):
+        if path:
+            _writable_file(path, flag)
+    recorder = model_options = None
+    if args.rerun_save or args.rerun_live:
+        from onewheel_mj import rerun_log
+        from onewheel_mj.model import ModelOptions
+        from onewheel_mj.params import FrictionConfig
+
+        if args.rerun_save:
+            rerun_log.check_output_path(args.rerun_save)
+        # The geometry drawn in Rerun; the ODE backends are drawn on the same rig.
+        model_options = ModelOptions(
+            params=params, timestep=args.timestep,
+            friction=FrictionConfig.from_level(args.friction, args.friction_level, mu=args.mu),
+        )
+    kwargs = dict(
+        method=args.method, backend=args.backend, friction=args.friction,
+        friction_level=args.friction_level, mu=args.mu, bandwidth=args.bandwidth,
+        duration=args.duration, settle=args.settle, seed=args.seed, shape=args.shape,
+        order=args.order, params=params, timestep=args.timestep, callbacks_impl=args.callbacks,
+        method_options=options,
+    )
+    if args.road_rms is not None:
+        kwargs["road_rms"] = args.road_rms
+    if args.rerun_live:
+        recorder = rerun_log.RerunRecorder(model_options, save_path=args.rerun_save, live=True)
+        kwargs["on_record"] = recorder.on_record
+    try:
+        result = onewheel_mj.run(**kwargs)
+    finally:
+        if recorder is not None:
+            recorder.close()
+    if args.rerun_save and not args.rerun_live:
+        with rerun_log.RerunRecorder(model_options, save_path=args.rerun_save) as rec:
+            rec.log_result(result)
+    meta = result.meta
+    print(f"method {meta['method']}, backend {meta['backend']}, friction "
+          f"{meta['friction']['mode']} ({meta['friction']['sliding_force']:g} N), "
+          f"{meta['excitation']}; {result.wall_time:.2f} s wall")
+    _print_table(result.rms)
+    if result.saturated:
+        n = len(result.series["t"])
+        print(f"valve saturated on {result.saturated} of {n} samples "
+              f"(+-{params.actuator.max_voltage:g} V)")
+    if args.save:
+        result.save_npz(args.save)
+        print(f"series written to {args.save}")
+    if args.json:
+        result.save_json(args.json)
+        print(f"RMS values written to {args.json}")
+    if result.diverged:
+        print(f"onewheel: {result.diverged}; kept {len(result.series['t'])} recorded samples",
+              file=sys.stderr)
+        return EXIT_DIVERGED
+    return 0
+
+
+def cmd_replay(args) -> int:
+    from onewheel_mj import rerun_log
+
+    rerun_log.replay(args.path)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ParameterError as exc:
+        print(f"onewheel: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("onewheel: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+

@@ -1,0 +1,1 @@
+"""Experiments built from many runs: calibration, the paper's reproduction, sweeps, comparisons."""

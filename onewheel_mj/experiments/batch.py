@@ -1,0 +1,65 @@
+"""Many runs of one configuration over seeds, with progress output and statistics."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterable
+
+import numpy as np
+
+from onewheel_mj.metrics import RESULT_KEYS
+from onewheel_mj.params import ParameterError
+from onewheel_mj.runner import RunResult, run
+
+
+class Progress:
+    """One status line per finished run on stderr (quiet when ``enabled`` is False)."""
+
+    def __init__(self, enabled: bool = True, stream=None) -> None:
+        self.enabled = enabled
+        self.stream = stream or sys.stderr
+
+    def __call__(self, message: str) -> None:
+        if self.enabled:
+            print(message, file=self.stream, flush=True)
+
+
+def check_seeds(seeds: int | Iterable[int]) -> list[int]:
+    """Seeds as a list: an int n means seeds 0..n-1."""
+    if isinstance(seeds, int | np.integer):
+        if seeds < 1:
+            raise ParameterError(f"the number of seeds must be >= 1, got {seeds}")
+        return list(range(int(seeds)))
+    out = [int(s) for s in seeds]
+    if not out or min(out) < 0:
+        raise ParameterError(f"seeds must be a non-empty list of integers >= 0, got {out}")
+    return out
+
+
+def run_seeds(method, seeds: list[int], progress: Progress | None = None, label: str = "",
+              **run_kwargs) -> list[RunResult]:
+    """``run(method=method, seed=s, **run_kwargs)`` for each seed; stops at a divergence."""
+    from onewheel_mj.controllers import options_for
+
+    if isinstance(method, str) and run_kwargs.get("method_options"):
+        options = options_for(method, run_kwargs["method_options"])
+        run_kwargs = dict(run_kwargs, method_options=options)
+    results = []
+    for i, seed in enumerate(seeds):
+        result = run(method=method, seed=seed, **run_kwargs)
+        results.append(result)
+        if progress:
+            progress(f"{label}method {result.meta['method']}: seed {seed} "
+                     f"({i + 1}/{len(seeds)}) body_acc {result.rms['body_acc']:.4f} m/s^2, "
+                     f"{result.wall_time:.2f} s")
+        if result.diverged:
+            raise RuntimeError(f"{label}method {method}, seed {seed}: {result.diverged}")
+    return results
+
+
+def statistics(results: list[RunResult]) -> tuple[dict[str, float], dict[str, float]]:
+    """Mean and sample standard deviation over runs of each RMS key and J."""
+    table = {key: np.array([r.rms[key] for r in results]) for key in RESULT_KEYS}
+    mean = {key: float(np.mean(v)) for key, v in table.items()}
+    sd = {key: float(np.std(v, ddof=1)) if len(v) > 1 else 0.0 for key, v in table.items()}
+    return mean, sd

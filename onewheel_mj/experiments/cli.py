@@ -1,0 +1,119 @@
+"""``onewheel reproduce`` and ``onewheel sweep`` (the experiment subcommands)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from onewheel_mj.params import ParameterError
+
+QUICK_SEEDS = 4
+
+
+def add_subcommands(sub, add_rig_options, add_excitation_options) -> None:
+    p = sub.add_parser(
+        "reproduce", help="the paper's experiment: Methods A-D against Table 2",
+        description="Calibrate the excitation on Method A to the paper's 0.8732 m/s^2, run "
+                    "Methods A-D on the same seeds, and print a table shaped like the paper's "
+                    "Table 2 with the paper's numbers beside ours.")
+    add_excitation_options(p, bandwidth_nargs="+")
+    add_rig_options(p)
+    p.add_argument("--seeds", type=int, default=None,
+                   help="seeds per method (default: 16, about 4%% standard error; --quick: 4)")
+    p.add_argument("--quick", action="store_true",
+                   help=f"a quick setting ({QUICK_SEEDS} seeds) for a first look")
+    p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"],
+                   help="methods to run (default: A B C D; A is always run)")
+    p.add_argument("--option", action="append", metavar="KEY=VALUE",
+                   help="controller option for every method that takes it, e.g. g_d=-3500")
+    p.add_argument("--json", metavar="OUT.json", help="write the results as JSON")
+    p.add_argument("--plots", metavar="DIR", help="write the paper's figures as PNG into DIR")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser(
+        "sweep", help="sensitivity of Methods A-D to one parameter",
+        description="Run Methods A-D for each value of one parameter and print the ratios to "
+                    "A and J: the tool to see why the published 5 Hz table is or is not "
+                    "reproduced.")
+    p.add_argument("--param", required=True,
+                   help="actuator.dead_time, actuator.natural_freq, friction_level, g_d, or any "
+                        "rig parameter name")
+    p.add_argument("--values", type=float, nargs="+", required=True, help="values to run")
+    p.add_argument("--bandwidth", type=float, default=5.0, help="band limit [Hz] (default: 5)")
+    p.add_argument("--duration", type=float, default=10.0, help="recorded time [s]")
+    p.add_argument("--settle", type=float, default=2.0, help="settling time [s]")
+    add_rig_options(p)
+    p.add_argument("--seeds", type=int, default=8, help="seeds per method (default: 8)")
+    p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"])
+    p.add_argument("--recalibrate", action="store_true",
+                   help="recalibrate the amplitude on A at every value (default: once, nominal)")
+    p.add_argument("--json", metavar="OUT.json", help="write the results as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.set_defaults(func=cmd_sweep)
+
+
+def _common_run_kwargs(args) -> dict:
+    from onewheel_mj.cli import _params_from
+
+    kwargs = dict(
+        backend=args.backend, friction=args.friction, friction_level=args.friction_level,
+        mu=args.mu, timestep=args.timestep, callbacks_impl=args.callbacks,
+        duration=args.duration, settle=args.settle, params=_params_from(args),
+    )
+    if getattr(args, "shape", None):
+        kwargs.update(shape=args.shape, order=args.order)
+    return kwargs
+
+
+def _check_outputs(args) -> None:
+    from onewheel_mj.cli import _writable_dir, _writable_file
+
+    if getattr(args, "json", None):
+        _writable_file(args.json, "--json")
+    if getattr(args, "plots", None):
+        _writable_dir(args.plots, "--plots")
+
+
+def cmd_reproduce(args) -> int:
+    from onewheel_mj.cli import _key_values
+    from onewheel_mj.experiments.batch import Progress
+    from onewheel_mj.experiments.reproduce import check_bandwidths, public, reproduce
+
+    seeds = args.seeds if args.seeds is not None else (QUICK_SEEDS if args.quick else 16)
+    if seeds < 1:
+        raise ParameterError(f"--seeds must be >= 1, got {seeds}")
+    check_bandwidths(args.bandwidth)
+    _check_outputs(args)
+    kwargs = _common_run_kwargs(args)
+    options = _key_values(args.option, "--option")
+    if options:
+        kwargs["method_options"] = options
+    result = reproduce(args.bandwidth, seeds, args.methods, Progress(not args.quiet),
+                       keep_series=bool(args.plots), **kwargs)
+    print(result["_report"])
+    if args.json:
+        Path(args.json).write_text(json.dumps(public(result), indent=2) + "\n")
+        print(f"\nresults written to {args.json}")
+    if args.plots:
+        from onewheel_mj.report import plots
+
+        written = plots.paper_figures(args.plots, result, kwargs["params"])
+        print(f"{len(written)} figures written to {args.plots}")
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    from onewheel_mj.experiments.batch import Progress
+    from onewheel_mj.experiments.sweep import sweep
+
+    _check_outputs(args)
+    kwargs = _common_run_kwargs(args)
+    result = sweep(args.param, args.values, args.methods, args.bandwidth, args.seeds,
+                   args.recalibrate, Progress(not args.quiet), **kwargs)
+    print(result["_report"])
+    if args.json:
+        Path(args.json).write_text(json.dumps(
+            {k: v for k, v in result.items() if not k.startswith("_")}, indent=2) + "\n")
+        print(f"\nresults written to {args.json}")
+    return 0

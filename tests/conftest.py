@@ -1,0 +1,5 @@
+"""Shared test setup: no display on CI machines, so keep dm_control/MuJoCo from opening one."""
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
