@@ -77,8 +77,9 @@ def fig_actuator_step(params: RigParams, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(t * 1e3, ref, "k-", lw=2.5, alpha=0.4, label="scipy: 77 Ga(s), 35 ms delay")
     ax.plot(t * 1e3, force, "tab:red", lw=1.2, label="MuJoCo rig (history delay + act_dyn)")
+    error = np.max(np.abs(force - ref))
     ax.set(xlabel="time after the 1 V valve step [ms]", ylabel="cylinder force u [N]",
-           title=f"Fig. 2: actuator step response (max |error| {np.max(np.abs(force - ref)):.2g} N)")
+           title=f"Fig. 2: actuator step response (max |error| {error:.2g} N)")
     ax.grid(alpha=0.3)
     ax.legend()
     return _save(fig, path)
