@@ -140,6 +140,11 @@ def band_limited_noise(
     if n % 2 == 0:
         weights[-1] = 1.0
     expected_var = float(np.sum(weights * gain**2) / n)
+    if expected_var <= 0.0:
+        raise ParameterError(
+            f"a {duration:g} s record has no frequency bin inside the {bandwidth:g} Hz band "
+            f"(resolution {1.0 / (n * sample_dt):.3g} Hz): make it longer"
+        )
     force = shaped / math.sqrt(expected_var) * road_rms * support_stiffness
     return Excitation(
         force,

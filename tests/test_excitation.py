@@ -68,3 +68,9 @@ def test_bad_seed_and_shape_are_rejected():
         band_limited_noise(2.0, 5.0, 1e-3, -3, K)
     with pytest.raises(ParameterError, match="shape"):
         band_limited_noise(2.0, 5.0, 1e-3, 0, K, shape="pink")
+
+
+def test_a_record_too_short_for_the_band_is_rejected_not_nan():
+    # 0.1 s at 1 ms: the first nonzero bin is 10 Hz, above a 5 Hz band
+    with pytest.raises(ParameterError, match="no frequency bin"):
+        band_limited_noise(0.1, 5.0, 1e-3, 0, K)
