@@ -8,6 +8,10 @@ the piecewise-linear excitation. Sensors are read after ``mj_forward`` at
 the sample instant, so they describe the state at that instant (after
 ``mj_step`` alone, ``sensordata`` describes the start of the last step).
 
+The reset and the stepping of one control step live in the module-level
+:func:`reset_rig` and :func:`advance_rig`, shared with the dm-control task's
+Physics (``onewheel_mj.tasks``) so that both simulate identically.
+
 The rig's callbacks must be installed (``onewheel_mj.callbacks.installed``)
 while the backend steps, unless the model was built with ``spring="native"``
 and ``actuator="bare"``.
@@ -18,7 +22,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from onewheel_mj.backends.base import SensorReading, check_finite
+from onewheel_mj.backends.base import SensorReading, SimulationDiverged, check_finite
 from onewheel_mj.excitation import Excitation
 from onewheel_mj.model import CONTROL_DT, ModelOptions, build_model
 
@@ -31,6 +35,42 @@ SENSOR_MAP = {  # reading field -> (sensor name, component)
     "wheel_disp": ("S6_wheel_disp", 0),
     "table_disp": ("S7_table_disp", 0),
 }
+
+
+def reset_rig(
+    model: mujoco.MjModel, data: mujoco.MjData, excitation: Excitation, vibrator_id: int
+) -> None:
+    """Back to rest at time 0, vibrator force fe(0), derived quantities up to date.
+
+    Shared by :class:`MujocoRig` and the dm-control task's Physics
+    (:mod:`onewheel_mj.tasks.onewheel`), so that both start identically.
+    """
+    mujoco.mj_resetData(model, data)
+    data.ctrl[vibrator_id] = float(excitation.force(0.0))
+    mujoco.mj_forward(model, data)
+
+
+def advance_rig(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    excitation: Excitation,
+    step_index: int,
+    nstep: int,
+    vibrator_id: int,
+) -> None:
+    """``nstep`` physics steps from physics step number ``step_index``, then ``mj_forward``.
+
+    Before each step the vibrator's ``ctrl`` is set to fe at the step's midpoint;
+    every other control (the valve voltage) is held as it is in ``data.ctrl``.
+    The closing ``mj_forward`` makes the sensors describe the new instant.
+    Shared by :class:`MujocoRig` and the dm-control task's Physics.
+    """
+    h = model.opt.timestep
+    forces = excitation.force_at_midpoints(step_index * h, h, nstep)
+    for force in forces:
+        data.ctrl[vibrator_id] = force
+        mujoco.mj_step(model, data)
+    mujoco.mj_forward(model, data)
 
 
 class MujocoRig:
@@ -80,10 +120,8 @@ class MujocoRig:
         return self._step_index * self.model.opt.timestep
 
     def reset(self) -> None:
-        mujoco.mj_resetData(self.model, self.data)
+        reset_rig(self.model, self.data, self.excitation, self._vib)
         self._step_index = 0
-        self.data.ctrl[self._vib] = float(self.excitation.force(0.0))
-        mujoco.mj_forward(self.model, self.data)
 
     def read(self) -> SensorReading:
         s = self.data.sensordata
@@ -97,15 +135,16 @@ class MujocoRig:
         }
 
     def advance(self, valve_voltage: float) -> None:
-        m, d = self.model, self.data
-        h = m.opt.timestep
-        forces = self.excitation.force_at_midpoints(self.time, h, self.substeps)
+        d = self.data
         d.ctrl[self._cyl] = valve_voltage
-        for force in forces:
-            d.ctrl[self._vib] = force
-            mujoco.mj_step(m, d)
+        advance_rig(self.model, d, self.excitation, self._step_index, self.substeps, self._vib)
         self._step_index += self.substeps
-        mujoco.mj_forward(m, d)
+        for warning in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
+                        mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL):
+            if d.warning[warning].number:
+                # MuJoCo resets the state after such a warning: report it, don't hide it.
+                raise SimulationDiverged(self.time, "MuJoCo state", float("nan"),
+                                         f"MuJoCo warning {warning.name}")
         check_finite(self.time, {name: d.qpos[adr] for name, adr in self._qpos_adr.items()})
 
     def state(self) -> dict[str, np.ndarray]:

@@ -1,0 +1,800 @@
+"""One-wheel car (quarter car) with a pneumatic active suspension: dm-control tasks.
+
+Description
+-----------
+The rig of ``shared/SPEC.md``: a car body (sprung mass m1) on a wheel
+(unsprung mass m2) on a vibrator table (m3), all moving vertically between
+two guide poles. The electric vibrator shakes the table with a force fe(t)
+(the "road"; equivalent road input ``w = fe / K``); a pneumatic cylinder
+between body and wheel pushes with a force u that follows the valve voltage
+through a 35 ms dead time and a 900/(s^2 + 30 s + 900) pressure filter. The
+agent sets the valve voltage every 10 ms and should keep the body quiet: the
+paper's performance index weighs body acceleration, suspension and tyre
+deflection and valve effort.
+
+Each task is the MuJoCo rig of :mod:`onewheel_mj.model`, stepped exactly like
+:class:`onewheel_mj.backends.mujoco_rig.MujocoRig` (the same shared functions
+:func:`~onewheel_mj.backends.mujoco_rig.reset_rig` and
+:func:`~onewheel_mj.backends.mujoco_rig.advance_rig`), so that a controller
+run through a task gives bit-identical numbers to the same run through
+:func:`onewheel_mj.run` (see :func:`onewheel_mj.tasks.run_policy`)::
+
+    from onewheel_mj import tasks
+    env = tasks.load("random_5hz", task_kwargs={"random": 0})
+    time_step = env.reset()
+    while not time_step.last():
+        time_step = env.step([0.0])          # valve shut: Method A
+    env.close()                              # releases the MuJoCo callbacks
+
+Tasks
+-----
+============== ============================================== ========== ==========
+name           excitation (vibrator force fe = K w)           time limit settle [1]_
+============== ============================================== ========== ==========
+random_5hz     Gaussian random road, ideal band limit 5 Hz,   12 s       2 s
+               process RMS ``runner.DEFAULT_ROAD_RMS``
+               (1.43 mm, calibrated so that Method A gives
+               the paper's 0.8732 m/s^2 at 5 Hz)
+random_2p5hz   the same at 2.5 Hz (the paper's robustness     12 s       2 s
+               test: amplitude and controllers unchanged)
+bump           one raised-cosine road bump, 5 mm high,        5 s        0 s
+               0.1 s long, starting at a time drawn
+               uniformly in [0.5, 1.5) s
+sine_sweep     linear chirp of the road, 0.5 -> 25 Hz over    20 s       0 s
+               the episode (through the body mode near
+               1.9 Hz and the wheel-hop mode near 10 Hz),
+               amplitude sqrt(2) x 1.43 mm (the random
+               road's RMS)
+============== ============================================== ========== ==========
+
+.. [1] ``settle``: the start of an episode that :func:`onewheel_mj.tasks.run_policy`
+   does not record, like the runner's unrecorded settling run (SPEC 4: 10 s of
+   record after 2 s of settling). The reward is given at every step either way.
+
+Action Space
+------------
+``BoundedArray(shape=(1,), dtype=float64, name="valve_voltage")``
+
+=== ============= =============================== ====
+idx name          range                           unit
+=== ============= =============================== ====
+0   valve_voltage [-max_voltage, max_voltage],    V
+                  ``ActuatorParams.max_voltage``
+                  (10 V by default)
+=== ============= =============================== ====
+
+The voltage is held (zero-order hold) for one control step of 10 ms, that is
+``10 ms / timestep`` physics steps. Actions outside the range are clipped to
+it (the valve saturates, as in the runner); a non-finite action raises
+``ValueError``. The cylinder's force follows 35 ms later, filtered.
+
+Observation Space
+-----------------
+An ``OrderedDict`` of float64 arrays of shape ``(1,)``, freshly allocated at
+every step, always finite (a divergent simulation ends the episode first):
+
+================ ====== ================================================ ======
+key              sensor quantity                                         unit
+================ ====== ================================================ ======
+``body_acc``     S1     body (sprung mass) acceleration z1''             m/s^2
+``wheel_acc``    S2     wheel (unsprung mass) acceleration z2''          m/s^2
+``body_vel``     S3     body velocity z1'                                m/s
+``wheel_vel``    S4     wheel velocity z2'                               m/s
+``body_disp``    S5     body displacement z1 (from static equilibrium)   m
+``wheel_disp``   S6     wheel displacement z2                            m
+``table_disp``   S7     vibrator table displacement z3                   m
+``road``         --     true road input w = fe / K (``observe_road=True``) m
+================ ====== ================================================ ======
+
+Sensors describe the sample instant (``mj_forward`` after the last physics
+step). ``environment_kwargs={"flat_observation": True}`` concatenates them in
+this order under the key ``"observations"``.
+
+Rewards
+-------
+From the paper's performance index (SPEC 4, :mod:`onewheel_mj.metrics`). After
+each control step, with the sensors at the new sample instant and the valve
+voltage v held during the step just taken::
+
+    j = 10 (lambda1 z1''^2 + lambda2 (z1 - z2)^2 + lambda3 (z2 - w)^2 + rho v^2)
+    reward = 1 / (1 + j / J_ref)                 in (0, 1], 1 when at rest
+
+with lambda1 = 1, lambda2 = lambda3 = 0.1, rho = 3e-4 (u in volts), the factor
+10 of the paper's J column, and ``J_ref`` = 7.633, the paper's J for the
+passive rig at 5 Hz (Table 2): a step as costly as the passive rig's average
+scores 0.5. This is ``dm_control.utils.rewards.tolerance(j, bounds=(0, 0),
+margin=J_ref, sigmoid="reciprocal", value_at_margin=0.5)``. The reward
+decreases strictly with each term of the index, so a better suspension scores
+higher at every instant; the episode's J itself, in the paper's form, is what
+:func:`onewheel_mj.tasks.run_policy` reports (``result.rms["J"]``).
+
+Starting State
+--------------
+The static equilibrium of the rig: every displacement and velocity zero,
+pressure filter and dead-time history empty, time 0, valve voltage 0 (the
+deviations-from-equilibrium convention of SPEC 1). It is the same every
+episode: the randomness of an episode is its excitation.
+
+Episode End
+-----------
+* Truncation at the time limit, after exactly ``round(time_limit / 10 ms)``
+  steps (discount 1.0).
+* Termination (discount 0.0) if the simulation diverges: a non-finite state or
+  a displacement beyond +-1 m (``backends.base.DIVERGENCE_LIMIT``).
+  ``physics.diverged`` holds the message. MuJoCo warnings raise
+  ``dm_control.rl.control.PhysicsError`` as in every dm-control environment.
+
+Seeding
+-------
+Every episode draws an integer excitation seed from the task's ``random``
+(``numpy.random.RandomState``; ``task_kwargs={"random": 0}`` makes the sequence
+of episodes reproducible) and builds its excitation from that seed alone:
+``env.task.episode_seed`` is the seed of the current episode, and
+``onewheel_mj.run(seed=env.task.episode_seed, ...)`` reproduces the episode's
+excitation. The ``seed`` option fixes the excitation seed of *every* episode
+instead (``seed=3`` is the excitation of ``onewheel run --seed 3``); then
+``random`` is not consumed. The bump's start time is drawn from the episode
+seed; the sine sweep is deterministic (its seed is recorded but unused).
+
+Arguments
+---------
+Keyword arguments of every task function (``task_kwargs`` of
+:func:`onewheel_mj.tasks.load`):
+
+================= =================== ===================================================
+argument          default             meaning
+================= =================== ===================================================
+time_limit        task's (see above)  episode length [s], a finite multiple of 10 ms
+random            None                seed or ``RandomState`` for the episodes' seeds
+seed              None                fixed excitation seed for every episode
+friction          "none"              guide friction mode: "none", "coulomb", "contact",
+                                      or a ``FrictionConfig``
+friction_level    0.0                 sliding friction force on body and wheel [N]
+mu                0.3                 contact mode's friction coefficient
+timestep          5e-4                physics step [s], in [0.1, 1] ms, dividing 10 ms
+                                      and the dead time
+callbacks_impl    "compiled"          rig callbacks: "compiled" (numba) or "python"
+params            RigParams()         rig parameters (``max_voltage`` sets the action
+                                      bounds)
+observe_road      False               add the true road input ``road`` to observations
+settle            task's (see above)  unrecorded start for ``run_policy`` [s]
+reward_scale      7.633               ``J_ref`` of the reward
+environment_kwargs None               for ``control.Environment`` (``flat_observation``,
+                                      ``legacy_step``); ``control_timestep`` may only be
+                                      0.01
+================= =================== ===================================================
+
+Random tasks also take ``road_rms`` [m], ``shape`` ("ideal" or "butterworth")
+and ``order``; ``bump`` takes ``height`` [m], ``length`` [s], ``start`` [s]
+(None: drawn); ``sine_sweep`` takes ``f_start``, ``f_end`` [Hz] and
+``amplitude`` [m].
+
+Callbacks
+---------
+The rig's MuJoCo callbacks (extra spring stiffness, valve dynamics) are
+process-global. Creating an environment acquires them with
+``onewheel_mj.callbacks.shared_installation.acquire(callbacks_impl)`` (a
+reference count: many environments share one installation); they are released
+by ``env.close()`` (which frees the Physics), by ``physics.free()``, or, if
+neither is called, when the Physics is garbage-collected (a
+``weakref.finalize``). ``Physics.copy()`` acquires its own reference. While
+any environment is open, compile other MuJoCo models with
+:func:`onewheel_mj.model.build_model` or inside
+``onewheel_mj.callbacks.suspended()``: MuJoCo 4.0 fails to compile while
+Python callbacks are installed. Environments of one process must use the same
+implementation (asking for another one raises ``ParameterError``).
+
+Live streaming hook
+-------------------
+``physics.signals()`` returns every per-sample signal of the current instant
+under the runner's series names (``t``, the sensors, ``susp_defl``,
+``tyre_defl``, ``road``, ``force``, ``valve_voltage``, plus ``exciting_force``
+and the instantaneous index ``cost``), for a logger to call after each
+``env.step``; :func:`onewheel_mj.tasks.run_policy` also takes the runner's
+``on_record(j, series)`` callback.
+
+Physics stepping
+----------------
+``Physics.step(n)`` takes n physics steps, setting the vibrator's force to fe
+at each step's midpoint (the exact step average of the piecewise-linear
+excitation), then calls ``mj_forward`` so that the sensors describe the new
+instant. It ignores dm-control's ``legacy_step`` flag: the rig always steps
+as :class:`~onewheel_mj.backends.mujoco_rig.MujocoRig` does.
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+from dm_control import mujoco
+from dm_control.mujoco import wrapper
+from dm_control.rl import control
+from dm_control.suite import base
+from dm_control.utils import containers, rewards
+from dm_env import specs
+
+from onewheel_mj import callbacks, metrics
+from onewheel_mj.backends.base import SENSOR_FIELDS, SimulationDiverged, check_finite
+from onewheel_mj.backends.mujoco_rig import SENSOR_MAP, advance_rig, reset_rig
+from onewheel_mj.excitation import (
+    DEFAULT_SAMPLE_DT,
+    Excitation,
+    band_limited_noise,
+    chirp_road,
+    road_bump,
+    zero_force,
+)
+from onewheel_mj.model import CONTROL_DT, ModelOptions, build_model, is_rig
+from onewheel_mj.paper import TABLE2_5HZ
+from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
+from onewheel_mj.runner import DEFAULT_DURATION, DEFAULT_ROAD_RMS, DEFAULT_SETTLE, samples
+
+SUITE = containers.TaggedTasks()
+
+# J of the passive rig at 5 Hz in the paper's table form. Reference: SPEC 4, Table 2, J of A.
+REWARD_SCALE = TABLE2_5HZ["A"]["J"]
+DEFAULT_RANDOM_TIME_LIMIT = DEFAULT_SETTLE + DEFAULT_DURATION  # 12 s: 2 s settle + 10 s record
+DEFAULT_BUMP_TIME_LIMIT = 5.0
+DEFAULT_SWEEP_TIME_LIMIT = 20.0
+DEFAULT_BUMP_HEIGHT = 5e-3  # m (our choice: a few times the random road's RMS)
+DEFAULT_BUMP_LENGTH = 0.1  # s
+BUMP_START_RANGE = (0.5, 1.5)  # s, the drawn start time's range
+SWEEP_BAND = (0.5, 25.0)  # Hz
+SWEEP_AMPLITUDE = math.sqrt(2.0) * DEFAULT_ROAD_RMS  # m: the random road's RMS as a sine
+SEED_BOUND = 2**31 - 1  # episode seeds are drawn in [0, SEED_BOUND)
+OBSERVATION_KEYS = SENSOR_FIELDS  # body_acc, wheel_acc, body_vel, ... table_disp
+ROAD_KEY = "road"
+
+
+# --------------------------------------------------------------------------- excitations
+
+
+@dataclass(frozen=True)
+class RandomRoad:
+    """Band-limited Gaussian road, generated exactly as :func:`onewheel_mj.run` does."""
+
+    bandwidth: float
+    road_rms: float = DEFAULT_ROAD_RMS
+    shape: str = "ideal"
+    order: int = 4
+
+    def make(self, duration: float, support_stiffness: float, seed: int) -> Excitation:
+        return band_limited_noise(
+            duration, self.bandwidth, self.road_rms, seed, support_stiffness,
+            shape=self.shape, order=self.order, sample_dt=DEFAULT_SAMPLE_DT,
+            nyquist_limit=0.5 / CONTROL_DT,
+        )
+
+
+@dataclass(frozen=True)
+class Bump:
+    """One raised-cosine road bump; ``start=None`` draws the start time from the seed."""
+
+    height: float = DEFAULT_BUMP_HEIGHT
+    length: float = DEFAULT_BUMP_LENGTH
+    start: float | None = None
+
+    def start_time(self, seed: int) -> float:
+        if self.start is not None:
+            return float(self.start)
+        return float(np.random.default_rng(seed).uniform(*BUMP_START_RANGE))
+
+    def make(self, duration: float, support_stiffness: float, seed: int) -> Excitation:
+        start = self.start_time(seed)
+        exc = road_bump(duration, self.height, self.length, start, support_stiffness)
+        return Excitation(exc.force_samples, exc.sample_dt, exc.support_stiffness,
+                          f"{exc.description} at {start:.4g} s (seed {seed})")
+
+
+@dataclass(frozen=True)
+class SineSweep:
+    """A linear sine sweep of the road from ``f_start`` to ``f_end`` over the episode."""
+
+    f_start: float = SWEEP_BAND[0]
+    f_end: float = SWEEP_BAND[1]
+    amplitude: float = SWEEP_AMPLITUDE
+
+    def make(self, duration: float, support_stiffness: float, seed: int) -> Excitation:
+        return chirp_road(duration, self.amplitude, self.f_start, self.f_end, support_stiffness)
+
+
+# --------------------------------------------------------------------------------- physics
+
+
+class Physics(mujoco.Physics):
+    """The rig's dm-control Physics: named accessors and the rig's own stepping.
+
+    Build it with :meth:`from_options` (it compiles the rig, keeps the
+    ``onewheel_rig`` tag written after compile, and acquires the callbacks).
+    All accessors return floats in SI units (valve voltage in volts) at the
+    current sample instant.
+    """
+
+    _options: ModelOptions | None = None
+    _excitation: Excitation | None = None
+    _release = None
+    divergence: SimulationDiverged | None = None  # why the simulation stopped being valid
+
+    @classmethod
+    def from_options(
+        cls,
+        options: ModelOptions | None = None,
+        callbacks_impl: str = callbacks.DEFAULT_IMPLEMENTATION,
+    ) -> Physics:
+        """The rig compiled from ``options``, with its callbacks acquired.
+
+        The Physics wraps the compiled ``MjModel`` itself (not a recompiled
+        XML), so the rig tag the callbacks look for survives.
+        """
+        options = options or ModelOptions()
+        model = build_model(options)  # compile before any Python callback is installed
+        impl = callbacks.shared_installation.acquire(callbacks_impl)
+        try:
+            physics = cls(wrapper.MjData(wrapper.MjModel(model)))
+            physics._attach(options, callbacks_impl, impl)
+        except BaseException:
+            callbacks.shared_installation.release()
+            raise
+        physics.reset()
+        return physics
+
+    def _attach(self, options: ModelOptions, requested: str, impl: str,
+                excitation: Excitation | None = None) -> None:
+        if not is_rig(self.model.ptr):
+            raise ParameterError("the Physics' model carries no onewheel_rig tag")
+        self._options = options
+        self._requested_impl = requested
+        self.callbacks_impl = impl
+        self.substeps = int(round(CONTROL_DT / self.timestep()))
+        self._vibrator = self.model.name2id("vibrator", "actuator")
+        self._max_voltage = options.params.actuator.max_voltage
+        self._excitation = excitation or zero_force(CONTROL_DT, options.params.support_stiffness)
+        self.divergence = None
+        # Release the callbacks when this Physics is freed or collected, whichever comes first.
+        self._release = weakref.finalize(self, callbacks.shared_installation.release)
+
+    # -- lifecycle ---------------------------------------------------------------------
+
+    @property
+    def callbacks_held(self) -> bool:
+        """True while this Physics holds a reference on the installed callbacks."""
+        return self._release is not None and self._release.alive
+
+    def free(self) -> None:
+        """Release the callbacks and free the MuJoCo structures (idempotent)."""
+        if self._release is not None:
+            self._release()
+        super().free()
+
+    def copy(self, share_model: bool = False) -> Physics:
+        """A copy with the same state and excitation; it acquires the callbacks too."""
+        impl = callbacks.shared_installation.acquire(self._requested_impl)
+        try:
+            new = type(self)(self.data._make_copy(share_model=share_model))
+            new._attach(self._options, self._requested_impl, impl, self._excitation)
+        except BaseException:
+            callbacks.shared_installation.release()
+            raise
+        new.divergence = self.divergence
+        new.forward()  # construction ran a forward pass with the actuators disabled
+        return new
+
+    @property
+    def _ready(self) -> bool:
+        return self._excitation is not None
+
+    def reset(self, keyframe_id: int | None = None) -> None:
+        """Back to rest at time 0 with fe(0) applied, exactly like ``MujocoRig.reset``."""
+        if not self._ready:
+            super().reset(keyframe_id)
+            return
+        self.divergence = None
+        if keyframe_id is None:
+            reset_rig(self.model.ptr, self.data.ptr, self._excitation, self._vibrator)
+        else:
+            super().reset(keyframe_id)
+            self.named.data.ctrl["vibrator"] = self.exciting_force()
+            self.forward()
+
+    def after_reset(self) -> None:
+        """A forward pass *with* the actuators (dm-control disables them here; our
+        controls, valve at rest and fe(0), are meaningful). It changes no state."""
+        if self._ready:
+            self.forward()
+        else:
+            super().after_reset()
+
+    def step(self, nstep: int = 1) -> None:
+        """``nstep`` physics steps with fe at each step's midpoint, then ``mj_forward``."""
+        with self.check_invalid_state():
+            advance_rig(self.model.ptr, self.data.ptr, self._excitation, self.step_index(),
+                        int(nstep), self._vibrator)
+        try:
+            check_finite(self.sample_time(), {
+                "body_disp": self.body_disp(), "wheel_disp": self.wheel_disp(),
+                "table_disp": self.table_disp(),
+            })
+        except SimulationDiverged as exc:
+            self.divergence = exc
+
+    @property
+    def diverged(self) -> str | None:
+        """The divergence message (as the runner's ``RunResult.diverged``), or None."""
+        return None if self.divergence is None else str(self.divergence)
+
+    # -- configuration -------------------------------------------------------------------
+
+    @property
+    def options(self) -> ModelOptions:
+        return self._options
+
+    @property
+    def params(self) -> RigParams:
+        return self._options.params
+
+    @property
+    def excitation(self) -> Excitation:
+        return self._excitation
+
+    def set_excitation(self, excitation: Excitation) -> None:
+        """Use ``excitation`` from now on (call :meth:`reset` to start it from t = 0)."""
+        self._excitation = excitation
+
+    # -- time ------------------------------------------------------------------------------
+
+    def step_index(self) -> int:
+        """Physics steps since reset (``d.time`` rounded to whole steps)."""
+        return int(round(self.data.time / self.timestep()))
+
+    def sample_time(self) -> float:
+        """Simulated time [s] counted in whole physics steps, as ``MujocoRig.time``."""
+        return self.step_index() * self.timestep()
+
+    def sample_index(self) -> int:
+        """Control samples (10 ms) since reset."""
+        return self.step_index() // self.substeps
+
+    # -- sensors S1-S7 -----------------------------------------------------------------------
+
+    def _sensor(self, field: str) -> float:
+        name, component = SENSOR_MAP[field]
+        return float(self.named.data.sensordata[name][component])
+
+    def body_acc(self) -> float:
+        """S1, body acceleration z1'' [m/s^2]."""
+        return self._sensor("body_acc")
+
+    def wheel_acc(self) -> float:
+        """S2, wheel acceleration z2'' [m/s^2]."""
+        return self._sensor("wheel_acc")
+
+    def body_vel(self) -> float:
+        """S3, body velocity z1' [m/s]."""
+        return self._sensor("body_vel")
+
+    def wheel_vel(self) -> float:
+        """S4, wheel velocity z2' [m/s]."""
+        return self._sensor("wheel_vel")
+
+    def body_disp(self) -> float:
+        """S5, body displacement z1 [m]."""
+        return self._sensor("body_disp")
+
+    def wheel_disp(self) -> float:
+        """S6, wheel displacement z2 [m]."""
+        return self._sensor("wheel_disp")
+
+    def table_disp(self) -> float:
+        """S7, vibrator table displacement z3 [m]."""
+        return self._sensor("table_disp")
+
+    def sensors(self) -> collections.OrderedDict[str, float]:
+        """S1-S7 by name, in :data:`OBSERVATION_KEYS` order."""
+        return collections.OrderedDict((key, getattr(self, key)()) for key in OBSERVATION_KEYS)
+
+    # -- derived and true quantities -----------------------------------------------------------
+
+    def susp_defl(self) -> float:
+        """Suspension deflection z1 - z2 [m]."""
+        return self.body_disp() - self.wheel_disp()
+
+    def road(self) -> float:
+        """True road input w = fe / K at the sample instant [m]."""
+        return float(self._excitation.road(self.sample_time()))
+
+    def tyre_defl(self) -> float:
+        """Tyre deflection z2 - w [m] (reduced-model definition, as the runner)."""
+        return self.wheel_disp() - self.road()
+
+    def exciting_force(self) -> float:
+        """Vibrator force fe at the sample instant [N]."""
+        return float(self._excitation.force(self.sample_time()))
+
+    def valve_voltage(self) -> float:
+        """Valve voltage held on the cylinder [V] (the last action, saturated)."""
+        return float(self.named.data.ctrl["cylinder"])
+
+    def set_valve_voltage(self, volts: float) -> None:
+        """Hold ``volts`` on the valve, saturated to +-max_voltage (no-op rounding)."""
+        v = min(max(float(volts), -self._max_voltage), self._max_voltage)
+        self.named.data.ctrl["cylinder"] = v
+
+    def cylinder_force(self) -> float:
+        """Force u of the pneumatic cylinder now applied [N] (+u on the body)."""
+        return float(self.named.data.actuator_force["cylinder"])
+
+    def cost_terms(self) -> collections.OrderedDict[str, float]:
+        """The weighted terms of the paper's index at this instant (no factor 10)."""
+        z1dd, z1, z2 = self.body_acc(), self.body_disp(), self.wheel_disp()
+        return collections.OrderedDict((
+            ("body_acc", metrics.LAMBDA_BODY_ACC * z1dd**2),
+            ("susp_defl", metrics.LAMBDA_SUSP * (z1 - z2) ** 2),
+            ("tyre_defl", metrics.LAMBDA_TYRE * (z2 - self.road()) ** 2),
+            ("valve_voltage", metrics.RHO_VOLTAGE * self.valve_voltage() ** 2),
+        ))
+
+    def instantaneous_cost(self) -> float:
+        """j = 10 x (sum of :meth:`cost_terms`), the paper's J form for one instant."""
+        return metrics.J_SCALE * math.fsum(self.cost_terms().values())
+
+    def signals(self) -> dict[str, float]:
+        """Every per-sample signal of the rig at this instant, under the runner's series
+        names (a hook for live streaming, e.g. to Rerun): ``t``, the sensors,
+        ``susp_defl``, ``tyre_defl``, ``road``, ``force``, ``valve_voltage`` (held),
+        ``exciting_force`` and ``cost`` (j)."""
+        out = {"t": self.sample_time()}
+        out.update(self.sensors())
+        out.update(
+            susp_defl=self.susp_defl(), tyre_defl=self.tyre_defl(), road=self.road(),
+            force=self.cylinder_force(), valve_voltage=self.valve_voltage(),
+            exciting_force=self.exciting_force(), cost=self.instantaneous_cost(),
+        )
+        return out
+
+
+# ------------------------------------------------------------------------------------ task
+
+
+class OneWheel(base.Task):
+    """Keep the car body quiet on the one-wheel car rig (see the module's manual)."""
+
+    def __init__(
+        self,
+        excitation,
+        time_limit: float,
+        *,
+        seed: int | None = None,
+        observe_road: bool = False,
+        settle: float = 0.0,
+        reward_scale: float = REWARD_SCALE,
+        random=None,
+    ) -> None:
+        """
+        Args:
+          excitation: an object with ``make(duration, support_stiffness, seed) ->
+            Excitation`` (:class:`RandomRoad`, :class:`Bump`, :class:`SineSweep`).
+          time_limit: episode length [s], a multiple of 10 ms.
+          seed: fixed excitation seed for every episode; None draws one per episode
+            from ``random``.
+          observe_road: add the true road input to the observations.
+          settle: unrecorded start of an episode for ``run_policy`` [s] (which
+            refuses a settle that leaves nothing to record).
+          reward_scale: ``J_ref`` of the reward [-].
+          random: seed or ``numpy.random.RandomState`` (suite semantics).
+        """
+        self.n_steps = samples(time_limit, "time_limit")
+        if self.n_steps < 1:
+            raise ParameterError("time_limit must be at least 10 ms")
+        samples(settle, "settle")  # a multiple of 10 ms; run_policy checks it against the length
+        if seed is not None and not (isinstance(seed, int | np.integer) and seed >= 0):
+            raise ParameterError(f"seed must be None or an integer >= 0, got {seed!r}")
+        if not (isinstance(reward_scale, int | float) and math.isfinite(reward_scale)
+                and reward_scale > 0):
+            raise ParameterError(f"reward_scale must be a finite number > 0, got {reward_scale!r}")
+        self.excitation = excitation
+        self.time_limit = float(time_limit)
+        self.settle = float(settle)
+        self.seed = None if seed is None else int(seed)
+        self.observe_road = bool(observe_road)
+        self.reward_scale = float(reward_scale)
+        self.episode_seed: int | None = None
+        super().__init__(random=random)
+
+    def initialize_episode(self, physics: Physics) -> None:
+        """Draw the episode's excitation and put the rig at rest."""
+        seed = self.seed if self.seed is not None else int(self.random.randint(0, SEED_BOUND))
+        # Same length as the runner's excitation for settle + duration (one extra sample step).
+        duration = self.time_limit + CONTROL_DT
+        physics.set_excitation(self.excitation.make(duration, physics.params.support_stiffness,
+                                                    seed))
+        physics.reset()
+        self.episode_seed = seed
+        super().initialize_episode(physics)
+
+    def action_spec(self, physics: Physics) -> specs.BoundedArray:
+        vmax = physics.params.actuator.max_voltage
+        return specs.BoundedArray(shape=(1,), dtype=np.float64, minimum=np.full(1, -vmax),
+                                  maximum=np.full(1, vmax), name="valve_voltage")
+
+    def before_step(self, action, physics: Physics) -> None:
+        """The action becomes the valve voltage, saturated to the valve's range."""
+        action = getattr(action, "continuous_actions", action)
+        values = np.asarray(action, dtype=np.float64).reshape(-1)
+        if values.shape != (1,):
+            raise ValueError(f"the action is one valve voltage, got shape {np.shape(action)}")
+        if not np.isfinite(values[0]):
+            raise ValueError(f"the valve voltage must be finite, got {values[0]!r}")
+        physics.set_valve_voltage(float(values[0]))
+
+    def after_step(self, physics: Physics) -> None:
+        """Nothing: the rig has no reward-coloured materials (``visualize_reward`` is ignored)."""
+
+    def get_observation(self, physics: Physics) -> collections.OrderedDict:
+        obs = collections.OrderedDict(
+            (key, np.array([value], dtype=np.float64)) for key, value in physics.sensors().items()
+        )
+        if self.observe_road:
+            obs[ROAD_KEY] = np.array([physics.road()], dtype=np.float64)
+        return obs
+
+    def get_reward(self, physics: Physics) -> float:
+        """1 / (1 + j / J_ref), j the instantaneous performance index (see the manual)."""
+        return float(rewards.tolerance(
+            physics.instantaneous_cost(), bounds=(0.0, 0.0), margin=self.reward_scale,
+            sigmoid="reciprocal", value_at_margin=0.5,
+        ))
+
+    def get_termination(self, physics: Physics) -> float | None:
+        if physics.diverged is not None:
+            return 0.0
+        if physics.sample_index() >= self.n_steps:
+            # Exact: control.Environment's own limit (time_limit / control_timestep as a
+            # float) can land one step late, e.g. 0.07 / 0.01 = 7.000000000000001.
+            return 1.0
+        return None
+
+
+# ----------------------------------------------------------------------------- environment
+
+
+class RigEnvironment(control.Environment):
+    """``control.Environment`` whose :meth:`close` frees the Physics (and so releases the
+    rig's callbacks). The environment must not be used after ``close()``."""
+
+    def close(self) -> None:
+        physics = getattr(self, "_physics", None)
+        if physics is not None:
+            physics.free()
+
+
+def _friction(friction, friction_level: float, mu: float) -> FrictionConfig:
+    if isinstance(friction, FrictionConfig):
+        return friction
+    return FrictionConfig.from_level(friction, friction_level, mu=mu)
+
+
+def _environment(
+    excitation,
+    *,
+    time_limit: float,
+    settle: float,
+    random=None,
+    seed: int | None = None,
+    friction="none",
+    friction_level: float = 0.0,
+    mu: float = 0.3,
+    timestep: float = 5e-4,
+    callbacks_impl: str = callbacks.DEFAULT_IMPLEMENTATION,
+    params: RigParams | None = None,
+    observe_road: bool = False,
+    reward_scale: float = REWARD_SCALE,
+    environment_kwargs: dict | None = None,
+) -> RigEnvironment:
+    task = OneWheel(excitation, time_limit, seed=seed, observe_road=observe_road, settle=settle,
+                    reward_scale=reward_scale, random=random)
+    env_kwargs = dict(environment_kwargs or {})
+    control_timestep = env_kwargs.pop("control_timestep", CONTROL_DT)
+    if not math.isclose(control_timestep, CONTROL_DT, rel_tol=0.0, abs_tol=1e-12):
+        raise ParameterError(
+            f"the rig's control timestep is the paper's 10 ms; got control_timestep="
+            f"{control_timestep!r}"
+        )
+    options = ModelOptions(params=params or RigParams(),
+                           friction=_friction(friction, friction_level, mu), timestep=timestep)
+    probe = excitation.make(task.time_limit + CONTROL_DT, options.params.support_stiffness, 0)
+    if not np.all(np.isfinite(probe.force_samples)):
+        # e.g. an ideal band limit below the record's frequency resolution 1 / duration.
+        raise ParameterError(
+            f"the excitation ({probe.description}) is not finite over a {task.time_limit} s "
+            f"episode; a longer time_limit is needed"
+        )
+    n_sub_steps = env_kwargs.pop("n_sub_steps", None)
+    physics = Physics.from_options(options, callbacks_impl)
+    try:
+        if n_sub_steps is not None and n_sub_steps != physics.substeps:
+            raise ParameterError(
+                f"n_sub_steps must be {physics.substeps} (10 ms of {timestep} s steps), "
+                f"got {n_sub_steps!r}"
+            )
+        return RigEnvironment(physics, task, time_limit=time_limit,
+                              control_timestep=CONTROL_DT, **env_kwargs)
+    except BaseException:
+        physics.free()
+        raise
+
+
+# ---------------------------------------------------------------------------------- tasks
+
+
+@SUITE.add("random", "paper")
+def random_5hz(time_limit=DEFAULT_RANDOM_TIME_LIMIT, random=None, *, road_rms=DEFAULT_ROAD_RMS,
+               shape="ideal", order=4, settle=DEFAULT_SETTLE, environment_kwargs=None,
+               **options) -> RigEnvironment:
+    """Band-limited (5 Hz) random road, the paper's main experiment."""
+    return _environment(RandomRoad(5.0, road_rms, shape, order), time_limit=time_limit,
+                        settle=settle, random=random, environment_kwargs=environment_kwargs,
+                        **options)
+
+
+@SUITE.add("random", "paper")
+def random_2p5hz(time_limit=DEFAULT_RANDOM_TIME_LIMIT, random=None, *, road_rms=DEFAULT_ROAD_RMS,
+                 shape="ideal", order=4, settle=DEFAULT_SETTLE, environment_kwargs=None,
+                 **options) -> RigEnvironment:
+    """Band-limited (2.5 Hz) random road, the paper's robustness test."""
+    return _environment(RandomRoad(2.5, road_rms, shape, order), time_limit=time_limit,
+                        settle=settle, random=random, environment_kwargs=environment_kwargs,
+                        **options)
+
+
+@SUITE.add("transient")
+def bump(time_limit=DEFAULT_BUMP_TIME_LIMIT, random=None, *, height=DEFAULT_BUMP_HEIGHT,
+         length=DEFAULT_BUMP_LENGTH, start=None, settle=0.0, environment_kwargs=None,
+         **options) -> RigEnvironment:
+    """A single raised-cosine road bump."""
+    latest = BUMP_START_RANGE[1] if start is None else start
+    if not (math.isfinite(height) and math.isfinite(length) and length > 0):
+        raise ParameterError(f"bump height and length must be finite, length > 0; got "
+                             f"{height!r}, {length!r}")
+    if start is not None and not (math.isfinite(start) and start >= 0):
+        raise ParameterError(f"bump start must be None or a time >= 0 s, got {start!r}")
+    if latest + length > time_limit:
+        raise ParameterError(
+            f"the bump (starting up to {latest} s, {length} s long) must end within "
+            f"time_limit = {time_limit} s"
+        )
+    return _environment(Bump(height, length, start), time_limit=time_limit, settle=settle,
+                        random=random, environment_kwargs=environment_kwargs, **options)
+
+
+@SUITE.add("sweep")
+def sine_sweep(time_limit=DEFAULT_SWEEP_TIME_LIMIT, random=None, *, f_start=SWEEP_BAND[0],
+               f_end=SWEEP_BAND[1], amplitude=SWEEP_AMPLITUDE, settle=0.0,
+               environment_kwargs=None, **options) -> RigEnvironment:
+    """A linear sine sweep of the road through the rig's resonances."""
+    return _environment(SineSweep(f_start, f_end, amplitude), time_limit=time_limit,
+                        settle=settle, random=random, environment_kwargs=environment_kwargs,
+                        **options)
+
+
+ALL_TASKS = tuple(SUITE)
+
+
+def load(task_name: str, task_kwargs: dict | None = None,
+         environment_kwargs: dict | None = None) -> RigEnvironment:
+    """The environment of task ``task_name`` (one of :data:`ALL_TASKS`), dm-control suite style.
+
+    ``task_kwargs`` go to the task function (``random``, ``time_limit`` and the options of
+    the manual); ``environment_kwargs`` to ``control.Environment``.
+    """
+    if task_name not in SUITE:
+        raise ParameterError(
+            f"unknown onewheel task {task_name!r}; choose one of {', '.join(ALL_TASKS)}"
+        )
+    task_kwargs = dict(task_kwargs or {})
+    if environment_kwargs is not None:
+        task_kwargs["environment_kwargs"] = environment_kwargs
+    return SUITE[task_name](**task_kwargs)

@@ -1,0 +1,520 @@
+"""The dm-control tasks: dm_env contract, dm_control suite checks, the runner's numbers, callbacks.
+
+Most checks use short episodes (0.1-0.5 s) to stay fast; the runner comparison
+runs the default 2 s settle + 10 s record for the passive rig and a feedback
+controller, and shorter splits for the paper's controllers.
+"""
+
+import gc
+import math
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # no display: never let dm_control pick GLFW
+
+import dm_env  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from absl.testing import absltest  # noqa: E402
+from dm_control.rl import control  # noqa: E402
+from dm_env import test_utils  # noqa: E402
+
+import onewheel_mj  # noqa: E402
+from onewheel_mj import callbacks, metrics, tasks  # noqa: E402
+from onewheel_mj.controllers import METHODS  # noqa: E402
+from onewheel_mj.excitation import Excitation  # noqa: E402
+from onewheel_mj.model import RIG_MAGIC, is_rig  # noqa: E402
+from onewheel_mj.params import ParameterError, RigParams  # noqa: E402
+from onewheel_mj.runner import EXTRA_SERIES, SERIES  # noqa: E402
+
+SHORT = 0.5  # s, episode length for the contract checks (50 steps; 2.5 Hz needs > 0.4 s)
+SENSOR_KEYS = ("body_acc", "wheel_acc", "body_vel", "wheel_vel", "body_disp", "wheel_disp",
+               "table_disp")
+
+
+def short_env(name, **task_kwargs):
+    task_kwargs.setdefault("time_limit", SHORT)
+    if name == "bump":
+        task_kwargs.setdefault("start", 0.02)
+        task_kwargs.setdefault("length", 0.1)
+    return tasks.load(name, task_kwargs=task_kwargs)
+
+
+@pytest.fixture
+def closing():
+    """Environments made through ``closing(...)`` are closed after the test."""
+    made = []
+
+    def make(name, **task_kwargs):
+        env = short_env(name, **task_kwargs)
+        made.append(env)
+        return env
+
+    yield make
+    for env in made:
+        env.close()
+
+
+def uniform_random_policy(action_spec, random=None):
+    """dm_control suite_test's policy: uniform actions within the bounds."""
+    rng = np.random.RandomState(random)
+    return lambda time_step: rng.uniform(action_spec.minimum, action_spec.maximum)
+
+
+def trajectory(env, policy, num_episodes=2, max_steps=1000):
+    for _ in range(num_episodes):
+        time_step = env.reset()
+        yield time_step
+        for _ in range(max_steps):
+            if time_step.last():
+                break
+            time_step = env.step(policy(time_step))
+            yield time_step
+
+
+# ---------------------------------------------------------------------------- dm_env contract
+
+
+def _mixin_case(task_name):
+    class Case(test_utils.EnvironmentTestMixin, absltest.TestCase):
+        def make_object_under_test(self):
+            return short_env(task_name, random=0)
+
+        def make_action_sequence(self):
+            # 110 actions over 50-step episodes: two ends of episode and a restart.
+            spec = self.environment.action_spec()
+            rng = np.random.RandomState(1)
+            for _ in range(110):
+                yield rng.uniform(spec.minimum, spec.maximum)
+
+    Case.__name__ = Case.__qualname__ = f"TestEnvironmentContract_{task_name}"
+    return Case
+
+
+for _name in tasks.ALL_TASKS:
+    globals()[f"TestEnvironmentContract_{_name}"] = _mixin_case(_name)
+del _name
+
+
+# ------------------------------------------------------------------- dm_control suite checks
+
+
+def test_registry_names_the_paper_tasks_and_suite_tags():
+    assert set(tasks.ALL_TASKS) >= {"random_5hz", "random_2p5hz", "bump", "sine_sweep"}
+    assert tuple(tasks.SUITE) == tasks.ALL_TASKS
+    assert set(tasks.SUITE.tagged("paper")) == {"random_5hz", "random_2p5hz"}
+
+
+def test_unknown_task_name_is_one_error_naming_it_and_the_valid_ones():
+    with pytest.raises(ValueError) as info:
+        tasks.load("random_10hz")
+    message = str(info.value)
+    assert "'random_10hz'" in message
+    assert all(name in message for name in tasks.ALL_TASKS)
+
+
+@pytest.mark.parametrize("name", tasks.ALL_TASKS)
+def test_task_conforms_to_spec(name, closing):
+    """suite_test: finite observations matching the spec, rewards and discounts in [0, 1]."""
+    env = closing(name)
+    spec = env.observation_spec()
+    assert list(spec) == list(SENSOR_KEYS)
+    policy = uniform_random_policy(env.action_spec(), random=0)
+    for time_step in trajectory(env, policy):
+        obs = dict(time_step.observation)
+        for key, array_spec in spec.items():
+            array = obs.pop(key)
+            assert array.shape == array_spec.shape == (1,) and array.dtype == np.float64
+            assert np.all(np.isfinite(array)), key
+        assert not obs, f"observations not in the spec: {list(obs)}"
+        if time_step.first():
+            assert time_step.reward is None and time_step.discount is None
+        else:
+            assert isinstance(time_step.reward, float) and 0.0 <= time_step.reward <= 1.0
+            assert isinstance(time_step.discount, float) and 0.0 <= time_step.discount <= 1.0
+
+
+@pytest.mark.parametrize("name", tasks.ALL_TASKS)
+def test_same_random_seed_gives_identical_trajectories(name):
+    """suite_test: same task ``random`` and same actions -> bit-identical time steps."""
+    runs = []
+    for _ in range(2):
+        env = short_env(name, random=0)
+        policy = uniform_random_policy(env.action_spec(), random=0)
+        runs.append([(ts.step_type, ts.reward, ts.discount, dict(ts.observation))
+                     for ts in trajectory(env, policy, num_episodes=3)])
+        env.close()
+    assert len(runs[0]) == len(runs[1]) == 3 * 51
+    for a, b in zip(*runs, strict=True):
+        assert a[:3] == b[:3]
+        for key in a[3]:
+            np.testing.assert_array_equal(a[3][key], b[3][key], err_msg=key)
+
+
+@pytest.mark.parametrize("name", ["random_5hz", "random_2p5hz", "bump"])
+def test_episodes_draw_their_excitation_from_random(name, closing):
+    extra = {"start": None, "time_limit": 2.0} if name == "bump" else {}  # a drawn start
+    env_a, env_b = closing(name, random=0, **extra), closing(name, random=1, **extra)
+    seeds = []
+    for env in (env_a, env_b):
+        env.reset()
+        first = env.task.episode_seed
+        env.reset()
+        seeds.append((first, env.task.episode_seed))
+    assert seeds[0][0] != seeds[0][1]  # successive episodes differ
+    assert seeds[0] != seeds[1]  # another `random`, other episodes
+    assert not np.array_equal(env_a.physics.excitation.force_samples,
+                              env_b.physics.excitation.force_samples)
+
+
+def test_fixed_seed_gives_every_episode_the_same_excitation(closing):
+    a, b = closing("random_5hz", seed=4, random=0), closing("random_5hz", seed=4, random=9)
+    forces = []
+    for env in (a, b, a):
+        env.reset()
+        assert env.task.episode_seed == 4
+        forces.append(env.physics.excitation.force_samples.copy())
+    np.testing.assert_array_equal(forces[0], forces[1])
+    np.testing.assert_array_equal(forces[0], forces[2])
+
+
+@pytest.mark.parametrize("name", tasks.ALL_TASKS)
+def test_observation_arrays_dont_share_memory(name, closing):
+    env = closing(name, observe_road=True)
+    first = env.reset()
+    second = env.step(np.zeros(1))
+    for key, array in first.observation.items():
+        assert not np.may_share_memory(array, second.observation[key]), key
+
+
+def test_observe_road_adds_the_true_road_input(closing):
+    env = closing("random_5hz", observe_road=True, seed=0)
+    env.reset()
+    time_step = env.step(np.zeros(1))
+    assert list(time_step.observation) == [*SENSOR_KEYS, "road"]
+    expected = env.physics.excitation.road(0.01)
+    assert time_step.observation["road"][0] == pytest.approx(expected, rel=1e-12)
+
+
+def test_flat_observation_environment_kwarg_reaches_the_environment():
+    env = tasks.load("random_5hz", task_kwargs={"time_limit": SHORT},
+                     environment_kwargs={"flat_observation": True})
+    try:
+        assert set(env.observation_spec()) == {control.FLAT_OBSERVATION_KEY}
+        result = tasks.run_policy(env, "A", settle=0.0)  # the policy reads flat observations
+        assert len(result.series["t"]) == 50
+    finally:
+        env.close()
+
+
+# -------------------------------------------------------------------------------- actions
+
+
+def test_action_spec_is_the_valve_voltage_within_the_valve_range(closing):
+    spec = closing("random_5hz").action_spec()
+    assert spec.shape == (1,) and spec.dtype == np.float64 and spec.name == "valve_voltage"
+    assert spec.minimum.tolist() == [-10.0] and spec.maximum.tolist() == [10.0]
+    params = RigParams().replace(**{"actuator.max_voltage": 4.0})
+    spec = closing("random_5hz", params=params).action_spec()
+    assert spec.minimum.tolist() == [-4.0] and spec.maximum.tolist() == [4.0]
+
+
+def test_actions_beyond_the_bounds_are_clipped_and_bad_actions_rejected(closing):
+    env = closing("random_5hz", seed=0)
+    env.reset()
+    env.step(np.array([50.0]))
+    assert env.physics.valve_voltage() == 10.0
+    env.step([-3.0])  # any array-like of one value
+    assert env.physics.valve_voltage() == -3.0
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([np.nan]))
+    with pytest.raises(ValueError, match="one valve voltage"):
+        env.step(np.zeros(2))
+
+
+def test_control_step_is_10ms_of_whole_physics_steps(closing):
+    env = closing("random_5hz", timestep=1e-3)
+    assert env.control_timestep() == pytest.approx(0.01, abs=1e-15)
+    assert env.physics.substeps == 10
+    env.reset()
+    env.step(np.zeros(1))
+    assert env.physics.step_index() == 10 and env.physics.sample_time() == 0.01
+    with pytest.raises(ParameterError, match="divide"):
+        tasks.load("random_5hz", {"timestep": 3e-4})
+    with pytest.raises(ParameterError, match="10 ms"):
+        tasks.load("random_5hz", {"time_limit": SHORT},
+                   environment_kwargs={"control_timestep": 0.02})
+
+
+@pytest.mark.parametrize("time_limit, steps", [(0.07, 7), (0.3, 30), (SHORT, 50)])
+def test_episode_ends_after_exactly_time_limit_over_10ms_steps(time_limit, steps, closing):
+    """0.07 / 0.01 = 7.000000000000001: dm_control's own limit alone would take 8 steps."""
+    env = closing("sine_sweep", time_limit=time_limit)
+    time_step, n = env.reset(), 0
+    while not time_step.last():
+        time_step, n = env.step(np.zeros(1)), n + 1
+    assert n == steps and time_step.discount == 1.0
+
+
+def test_bad_task_options_raise_parameter_errors():
+    for kwargs, needle in [
+        ({"time_limit": math.inf}, "time_limit"),
+        ({"time_limit": 0.125}, "multiple of 10 ms"),
+        ({"settle": 0.005}, "settle"),
+        ({"seed": -1}, "seed"),
+        ({"friction": "grease"}, "friction mode"),
+        ({"callbacks_impl": "fortran"}, "callbacks implementation"),
+        ({"time_limit": 0.1}, "longer"),  # no frequency bin below 5 Hz in 0.11 s
+    ]:
+        with pytest.raises(ParameterError, match=needle):
+            tasks.load("random_5hz", kwargs)
+    with pytest.raises(ParameterError, match="within"):
+        tasks.load("bump", {"time_limit": 1.0})  # a drawn start up to 1.5 s
+
+
+# --------------------------------------------------------------------------------- reward
+
+
+def test_reward_is_the_reciprocal_tolerance_of_the_instantaneous_index(closing):
+    """Tolerance 1e-12 relative: the same formula evaluated twice in float64."""
+    bump = closing("bump", seed=0)
+    bump.reset()
+    assert bump.task.get_reward(bump.physics) == 1.0  # at rest on a flat road, valve shut
+    env = closing("random_5hz", seed=0, observe_road=True)
+    env.reset()
+    for volts in (0.0, 2.0, -7.0, 10.0):
+        time_step = env.step(np.array([volts]))
+        o = time_step.observation
+        z1dd, d = o["body_acc"][0], o["body_disp"][0] - o["wheel_disp"][0]
+        tyre = o["wheel_disp"][0] - o["road"][0]
+        j = metrics.J_SCALE * (metrics.LAMBDA_BODY_ACC * z1dd**2 + metrics.LAMBDA_SUSP * d**2
+                               + metrics.LAMBDA_TYRE * tyre**2 + metrics.RHO_VOLTAGE * volts**2)
+        assert time_step.reward == pytest.approx(1.0 / (1.0 + j / tasks.REWARD_SCALE), rel=1e-12)
+
+
+def test_a_quieter_suspension_earns_more_reward(closing):
+    """Passive beats random valve jerking on the same road; both rewards stay in (0, 1)."""
+    returns = {}
+    for label in ("passive", "random"):
+        env = closing("random_5hz", seed=1, time_limit=3.0)
+        policy = (lambda ts: np.zeros(1)) if label == "passive" else \
+            uniform_random_policy(env.action_spec(), random=0)
+        rewards = [ts.reward for ts in trajectory(env, policy, num_episodes=1) if not ts.first()]
+        returns[label] = float(np.mean(rewards))
+    assert 0.0 < returns["random"] < returns["passive"] < 1.0
+
+
+# ---------------------------------------------------------------------------- episode end
+
+
+def test_divergence_terminates_the_episode_with_discount_zero(closing):
+    env = closing("random_5hz", seed=0)
+    env.reset()
+    k = env.physics.params.support_stiffness
+    env.physics.set_excitation(Excitation(np.full(10, 5e6), 1e-3, k, "absurd push"))
+    time_step = env.step(np.zeros(1))
+    assert time_step.last() and time_step.discount == 0.0
+    assert "t = 0.010 s" in env.physics.diverged and "beyond" in env.physics.diverged
+    assert env.step(np.zeros(1)).first()  # and the next step starts a fresh episode
+    assert env.physics.diverged is None
+
+
+# ------------------------------------------------------------------------------ callbacks
+
+
+def _installation_state():
+    return callbacks.shared_installation._count, mujoco.get_mjcb_passive(), \
+        mujoco.get_mjcb_act_dyn()
+
+
+def test_callbacks_are_installed_while_open_and_released_by_close():
+    before = _installation_state()
+    env = short_env("random_5hz", callbacks_impl="python")
+    other = short_env("bump", callbacks_impl="python")
+    assert callbacks.shared_installation._count == before[0] + 2
+    assert mujoco.get_mjcb_passive() is not None and env.physics.callbacks_held
+    physics = env.physics
+    env.close()
+    assert callbacks.shared_installation._count == before[0] + 1 and not physics.callbacks_held
+    env.close()  # idempotent: no second release
+    assert callbacks.shared_installation._count == before[0] + 1
+    other.step(np.zeros(1))  # still simulating: the shared installation is held
+    with other:  # dm_env's context manager closes
+        pass
+    assert _installation_state() == before
+
+
+def test_callbacks_are_released_when_an_unclosed_environment_is_collected():
+    before = _installation_state()
+    env = short_env("random_5hz", callbacks_impl="python")
+    copy = env.physics.copy()
+    assert callbacks.shared_installation._count == before[0] + 2
+    del env
+    gc.collect()
+    assert callbacks.shared_installation._count == before[0] + 1  # the copy still holds
+    copy.free()
+    assert _installation_state() == before
+
+
+def test_physics_wraps_the_compiled_rig_model_so_its_tag_survives(closing):
+    physics = closing("random_5hz").physics
+    assert is_rig(physics.model.ptr)  # the very MjModel that build_model tagged, not a recompile
+    assert physics.named.model.numeric_data["onewheel_rig"][0] == RIG_MAGIC
+
+
+def test_physics_copy_continues_identically(closing):
+    env = closing("random_5hz", seed=2)
+    env.reset()
+    for _ in range(5):
+        env.step(np.array([3.0]))
+    twin = env.physics.copy()
+    try:
+        assert twin.sensors() == env.physics.sensors()
+        env.physics.step(20)
+        twin.step(20)
+        assert twin.sensors() == env.physics.sensors()
+        assert twin.signals() == env.physics.signals()
+    finally:
+        twin.free()
+
+
+# ------------------------------------------------------------------ the runner's numbers
+
+
+class VelocityFeedback:
+    """A test controller: body-velocity feedback that saturates, reads the time and
+    records what was applied (exercises every path of the controller interface)."""
+
+    name = "velocity_feedback"
+    road_estimate = float("nan")
+    fuzzy_variable = float("nan")
+
+    def reset(self):
+        self.applied_volts = []
+
+    def step(self, reading):
+        return -300.0 * reading.body_vel + (0.5 if reading.time >= 1.0 else 0.0)
+
+    def applied(self, volts):
+        self.applied_volts.append(volts)
+
+
+def _assert_same_run(task_result, runner_result):
+    """Bit-identical: the same MuJoCo calls on the same model with the same inputs."""
+    assert set(task_result.series) == set(SERIES) | set(EXTRA_SERIES)
+    for key in runner_result.series:
+        np.testing.assert_array_equal(task_result.series[key], runner_result.series[key],
+                                      err_msg=key)
+    assert task_result.rms == runner_result.rms
+    assert task_result.saturated == runner_result.saturated
+    assert task_result.diverged == runner_result.diverged
+
+
+@pytest.mark.parametrize("controller", ["A", VelocityFeedback])
+def test_task_run_matches_the_runner_bit_for_bit_at_the_default_split(controller):
+    """2 s settle + 10 s record at 5 Hz; the episode's seed is drawn from `random`."""
+    env = tasks.load("random_5hz", task_kwargs={"random": 11})
+    try:
+        ctrl = controller() if isinstance(controller, type) else controller
+        result = tasks.run_policy(env, ctrl)
+        seed = env.task.episode_seed
+    finally:
+        env.close()
+    ref = onewheel_mj.run(controller() if isinstance(controller, type) else controller,
+                          seed=seed)
+    assert len(result.series["t"]) == 1000 and result.series["t"][0] == 2.0
+    _assert_same_run(result, ref)
+    if controller is VelocityFeedback:
+        assert ref.saturated > 0  # the clipping path was exercised
+
+
+@pytest.mark.parametrize("method", ["B", "C", "D", "skyhook", "lqr"])
+def test_paper_and_baseline_controllers_give_the_runner_numbers(method):
+    """2.5 Hz, 0.5 s settle + 2 s record, fixed seed: bit-identical RMS and series."""
+    if method not in METHODS:
+        pytest.skip(f"method {method} not registered yet")
+    env = tasks.load("random_2p5hz", task_kwargs={"seed": 5, "time_limit": 2.5,
+                                                   "settle": 0.5})
+    try:
+        result = tasks.run_policy(env, method)
+    finally:
+        env.close()
+    ref = onewheel_mj.run(method, bandwidth=2.5, seed=5, duration=2.0, settle=0.5)
+    _assert_same_run(result, ref)
+
+
+@pytest.mark.parametrize("options", [
+    {"friction": "coulomb", "friction_level": 3.0},
+    {"friction": "contact", "friction_level": 3.0},
+    {"timestep": 1e-3, "callbacks_impl": "python"},
+])
+def test_friction_timestep_and_callbacks_options_reach_the_rig(options):
+    env = tasks.load("random_5hz", task_kwargs={"seed": 2, "time_limit": 1.5, **options})
+    try:
+        result = tasks.run_policy(env, VelocityFeedback(), settle=0.5)
+    finally:
+        env.close()
+    ref = onewheel_mj.run(VelocityFeedback(), seed=2, duration=1.0, settle=0.5, **options)
+    _assert_same_run(result, ref)
+
+
+def test_controller_policy_drives_the_task_like_run_policy(closing):
+    env = closing("random_5hz", seed=3, time_limit=0.5)
+    policy = tasks.ControllerPolicy(VelocityFeedback(), env)
+    time_step, volts = env.reset(), []
+    while not time_step.last():
+        time_step = env.step(policy(time_step))
+        volts.append(policy.voltage)
+    assert policy.controller.applied_volts == volts
+    result = tasks.run_policy(env, VelocityFeedback(), settle=0.0)
+    np.testing.assert_array_equal(result.series["valve_voltage"], volts)
+
+
+def test_run_policy_streams_every_recorded_sample(closing):
+    env = closing("bump", seed=0, time_limit=0.3)
+    seen = []
+    result = tasks.run_policy(env, "A", on_record=lambda j, series: seen.append(
+        (j, series["body_acc"][j])))
+    assert [j for j, _ in seen] == list(range(30))
+    np.testing.assert_array_equal([v for _, v in seen], result.series["body_acc"])
+    signals = env.physics.signals()
+    assert {"t", *SENSOR_KEYS, "susp_defl", "tyre_defl", "road", "force", "valve_voltage",
+            "exciting_force", "cost"} <= set(signals)
+
+
+# ---------------------------------------------------------------------------- excitations
+
+
+def test_bump_and_sweep_excitations_follow_their_options(closing):
+    env = closing("bump", random=3, start=None, time_limit=2.0, height=4e-3)
+    env.reset()
+    road = env.physics.excitation.road(np.arange(0, 2.0, 1e-3))
+    assert road.max() == pytest.approx(4e-3, rel=1e-3)
+    onset = np.argmax(road > 0) * 1e-3
+    assert 0.5 <= onset <= 1.5 + 1e-3
+    sweep = closing("sine_sweep", time_limit=1.0)
+    sweep.reset()
+    first = sweep.physics.excitation.force_samples.copy()
+    sweep.reset()
+    np.testing.assert_array_equal(first, sweep.physics.excitation.force_samples)  # deterministic
+    assert np.abs(first).max() / sweep.physics.params.support_stiffness == pytest.approx(
+        math.sqrt(2) * onewheel_mj.runner.DEFAULT_ROAD_RMS, rel=1e-3)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", tasks.ALL_TASKS)
+def test_full_length_episodes_at_default_settings(name):
+    """Whole default episodes with the passive rig: finite, within (0, 1], no divergence."""
+    env = tasks.load(name, task_kwargs={"random": 0})
+    try:
+        result = tasks.run_policy(env, "A")
+    finally:
+        env.close()
+    assert result.diverged is None
+    assert all(np.isfinite(v) for v in result.rms.values())
+
+
+def test_dm_env_step_types_over_an_episode(closing):
+    env = closing("sine_sweep", time_limit=0.05)
+    types = [ts.step_type for ts in trajectory(env, lambda ts: np.zeros(1), num_episodes=1)]
+    assert types == [dm_env.StepType.FIRST, *[dm_env.StepType.MID] * 4, dm_env.StepType.LAST]
