@@ -52,8 +52,12 @@ class Excitation:
 
     def force(self, t: float | np.ndarray) -> float | np.ndarray:
         """fe(t) [N], linear interpolation between samples."""
-        grid_t = np.arange(len(self.force_samples)) * self.sample_dt
-        return np.interp(t, grid_t, self.force_samples)
+        samples = self.force_samples
+        position = np.clip(np.asarray(t, dtype=float) / self.sample_dt, 0.0, len(samples) - 1)
+        index = np.minimum(position.astype(np.int64), len(samples) - 2)
+        frac = position - index
+        value = samples[index] * (1.0 - frac) + samples[index + 1] * frac
+        return float(value) if np.ndim(value) == 0 else value
 
     def road(self, t: float | np.ndarray) -> float | np.ndarray:
         """Equivalent road input w(t) = fe(t) / K [m]."""
