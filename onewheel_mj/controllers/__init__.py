@@ -43,3 +43,7 @@ def make_controller(method: str, params: RigParams | None = None, **options) -> 
     if method not in METHODS:
         raise ParameterError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
     return METHODS[method](params or RigParams(), **options)
+
+
+# Registers B, C, D, skyhook and lqr into METHODS (imported last: it imports METHODS).
+from onewheel_mj.controllers import methods as _methods  # noqa: E402, F401

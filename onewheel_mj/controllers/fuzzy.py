@@ -1,0 +1,178 @@
+"""Function-type (Takagi-Sugeno) fuzzy reasoning on one input, the paper's rule base (SPEC 3).
+
+The fuzzy input is the normalised switching variable
+
+    s = (alpha z1'' + beta z1' + gamma z1) / s_max
+
+and each rule ``i`` reads "if s is A_i then f_i(s)". The output is the weighted mean
+
+    u_f = sum_i f_i(s) w_i / sum_i w_i,   w_i = mu_{A_i}(s),
+
+a valve voltage in volts. Both the fuzzy sets and the consequent functions are
+data (:class:`FuzzyRule`), so other shapes can be studied without code changes:
+
+* a fuzzy set is a piecewise-linear membership function given by its
+  breakpoints and grades, held constant beyond the first and last breakpoint
+  (so shoulder sets such as N and P extend to infinity);
+* a consequent is ``f(s) = constant + slope s + abs_slope |s|``, which covers
+  the paper's rules (``f_P = -0.6 |s|``, ``f_Z = 0``, ``f_N = 0.6 |s|``).
+
+With the default sets (N = 1 for s <= -1 falling to 0 at s = 0, Z the triangle
+[-1, 0, 1], P the mirror of N) the output is the closed form
+``u_f = -0.6 s |s|`` for ``|s| <= 1`` and ``-0.6 s`` beyond.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from onewheel_mj.params import ParameterError
+
+
+def _finite(value: object) -> bool:
+    return isinstance(value, int | float) and math.isfinite(value)
+
+
+@dataclass(frozen=True)
+class FuzzyRule:
+    """One rule: "if s is <set> then u = constant + slope s + abs_slope |s|" [V].
+
+    Attributes
+    ----------
+    label : str
+        Name of the fuzzy set (``"N"``, ``"Z"``, ``"P"``...).
+    breakpoints : tuple of float
+        Strictly increasing abscissae of the membership function (normalised s, -).
+    grades : tuple of float
+        Membership grade in [0, 1] at each breakpoint; linear in between, constant
+        beyond the first and the last breakpoint.
+    constant, slope, abs_slope : float
+        Consequent ``f(s) = constant + slope s + abs_slope |s|`` [V].
+    """
+
+    label: str
+    breakpoints: tuple[float, ...]
+    grades: tuple[float, ...]
+    constant: float = 0.0
+    slope: float = 0.0
+    abs_slope: float = 0.0
+
+    def __post_init__(self) -> None:
+        where = f"FuzzyRule {self.label!r}"
+        object.__setattr__(self, "breakpoints", tuple(self.breakpoints))
+        object.__setattr__(self, "grades", tuple(self.grades))
+        if len(self.breakpoints) == 0 or len(self.breakpoints) != len(self.grades):
+            raise ParameterError(
+                f"{where}: breakpoints and grades must be non-empty and of equal length, got "
+                f"{len(self.breakpoints)} and {len(self.grades)}"
+            )
+        if not all(_finite(x) for x in self.breakpoints) or any(
+            b <= a for a, b in zip(self.breakpoints, self.breakpoints[1:], strict=False)
+        ):
+            raise ParameterError(
+                f"{where}: breakpoints must be finite and strictly increasing, got "
+                f"{self.breakpoints!r}"
+            )
+        if not all(_finite(g) and 0.0 <= g <= 1.0 for g in self.grades):
+            raise ParameterError(f"{where}: grades must lie in [0, 1], got {self.grades!r}")
+        for name in ("constant", "slope", "abs_slope"):
+            if not _finite(getattr(self, name)):
+                raise ParameterError(f"{where}: {name} must be finite, got {getattr(self, name)!r}")
+
+    def membership(self, s: np.ndarray) -> np.ndarray:
+        """Grade of ``s`` in this rule's fuzzy set (vectorised)."""
+        return np.interp(s, self.breakpoints, self.grades)
+
+    def consequent(self, s: np.ndarray) -> np.ndarray:
+        """The rule's output ``constant + slope s + abs_slope |s|`` [V] (vectorised)."""
+        return self.constant + self.slope * s + self.abs_slope * np.abs(s)
+
+
+# The paper's three rules with the sets of SPEC 3 (the paper's figure is not legible).
+PAPER_RULES: tuple[FuzzyRule, ...] = (
+    FuzzyRule("N", breakpoints=(-1.0, 0.0), grades=(1.0, 0.0), abs_slope=0.6),
+    FuzzyRule("Z", breakpoints=(-1.0, 0.0, 1.0), grades=(0.0, 1.0, 0.0)),
+    FuzzyRule("P", breakpoints=(0.0, 1.0), grades=(0.0, 1.0), abs_slope=-0.6),
+)
+
+
+@dataclass(frozen=True)
+class FuzzyParams:
+    """The fuzzy controller's input weights and rule base (SPEC 3).
+
+    Attributes
+    ----------
+    alpha : float
+        Weight of the body acceleration z1'' [-], paper: 1.
+    beta : float
+        Weight of the body velocity z1' [1/s], paper: 35.
+    gamma : float
+        Weight of the body displacement z1 [1/s^2], paper: -200.
+    s_max : float
+        Normalisation of s [m/s^2], paper: 3.
+    rules : tuple of FuzzyRule
+        The rule base; the membership grades must not all vanish anywhere.
+    """
+
+    alpha: float = 1.0  # Reference: SPEC 3
+    beta: float = 35.0  # Reference: SPEC 3
+    gamma: float = -200.0  # Reference: SPEC 3
+    s_max: float = 3.0  # Reference: SPEC 3
+    rules: tuple[FuzzyRule, ...] = field(default=PAPER_RULES)
+
+    def __post_init__(self) -> None:
+        for name in ("alpha", "beta", "gamma"):
+            if not _finite(getattr(self, name)):
+                raise ParameterError(
+                    f"FuzzyParams.{name} must be finite, got {getattr(self, name)!r}"
+                )
+        if not (_finite(self.s_max) and self.s_max > 0):
+            raise ParameterError(
+                f"FuzzyParams.s_max must be a finite number > 0, got {self.s_max!r}"
+            )
+        object.__setattr__(self, "rules", tuple(self.rules))
+        if not self.rules or not all(isinstance(r, FuzzyRule) for r in self.rules):
+            raise ParameterError("FuzzyParams.rules must be a non-empty sequence of FuzzyRule")
+        # The sum of piecewise-linear grades is linear between the union of the
+        # breakpoints and constant outside it: positive there means positive everywhere.
+        knots = np.unique(np.concatenate([r.breakpoints for r in self.rules]))
+        total = sum(r.membership(knots) for r in self.rules)
+        if np.any(total <= 0.0):
+            bad = float(knots[np.argmax(total <= 0.0)])
+            raise ParameterError(
+                f"FuzzyParams.rules leave s = {bad:g} with no membership in any fuzzy set"
+            )
+
+
+class FuzzyReasoner:
+    """Function-type fuzzy reasoning ``u_f(s)`` for a rule base (vectorised over s).
+
+    Parameters
+    ----------
+    params : FuzzyParams
+        Input weights, normalisation and rules.
+    """
+
+    def __init__(self, params: FuzzyParams | None = None) -> None:
+        self.params = params or FuzzyParams()
+
+    def switching_variable(
+        self, body_acc: np.ndarray, body_vel: np.ndarray, body_disp: np.ndarray
+    ) -> np.ndarray:
+        """``alpha z1'' + beta z1' + gamma z1`` before normalisation [m/s^2]."""
+        p = self.params
+        return p.alpha * body_acc + p.beta * body_vel + p.gamma * body_disp
+
+    def output(self, s: np.ndarray | float) -> np.ndarray:
+        """Valve voltage u_f [V] for the normalised input ``s`` (any shape)."""
+        s = np.asarray(s, dtype=float)
+        weighted = np.zeros_like(s)
+        total = np.zeros_like(s)
+        for rule in self.params.rules:
+            grade = rule.membership(s)
+            weighted += grade * rule.consequent(s)
+            total += grade
+        return weighted / total
