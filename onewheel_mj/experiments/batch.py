@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import atexit
+import multiprocessing
+import os
 import sys
 from collections.abc import Iterable
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -36,17 +40,51 @@ def check_seeds(seeds: int | Iterable[int]) -> list[int]:
     return out
 
 
+def default_jobs() -> int:
+    """Worker processes for many-run studies: the machine's cores, at most 4."""
+    return max(1, min(4, os.cpu_count() or 1))
+
+
+_pools: dict[int, ProcessPoolExecutor] = {}
+
+
+def worker_pool(jobs: int) -> ProcessPoolExecutor:
+    """A process pool kept for the rest of the process (one per size), forked after the
+    compiled callbacks are loaded so that workers do not each load them again."""
+    if jobs not in _pools:
+        from onewheel_mj import callbacks
+
+        callbacks.get_callbacks(callbacks.DEFAULT_IMPLEMENTATION)
+        _pools[jobs] = ProcessPoolExecutor(max_workers=jobs,
+                                           mp_context=multiprocessing.get_context("fork"))
+        atexit.register(_pools[jobs].shutdown, cancel_futures=True)
+    return _pools[jobs]
+
+
+def _run_one(kwargs: dict) -> RunResult:
+    return run(**kwargs)
+
+
 def run_seeds(method, seeds: list[int], progress: Progress | None = None, label: str = "",
-              **run_kwargs) -> list[RunResult]:
-    """``run(method=method, seed=s, **run_kwargs)`` for each seed; stops at a divergence."""
+              jobs: int = 1, **run_kwargs) -> list[RunResult]:
+    """``run(method=method, seed=s, **run_kwargs)`` for each seed, in seed order.
+
+    With ``jobs > 1`` the runs go to that many forked worker processes; each run
+    is deterministic, so the results are the same bit for bit as with one job.
+    Raises ``RuntimeError`` naming the seed if a run diverged.
+    """
     from onewheel_mj.controllers import options_for
 
     if isinstance(method, str) and run_kwargs.get("method_options"):
         options = options_for(method, run_kwargs["method_options"])
         run_kwargs = dict(run_kwargs, method_options=options)
+    if not (isinstance(jobs, int) and jobs >= 1):
+        raise ParameterError(f"jobs must be an integer >= 1, got {jobs!r}")
+    calls = [dict(run_kwargs, method=method, seed=seed) for seed in seeds]
+    pool = worker_pool(jobs) if jobs > 1 and len(calls) > 1 else None
+    outcomes = map(_run_one, calls) if pool is None else pool.map(_run_one, calls)
     results = []
-    for i, seed in enumerate(seeds):
-        result = run(method=method, seed=seed, **run_kwargs)
+    for i, (seed, result) in enumerate(zip(seeds, outcomes, strict=True)):
         results.append(result)
         if progress:
             progress(f"{label}method {result.meta['method']}: seed {seed} "

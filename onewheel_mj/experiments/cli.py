@@ -26,6 +26,7 @@ def add_subcommands(sub, add_rig_options, add_excitation_options) -> None:
                    help="methods to run (default: A B C D; A is always run)")
     p.add_argument("--option", action="append", metavar="KEY=VALUE",
                    help="controller option for every method that takes it, e.g. g_d=-3500")
+    _add_jobs(p)
     p.add_argument("--json", metavar="OUT.json", help="write the results as JSON")
     p.add_argument("--plots", metavar="DIR", help="write the paper's figures as PNG into DIR")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
@@ -48,9 +49,18 @@ def add_subcommands(sub, add_rig_options, add_excitation_options) -> None:
     p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"])
     p.add_argument("--recalibrate", action="store_true",
                    help="recalibrate the amplitude on A at every value (default: once, nominal)")
+    _add_jobs(p)
     p.add_argument("--json", metavar="OUT.json", help="write the results as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(func=cmd_sweep)
+
+
+def _add_jobs(p) -> None:
+    from onewheel_mj.experiments.batch import default_jobs
+
+    p.add_argument("--jobs", type=int, default=default_jobs(),
+                   help=f"worker processes; results do not depend on it (default: "
+                        f"{default_jobs()}, this machine's cores up to 4)")
 
 
 def _common_run_kwargs(args) -> dict:
@@ -60,6 +70,7 @@ def _common_run_kwargs(args) -> dict:
         backend=args.backend, friction=args.friction, friction_level=args.friction_level,
         mu=args.mu, timestep=args.timestep, callbacks_impl=args.callbacks,
         duration=args.duration, settle=args.settle, params=_params_from(args),
+        jobs=args.jobs,
     )
     if getattr(args, "shape", None):
         kwargs.update(shape=args.shape, order=args.order)
