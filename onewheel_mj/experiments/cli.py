@@ -7,7 +7,7 @@ from pathlib import Path
 
 from onewheel_mj.params import ParameterError
 
-QUICK_SEEDS = 4
+QUICK_SEEDS = 8
 
 
 def add_subcommands(sub, add_rig_options, add_excitation_options) -> None:

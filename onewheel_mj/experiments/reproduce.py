@@ -19,7 +19,7 @@ from onewheel_mj.experiments.calibration import calibrate
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.paper import paper_table
 from onewheel_mj.params import ParameterError
-from onewheel_mj.report.tables import format_comparison
+from onewheel_mj.report.tables import format_comparison, format_findings
 
 PAPER_METHODS = ("A", "B", "C", "D")
 DEFAULT_SEEDS = 16  # one record's RMS body_acc scatters ~17%: 16 seeds give a ~4% standard error
@@ -103,7 +103,10 @@ def reproduce(
         title = (f"{bw:g} Hz band-limited excitation, {len(seeds)} seeds, road RMS "
                  f"{cal.road_rms * 1e3:.4f} mm (fe RMS {cal.force_rms:.1f} N), calibrated on "
                  f"A to {cal.body_acc:.4f} m/s^2 in {cal.iterations} iterations")
-        reports.append(format_comparison(methods, mean, spread, paper_table(bw), title))
+        report = format_comparison(methods, mean, spread, paper_table(bw), title)
+        if paper_table(bw):
+            report += "\n\n" + format_findings(methods, mean, paper_table(bw))
+        reports.append(report)
     out["_report"] = "\n\n".join(reports)
     if keep_series:
         out["_runs"] = runs

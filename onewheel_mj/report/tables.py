@@ -22,34 +22,70 @@ def format_comparison(
     paper: dict[str, dict[str, float]] | None,
     title: str,
 ) -> str:
-    """Our mean (+- standard deviation over seeds) beside the paper, per method, and the
-    ratios to Method A (ours / paper) where A is among the methods."""
-    col = 22
-    head = f"{'RMS of':<7}{'unit':<7}" + "".join(f"{m + ' ours (+-sd)':>{col}}" for m in methods)
-    if paper:
-        head += "".join(f"{m + ' paper':>{11}}" for m in methods if m in paper)
-    lines = [title, head]
+    """Our mean and standard deviation over seeds beside the paper, per method (columns),
+    then the ratios to Method A (ours | paper)."""
+    col = 12
+    lines = [title, f"{'RMS of':<14}{'unit':<7}" + "".join(f"{m:>{col}}" for m in methods)]
     for key in RESULT_KEYS:
-        row = f"{LABELS[key]:<7}{UNITS[key]:<7}"
-        for m in methods:
-            row += f"{_fmt(mean[m][key]) + ' +-' + _fmt(spread[m][key], 2):>{col}}"
+        rows = [("ours", mean), ("+-sd", spread)]
         if paper:
-            row += "".join(f"{_fmt(paper[m][key]):>11}" for m in methods if m in paper)
-        lines.append(row)
+            rows.append(("paper", {m: paper.get(m, {}) for m in methods}))
+        for i, (what, table) in enumerate(rows):
+            label = f"{LABELS[key]:<7}{what:<7}" if i == 0 else f"{'':<7}{what:<7}"
+            unit = UNITS[key] if i == 0 else ""
+            cells = "".join(
+                f"{_fmt(table[m][key]) if key in table[m] else '-':>{col}}" for m in methods
+            )
+            lines.append(f"{label}{unit:<7}{cells}")
     if "A" in methods and len(methods) > 1:
         lines.append("")
-        lines.append("ratio to A" + ("  (ours / paper)" if paper else ""))
+        lines.append("ratio to A" + ("   ours | paper" if paper else ""))
         for key in RESULT_KEYS:
             if key == "force":
                 continue
-            row = f"{LABELS[key]:<14}"
+            cells = ""
             for m in methods:
-                ours = mean[m][key] / mean["A"][key]
-                cell = f"{ours:.3f}"
+                cell = f"{mean[m][key] / mean['A'][key]:.3f}"
                 if paper and m in paper:
-                    cell += f" / {paper[m][key] / paper['A'][key]:.3f}"
-                row += f"{m + ': ' + cell:>{col}}"
-            lines.append(row)
+                    cell += f"|{paper[m][key] / paper['A'][key]:.3f}"
+                cells += f"{cell:>{col + 2}}"
+            lines.append(f"{LABELS[key]:<21}{cells}")
+    return "\n".join(lines)
+
+
+def ordering(values: dict[str, float]) -> str:
+    """Methods sorted by value, largest first: 'B > C > A > D'."""
+    return " > ".join(sorted(values, key=values.get, reverse=True))
+
+
+def format_findings(
+    methods: list[str], mean: dict[str, dict[str, float]], paper: dict[str, dict[str, float]],
+    threshold: float = 0.2,
+) -> str:
+    """Where our numbers disagree with the paper's, in words and numbers."""
+    shared = [m for m in methods if m in paper]
+    ours_acc = {m: mean[m]["body_acc"] for m in shared}
+    paper_acc = {m: paper[m]["body_acc"] for m in shared}
+    lines = ["findings (ours against the paper):",
+             f"  body_acc ordering: ours {ordering(ours_acc)}; paper {ordering(paper_acc)}"]
+    for m in shared:
+        if m == "A":
+            continue
+        ours = mean[m]["body_acc"] / mean["A"]["body_acc"] - 1
+        theirs = paper[m]["body_acc"] / paper["A"]["body_acc"] - 1
+        verdict = "beats" if ours < 0 else "does not beat"
+        lines.append(f"  {m} {verdict} passive: body_acc {ours:+.1%} against A "
+                     f"(paper {theirs:+.1%})")
+    off = []
+    for key in RESULT_KEYS:
+        if key in ("force", "body_acc") or not paper["A"][key]:
+            continue
+        rel = mean["A"][key] / paper["A"][key] - 1
+        if abs(rel) > threshold:
+            off.append(f"{key} {rel:+.0%}")
+    if off:
+        lines.append(f"  Method A (calibrated on body_acc) beyond {threshold:.0%} of the paper: "
+                     + ", ".join(off))
     return "\n".join(lines)
 
 
