@@ -136,8 +136,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--save", metavar="RUN.npz", help="write the recorded series (.npz)")
     p.add_argument("--json", metavar="OUT.json", help="write RMS values and J (.json)")
     p.add_argument("--rerun-save", metavar="RUN.rrd", help="write a Rerun recording")
-    p.add_argument("--rerun-live", action="store_true",
-                   help="stream to a Rerun viewer while the run goes (spawns one if needed)")
+    p.add_argument("--rerun-live", nargs="?", const=True, default=None, metavar="URL",
+                   help="stream to a Rerun viewer while the run goes: spawns one (needs a "
+                        "display) or, given a URL such as rerun+http://127.0.0.1:9876/proxy, "
+                        "streams to a running viewer")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("replay", help="open a Rerun recording",
@@ -195,10 +197,13 @@ def cmd_run(args) -> int:
     if args.road_rms is not None:
         kwargs["road_rms"] = args.road_rms
     if args.rerun_live:
-        recorder = rerun_log.RerunRecorder(model_options, save_path=args.rerun_save, live=True)
+        recorder = rerun_log.RerunRecorder(model_options, save_path=args.rerun_save,
+                                           live=args.rerun_live)
         kwargs["on_record"] = recorder.on_record
     try:
         result = onewheel_mj.run(**kwargs)
+        if recorder is not None:
+            recorder.log_result(result)  # the unsent tail and the run's metadata
     finally:
         if recorder is not None:
             recorder.close()
@@ -240,6 +245,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args)
     except ParameterError as exc:
+        print(f"onewheel: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except RuntimeError as exc:
+        if type(exc).__name__ != "RerunUnavailable":
+            raise
         print(f"onewheel: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:

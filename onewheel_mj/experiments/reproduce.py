@@ -93,7 +93,7 @@ def reproduce(
             entry["spread"] = spread[m]
             entry["stderr"] = {k: v / math.sqrt(n) for k, v in spread[m].items()}
             entry["ratio_to_A"] = {
-                k: (mean[m][k] / mean["A"][k] if mean["A"][k] else float("nan"))
+                k: (mean[m][k] / mean["A"][k] if mean["A"][k] else None)
                 for k in RESULT_KEYS
             }
             entry["saturated"] = int(sum(r.saturated for r in results[m]))

@@ -1,0 +1,676 @@
+"""Rerun recordings of rig runs: the only module of the project that imports ``rerun``.
+
+Rerun's API changes between minor versions; this module is written against
+rerun-sdk 0.41 (pinned ``>=0.41,<0.42`` in pyproject.toml).
+
+Typical use (what ``onewheel run --rerun-save run.rrd`` / ``--rerun-live`` do)::
+
+    from onewheel_mj import run
+    from onewheel_mj.rerun_log import RerunRecorder, check_output_path
+
+    path = check_output_path("run.rrd")            # fails before the run starts
+    with RerunRecorder(model_options, save_path=path, live=False) as rec:
+        result = run(method="A", on_record=rec.on_record)   # streamed in batches
+        rec.log_result(result)                     # the rest, plus the run's metadata
+
+``log_result`` alone (without ``on_record``) logs a finished run in one go,
+which is the cheapest way to write a file. Each recorder holds one run in its
+own :class:`rerun.RecordingStream`; the user's global Rerun recording is never
+touched.
+
+What a recording holds (entity paths; timeline ``sim_time``, a duration in
+simulated seconds since the start of the simulation, so a record after the 2 s
+settling run starts at 2.00 s; one row per 10 ms sample):
+
+==============================  ===========================================================
+``rig``                         3D scene root, Z up (static ViewCoordinates)
+``rig/world/<geom>``            fixed geoms of the MJCF: ``floor``, ``pole_left``, ``pole_right``
+``rig/<body>``                  ``rig/table``, ``rig/wheel``, ``rig/body``: Transform3D whose
+                                translation is the body's rest position + (0, 0, scale * z)
+                                with z = z3, z2, z1 (``table_disp``, ``wheel_disp``, ``body_disp``)
+``rig/<body>/<geom>``           the body's geoms from the MJCF (boxes, cylinders, capsules,
+                                spheres), static, in the body's frame (``rig/body/body_block``,
+                                ``rig/wheel/tyre``, ``rig/table/table_plate``, ...)
+``rig/springs/support``         coil (LineStrips3D) ground_anchor -> table_bottom: support spring K
+``rig/springs/tyre``            coil table_top -> wheel_bottom: tyre air spring k2'
+``rig/springs/suspension``      coil wheel_top -> body_bottom: suspension springs k1 (+ k1')
+``rig/actuator/cylinder``       pneumatic cylinder wheel_top -> body_bottom: barrel (on the body)
+                                and rod (on the wheel), two LineStrips3D
+``rig/actuator/force``          Arrows3D beside the body (+u) and beside the wheel (-u),
+                                length = ``force_arrow_scale`` [m/N] * u
+``signals/body_acc``            z1'' [m/s^2]   (Scalars; SeriesLines styling, static)
+``signals/body_vel``            z1' [m/s]
+``signals/body_disp``           z1 [m]
+``signals/susp_defl``           z1 - z2 [m]
+``signals/tyre_defl``           z2 - w [m]
+``signals/force``               u, applied actuator force [N]
+``signals/valve_voltage``       v, applied (saturated) valve voltage [V]
+``road/w``, ``road/w_hat``      road input w = fe/K and the observer's estimate [m], one plot
+``controller/s``                fuzzy variable s [-]
+``run/metadata``                TextDocument (markdown, static): method, seed, excitation,
+                                friction, RMS table and J, drawing scales
+==============================  ===========================================================
+
+Samples that are NaN (``road_hat`` without an observer, ``fuzzy_s`` without a
+fuzzy controller) are not logged, so ``road/w_hat`` and ``controller/s`` exist
+only for methods that produce them. The drawing is at true scale by default
+(the displacements are millimetres on a 1 m rig); ``displacement_scale``
+exaggerates them and is stated in the 3D view's name and in ``run/metadata``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import warnings
+from dataclasses import dataclass
+from importlib import util as importlib_util
+from pathlib import Path
+from urllib.parse import urlsplit
+
+import mujoco
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from onewheel_mj.metrics import RESULT_KEYS
+from onewheel_mj.model import ModelOptions, build_model
+from onewheel_mj.params import ParameterError
+
+TIMELINE = "sim_time"
+DEFAULT_BATCH = 50  # samples per send_columns batch in on_record (0.5 s of simulated time)
+DEFAULT_FORCE_ARROW_SCALE = 2e-3  # m/N: 77 N (1 V, settled) draws a 15 cm arrow; 26 N RMS ~ 5 cm
+DEFAULT_GRPC_PORT = 9876
+METADATA_ENTITY = "run/metadata"
+
+
+class RerunUnavailable(RuntimeError):
+    """The Rerun viewer or server cannot be reached or started; the message says why."""
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A recorded series shown as a time-series plot."""
+
+    key: str  # RunResult.series name
+    entity: str
+    label: str  # legend name, with the unit
+    color: tuple[int, int, int]
+
+
+SIGNALS = (
+    Signal("body_acc", "signals/body_acc", "z1'' body acceleration [m/s²]", (228, 26, 28)),
+    Signal("body_vel", "signals/body_vel", "z1' body velocity [m/s]", (55, 126, 184)),
+    Signal("body_disp", "signals/body_disp", "z1 body displacement [m]", (77, 175, 74)),
+    Signal("susp_defl", "signals/susp_defl", "z1 - z2 suspension deflection [m]", (152, 78, 163)),
+    Signal("tyre_defl", "signals/tyre_defl", "z2 - w tyre deflection [m]", (255, 127, 0)),
+    Signal("force", "signals/force", "u actuator force (applied) [N]", (166, 86, 40)),
+    Signal("valve_voltage", "signals/valve_voltage", "v valve voltage (applied) [V]",
+           (247, 129, 191)),
+    Signal("road", "road/w", "w road input [m]", (80, 80, 80)),
+    Signal("road_hat", "road/w_hat", "ŵ observer estimate [m]", (0, 170, 170)),
+    Signal("fuzzy_s", "controller/s", "s fuzzy variable [-]", (200, 160, 0)),
+)
+
+# Moving bodies of the MJCF -> the recorded displacement that moves them.
+BODY_SERIES = {"table": "table_disp", "wheel": "wheel_disp", "body": "body_disp"}
+
+
+@dataclass(frozen=True)
+class Coil:
+    """A spring drawn as a helix between two sites (lower, upper)."""
+
+    entity: str
+    lower: str
+    upper: str
+    radius: float  # m, coil radius (drawing only)
+    turns: int
+    color: tuple[int, int, int]
+
+
+COILS = (
+    Coil("rig/springs/support", "ground_anchor", "table_bottom", 0.06, 6, (90, 160, 230)),
+    Coil("rig/springs/tyre", "table_top", "wheel_bottom", 0.035, 4, (120, 120, 120)),
+    Coil("rig/springs/suspension", "wheel_top", "body_bottom", 0.07, 8, (60, 200, 90)),
+)
+CYLINDER_ENTITY = "rig/actuator/cylinder"
+CYLINDER_SITES = ("wheel_top", "body_bottom")  # rod end on the wheel, barrel end on the body
+CYLINDER_OVERLAP = 0.6  # barrel and rod each span this fraction of the rest gap
+FORCE_ENTITY = "rig/actuator/force"
+FORCE_SIDE_OFFSET = 0.35  # m in x: arrows drawn beside the rig, outside the poles (x = +-0.25)
+POINTS_PER_TURN = 12
+
+
+# --------------------------------------------------------------------------- paths
+
+
+def check_output_path(path: str | os.PathLike) -> Path:
+    """The absolute path of a ``.rrd`` file that can be written, or a :class:`ParameterError`.
+
+    Call it before a run starts. An existing file is accepted (it will be
+    overwritten) and left untouched here; a new file is created and removed
+    again to prove the directory is writable, so nothing is left behind.
+    """
+    p = Path(path).expanduser()
+    what = f"cannot write the Rerun recording {str(path)!r}"
+    if p.suffix.lower() != ".rrd":
+        raise ParameterError(f"{what}: the file name must end in .rrd")
+    p = p.absolute()
+    if p.is_dir():
+        raise ParameterError(f"{what}: it is a directory")
+    parent = p.parent
+    if not parent.exists():
+        raise ParameterError(f"{what}: directory {str(parent)!r} does not exist")
+    if not parent.is_dir():
+        raise ParameterError(f"{what}: {str(parent)!r} is not a directory")
+    try:
+        if p.exists():
+            with open(p, "ab"):  # opens for writing without truncating
+                pass
+        else:
+            with open(p, "xb"):
+                pass
+            p.unlink()
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise ParameterError(f"{what}: {reason.lower()}") from None
+    return p
+
+
+def rerun_executable() -> str:
+    """Path of the Rerun CLI/viewer: ``rerun`` on PATH, else the binary bundled with rerun-sdk."""
+    override = os.environ.get("RERUN_CLI_PATH")
+    if override:
+        return override
+    found = shutil.which("rerun")
+    if found:
+        return found
+    spec = importlib_util.find_spec("rerun_cli")
+    if spec is not None and spec.origin:
+        bundled = Path(spec.origin).parent / ("rerun.exe" if sys.platform == "win32" else "rerun")
+        if bundled.is_file():
+            return str(bundled)
+    raise RerunUnavailable(
+        "the Rerun viewer executable was not found: install it with "
+        "`pip install 'rerun-sdk>=0.41,<0.42'` (it bundles `rerun`) or put `rerun` on PATH"
+    )
+
+
+def _require_display(what: str) -> None:
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        raise RerunUnavailable(
+            f"{what} needs a graphical display (neither DISPLAY nor WAYLAND_DISPLAY is set); "
+            "save a recording with --rerun-save and open it elsewhere, or stream to a running "
+            "viewer by URL (rerun+http://HOST:PORT/proxy)"
+        )
+
+
+def replay(path: str | os.PathLike, *, wait: bool = False, executable: str | None = None):
+    """Open a recording in the Rerun viewer (runs ``rerun PATH``).
+
+    Returns the viewer's :class:`subprocess.Popen` (``wait=False``) or its exit
+    code (``wait=True``). Raises :class:`ParameterError` if the file does not
+    exist and :class:`RerunUnavailable` if the viewer cannot be started.
+    """
+    p = Path(path).expanduser()
+    if not p.is_file():
+        raise ParameterError(f"cannot replay {str(path)!r}: no such file")
+    exe = executable or rerun_executable()
+    _require_display("the Rerun viewer")
+    try:
+        proc = subprocess.Popen([exe, str(p)])
+    except OSError as exc:
+        raise RerunUnavailable(f"cannot start the Rerun viewer {exe!r}: {exc.strerror}") from None
+    return proc.wait() if wait else proc
+
+
+def _grpc_url(live: bool | str | int) -> str:
+    if isinstance(live, bool):
+        return f"rerun+http://127.0.0.1:{DEFAULT_GRPC_PORT}/proxy"
+    if isinstance(live, int):
+        return f"rerun+http://127.0.0.1:{live}/proxy"
+    if "://" not in live:  # "host:port"
+        return f"rerun+http://{live}/proxy"
+    return live
+
+
+def _reachable(url: str, timeout: float = 1.0) -> bool:
+    parts = urlsplit(url)
+    host = parts.hostname or "127.0.0.1"
+    port = parts.port or (443 if parts.scheme in ("rerun", "rerun+https") else DEFAULT_GRPC_PORT)
+    try:
+        with socket.create_connection((host, port), timeout=timeout):
+            return True
+    except OSError:
+        return False
+
+
+# --------------------------------------------------------------------------- geometry
+
+
+def _quat_xyzw(mat: np.ndarray) -> np.ndarray:
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.asarray(mat, dtype=float).reshape(9))
+    return np.array([q[1], q[2], q[3], q[0]])  # MuJoCo wxyz -> Rerun xyzw
+
+
+def _rgb(rgba: np.ndarray) -> list[int]:
+    return [int(round(255 * float(c))) for c in rgba]
+
+
+class RigDrawing:
+    """Static geometry of the rig and the rest positions of its moving parts, from an MjModel."""
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)  # rest pose (qpos0: every spring at rest)
+        self.model = model
+        body_names = [model.body(i).name for i in range(model.nbody)]
+        missing = [name for name in BODY_SERIES if name not in body_names]
+        if missing:
+            raise ValueError(f"the model has no body {missing[0]!r}: not the onewheel rig")
+        self.rest = {name: data.xpos[model.body(name).id].copy() for name in BODY_SERIES}
+        self.site_rest, self.site_root = {}, {}
+        for i in range(model.nsite):
+            name = model.site(i).name
+            self.site_rest[name] = data.site_xpos[i].copy()
+            root = int(model.body_rootid[model.site_bodyid[i]])
+            self.site_root[name] = body_names[root] if root else None
+        self.geoms = []  # (entity, archetype)
+        self.skipped = []
+        for g in range(model.ngeom):
+            self._add_geom(model, data, g, body_names)
+
+    def _add_geom(self, model, data, g: int, body_names: list[str]) -> None:
+        if model.geom_group[g] >= 3:  # hidden by default in MuJoCo's viewer too
+            return
+        name = model.geom(g).name or f"geom{g}"
+        root = int(model.body_rootid[model.geom_bodyid[g]])
+        matid = int(model.geom_matid[g])
+        rgba = model.mat_rgba[matid] if matid >= 0 else model.geom_rgba[g]
+        if rgba[3] <= 0:
+            return
+        if root == 0:
+            entity, origin = f"rig/world/{name}", np.zeros(3)
+        else:
+            entity, origin = f"rig/{body_names[root]}/{name}", data.xpos[root]
+        # Pose relative to the root body, in world-aligned axes (the root only translates).
+        pos = data.geom_xpos[g] - origin
+        quat = _quat_xyzw(data.geom_xmat[g])
+        size = model.geom_size[g]
+        color = _rgb(rgba)
+        kind = mujoco.mjtGeom(int(model.geom_type[g]))
+        solid = rr.components.FillMode.Solid
+        if kind == mujoco.mjtGeom.mjGEOM_PLANE:
+            half = [size[0] or 1.0, size[1] or 1.0, 1e-3]
+            arch = rr.Boxes3D(half_sizes=[half], centers=[pos - [0, 0, 1e-3]], quaternions=[quat],
+                              colors=[[60, 80, 100, 255]], fill_mode=solid)
+        elif kind == mujoco.mjtGeom.mjGEOM_BOX:
+            arch = rr.Boxes3D(half_sizes=[size], centers=[pos], quaternions=[quat],
+                              colors=[color], fill_mode=solid)
+        elif kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            arch = rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], centers=[pos],
+                                  quaternions=[quat], colors=[color], fill_mode=solid)
+        elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            # Rerun's capsule starts at its translation and runs along +z; MuJoCo's is centred.
+            axis = data.geom_xmat[g].reshape(3, 3)[:, 2]
+            arch = rr.Capsules3D(lengths=[2 * size[1]], radii=[size[0]],
+                                 translations=[pos - size[1] * axis], quaternions=[quat],
+                                 colors=[color], fill_mode=solid)
+        elif kind in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_ELLIPSOID):
+            half = [size[0]] * 3 if kind == mujoco.mjtGeom.mjGEOM_SPHERE else size
+            arch = rr.Ellipsoids3D(half_sizes=[half], centers=[pos], quaternions=[quat],
+                                   colors=[color], fill_mode=solid)
+        else:
+            self.skipped.append(name)
+            return
+        self.geoms.append((entity, arch))
+
+    def site_positions(self, site: str, series: dict, rows: slice, scale: float) -> np.ndarray:
+        """World positions (n, 3) of ``site`` over ``rows``, displacements times ``scale``."""
+        n = len(series["t"][rows])
+        out = np.repeat(self.site_rest[site][None, :], n, axis=0)
+        root = self.site_root[site]
+        if root is not None:
+            out[:, 2] += scale * np.asarray(series[BODY_SERIES[root]][rows], dtype=float)
+        return out
+
+
+def _helix(lower: np.ndarray, upper: np.ndarray, radius: float, turns: int) -> np.ndarray:
+    """Coil points (n, m, 3) from each lower to each upper point (vertical springs)."""
+    s = np.linspace(0.0, 1.0, turns * POINTS_PER_TURN + 1)
+    phase = 2 * math.pi * turns * s
+    ring = np.stack([radius * np.cos(phase), radius * np.sin(phase), np.zeros_like(s)], axis=1)
+    body = lower[:, None, :] + s[None, :, None] * (upper - lower)[:, None, :] + ring[None]
+    # Start and end on the sites themselves.
+    return np.concatenate([lower[:, None, :], body, upper[:, None, :]], axis=1)
+
+
+# --------------------------------------------------------------------------- recorder
+
+
+def _to_model(model) -> mujoco.MjModel:
+    if model is None:
+        return build_model(ModelOptions())
+    if isinstance(model, ModelOptions):
+        return build_model(model)
+    if isinstance(model, mujoco.MjModel):
+        return model
+    raise TypeError(f"model must be a mujoco.MjModel or ModelOptions, got {type(model).__name__}")
+
+
+def _time_column(t: np.ndarray) -> rr.TimeColumn:
+    # Whole nanoseconds, rounded: Rerun's float path truncates (2.01 s -> 2.009999999 s).
+    ns = np.round(np.asarray(t, dtype=float) * 1e9).astype(np.int64)
+    return rr.TimeColumn(TIMELINE, duration=ns.astype("timedelta64[ns]"))
+
+
+class RerunRecorder:
+    """Write one run of the rig to a ``.rrd`` file and/or stream it to a Rerun viewer.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel or ModelOptions, optional
+        The rig whose geoms are drawn (default: ``ModelOptions()``). Only the
+        geometry is used, so an ODE run can be drawn on the default rig.
+    save_path : path, optional
+        ``.rrd`` file to write (complete after :meth:`close`).
+    live : bool, str, int or None
+        ``False`` / ``None``: no live stream. ``True``: spawn a Rerun viewer (or reuse one
+        already listening on port 9876) and stream to it; needs a display.
+        A URL (``rerun+http://HOST:PORT/proxy``), ``"HOST:PORT"`` or a port
+        number: stream to a viewer or ``rerun --serve-grpc`` already running there.
+    application_id, recording_name : str
+        Rerun's application id and the recording's display name (default:
+        ``"method M, seed S"`` once :meth:`log_result` sees the run).
+    displacement_scale : float
+        Factor on z1, z2, z3 in the 3D drawing only (default 1, true scale).
+    force_arrow_scale : float
+        Length of the force arrows per newton [m/N] (default 2 mm/N).
+    batch : int
+        Samples buffered by :meth:`on_record` before one ``send_columns`` per entity.
+    """
+
+    def __init__(
+        self,
+        model=None,
+        save_path: str | os.PathLike | None = None,
+        live: bool | str | int = False,
+        application_id: str = "onewheel_mj",
+        recording_name: str | None = None,
+        *,
+        displacement_scale: float = 1.0,
+        force_arrow_scale: float = DEFAULT_FORCE_ARROW_SCALE,
+        batch: int = DEFAULT_BATCH,
+    ) -> None:
+        for name, value in (("displacement_scale", displacement_scale),
+                            ("force_arrow_scale", force_arrow_scale)):
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ParameterError(f"{name} must be a finite number > 0, got {value!r}")
+        if not (isinstance(batch, int) and batch >= 1):
+            raise ParameterError(f"batch must be an integer >= 1, got {batch!r}")
+        if live is None:
+            live = False
+        if save_path is None and live is False:
+            raise ParameterError("RerunRecorder needs a save_path, live streaming, or both")
+        self.save_path = check_output_path(save_path) if save_path is not None else None
+        self.drawing = RigDrawing(_to_model(model))
+        self.displacement_scale = float(displacement_scale)
+        self.force_arrow_scale = float(force_arrow_scale)
+        self.batch = batch
+        self.recording_name = recording_name
+        self.live_url: str | None = None
+        self._sent = 0  # rows already sent
+        self._pending = 0  # rows announced by on_record
+        self._series: dict | None = None
+        self._last_t: float | None = None
+        self._closed = False
+
+        self.rec = rr.RecordingStream(application_id)  # neither global nor thread default
+        sinks = []
+        if self.save_path is not None:
+            sinks.append(rr.FileSink(str(self.save_path)))
+        if live is not False:
+            self.live_url = self._open_live(live)
+            sinks.append(rr.GrpcSink(self.live_url))
+        self.rec.set_sinks(*sinks, default_blueprint=self.blueprint())
+        if recording_name:
+            self.rec.send_recording_name(recording_name)
+        self._log_static()
+
+    # -- setup
+
+    def _open_live(self, live: bool | str | int) -> str:
+        if live is True:
+            url = _grpc_url(True)
+            if not _reachable(url):
+                _require_display("spawning a Rerun viewer (--rerun-live)")
+                rr.spawn(port=DEFAULT_GRPC_PORT, connect=False, hide_welcome_screen=True,
+                         executable_path=rerun_executable(), recording=self.rec)
+                if not _reachable(url):
+                    raise RerunUnavailable(f"the spawned Rerun viewer did not listen on {url}")
+            return url
+        if not isinstance(live, str | int) or isinstance(live, bool):
+            raise ParameterError(f"live must be True, False, a URL or a port, got {live!r}")
+        url = _grpc_url(live)
+        if not _reachable(url):
+            raise RerunUnavailable(
+                f"no Rerun viewer or server is listening at {url}: start one (`rerun`, or "
+                "`rerun --serve-grpc` without a display) or use --rerun-save"
+            )
+        return url
+
+    def _view_name(self) -> str:
+        s = self.displacement_scale
+        scale = "true scale" if s == 1 else f"displacements ×{s:g}"
+        return f"Rig ({scale}; force arrows {1000 * self.force_arrow_scale:g} mm/N)"
+
+    def blueprint(self) -> rrb.Blueprint:
+        """The default layout: the 3D rig and the run's metadata beside the signal plots."""
+        plots = [rrb.TimeSeriesView(origin=s.entity, name=s.label)
+                 for s in SIGNALS if s.entity.startswith("signals/")]
+        plots.append(rrb.TimeSeriesView(origin="road", name="road input w and estimate ŵ [m]"))
+        plots.append(rrb.TimeSeriesView(origin="controller", name="fuzzy variable s [-]"))
+        left = rrb.Vertical(
+            rrb.Spatial3DView(
+                origin="rig", name=self._view_name(),
+                eye_controls=rrb.EyeControls3D(position=[0.8, -1.5, 0.8],
+                                               look_target=[0.0, 0.0, 0.45], eye_up=[0, 0, 1]),
+            ),
+            rrb.TextDocumentView(origin=METADATA_ENTITY, name="Run"),
+            row_shares=[3, 1],
+        )
+        return rrb.Blueprint(
+            rrb.Horizontal(left, rrb.Grid(*plots, grid_columns=3), column_shares=[2, 3]),
+            rrb.TimePanel(timeline=TIMELINE),
+        )
+
+    def _log_static(self) -> None:
+        rec = self.rec
+        rec.log("rig", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for entity, arch in self.drawing.geoms:
+            rec.log(entity, arch, static=True)
+        for coil in COILS:
+            rec.log(coil.entity, rr.LineStrips3D.from_fields(radii=[0.004], colors=[coil.color]),
+                    static=True)
+        rec.log(CYLINDER_ENTITY, rr.LineStrips3D.from_fields(
+            radii=[0.02, 0.008], colors=[[200, 200, 210], [240, 240, 240]],
+            labels=["cylinder (on body)", "rod (on wheel)"], show_labels=False), static=True)
+        rec.log(FORCE_ENTITY, rr.Arrows3D.from_fields(
+            radii=[0.012, 0.012], colors=[[255, 60, 40], [255, 160, 40]],
+            labels=["+u on body", "-u on wheel"]), static=True)
+        for s in SIGNALS:
+            rec.log(s.entity, rr.SeriesLines(names=s.label, colors=[s.color], widths=1.5),
+                    static=True)
+        rec.log(METADATA_ENTITY, rr.TextDocument(
+            "# onewheel-mj run\n\n(run in progress)\n\n" + self._drawing_note(),
+            media_type=rr.MediaType.MARKDOWN), static=True)
+
+    def _drawing_note(self) -> str:
+        s = self.displacement_scale
+        scale = "true scale" if s == 1 else f"×{s:g} (exaggerated for visibility)"
+        note = (f"**3D drawing**: displacements {scale}; force arrows "
+                f"{1000 * self.force_arrow_scale:g} mm per N, beside the body (+u) and the "
+                "wheel (-u). Geometry of poles, table, wheel and body from the MJCF "
+                "(illustrative, not from the paper).")
+        if self.drawing.skipped:
+            note += f" Not drawn (unsupported geom types): {', '.join(self.drawing.skipped)}."
+        return note + "\n"
+
+    # -- streaming
+
+    def on_record(self, j: int, series: dict) -> None:
+        """``runner.run(on_record=...)`` hook: buffer sample ``j``, send every ``batch`` samples."""
+        if self._closed:
+            raise RuntimeError("RerunRecorder is closed")
+        if j != self._pending:
+            raise ValueError(
+                f"RerunRecorder records one run: expected sample {self._pending}, got {j}"
+            )
+        self._series = series
+        self._pending = j + 1
+        if self._pending - self._sent >= self.batch:
+            self._send_rows(series, self._sent, self._pending)
+
+    def flush(self) -> None:
+        """Send the buffered samples now."""
+        if self._series is not None and self._pending > self._sent:
+            self._send_rows(self._series, self._sent, self._pending)
+
+    def log_result(self, result) -> None:
+        """Log a finished :class:`~onewheel_mj.runner.RunResult`: its series and its metadata.
+
+        Samples already sent by :meth:`on_record` are not sent again, so a
+        streamed run ends with ``log_result`` too (for the tail and the metadata).
+        """
+        series = result.series
+        n = len(series["t"])
+        if self._sent:
+            if n < self._sent or series["t"][self._sent - 1] != self._last_t:
+                raise ValueError("log_result got a different run than the one streamed by "
+                                 "on_record; use one RerunRecorder per run")
+        if n > self._sent:
+            self._send_rows(series, self._sent, n)
+        self._pending = max(self._pending, n)
+        self.log_summary(result)
+
+    def log_summary(self, result) -> None:
+        """Log the run's metadata and RMS table as a static markdown TextDocument."""
+        self.rec.log(METADATA_ENTITY, rr.TextDocument(self._summary_markdown(result),
+                                                      media_type=rr.MediaType.MARKDOWN),
+                     static=True)
+        if self.recording_name is None:
+            meta = result.meta or {}
+            self.rec.send_recording_name(
+                f"method {meta.get('method', '?')}, seed {meta.get('seed', '?')}")
+
+    def _send_rows(self, series: dict, a: int, b: int) -> None:
+        rows = slice(a, b)
+        t = np.asarray(series["t"][rows], dtype=float)
+        if not t.size:
+            return
+        rec, scale = self.rec, self.displacement_scale
+        times = [_time_column(t)]
+        for s in SIGNALS:
+            values = series.get(s.key)
+            if values is None:
+                continue
+            v = np.asarray(values[rows], dtype=float)
+            finite = np.isfinite(v)
+            if finite.all():
+                rec.send_columns(s.entity, times, rr.Scalars.columns(scalars=v))
+            elif finite.any():
+                rec.send_columns(s.entity, [_time_column(t[finite])],
+                                 rr.Scalars.columns(scalars=v[finite]))
+        n = t.size
+        for body, key in BODY_SERIES.items():
+            pos = np.repeat(self.drawing.rest[body][None, :], n, axis=0)
+            pos[:, 2] += scale * np.asarray(series[key][rows], dtype=float)
+            rec.send_columns(f"rig/{body}", times, rr.Transform3D.columns(translation=pos))
+        sites = {name: self.drawing.site_positions(name, series, rows, scale)
+                 for name in {c.lower for c in COILS} | {c.upper for c in COILS}
+                 | set(CYLINDER_SITES)}
+        for coil in COILS:
+            strips = _helix(sites[coil.lower], sites[coil.upper], coil.radius, coil.turns)
+            rec.send_columns(coil.entity, times, rr.LineStrips3D.columns(strips=strips))
+        rec.send_columns(CYLINDER_ENTITY, times,
+                         rr.LineStrips3D.columns(strips=self._cylinder(sites)).partition([2] * n))
+        force = np.asarray(series["force"][rows], dtype=float) * self.force_arrow_scale
+        origins = np.empty((n, 2, 3))
+        origins[:, 0] = self.drawing.site_positions("body_imu", series, rows, scale)
+        origins[:, 1] = self.drawing.site_positions("wheel_imu", series, rows, scale)
+        origins[:, :, 0] += FORCE_SIDE_OFFSET
+        vectors = np.zeros((n, 2, 3))
+        vectors[:, 0, 2], vectors[:, 1, 2] = force, -force
+        rec.send_columns(FORCE_ENTITY, times, rr.Arrows3D.columns(
+            origins=origins.reshape(-1, 3), vectors=vectors.reshape(-1, 3)).partition([2] * n))
+        self._sent = b
+        self._last_t = float(series["t"][b - 1])
+
+    def _cylinder(self, sites: dict) -> np.ndarray:
+        """Barrel from the body end down, rod from the wheel end up: (2n, 2, 3) strips."""
+        rod_end, barrel_end = (sites[name] for name in CYLINDER_SITES)
+        rest_gap = (self.drawing.site_rest[CYLINDER_SITES[1]]
+                    - self.drawing.site_rest[CYLINDER_SITES[0]])
+        reach = CYLINDER_OVERLAP * rest_gap
+        n = len(rod_end)
+        strips = np.empty((n, 2, 2, 3))
+        strips[:, 0, 0], strips[:, 0, 1] = barrel_end, barrel_end - reach
+        strips[:, 1, 0], strips[:, 1, 1] = rod_end, rod_end + reach
+        return strips.reshape(2 * n, 2, 3)
+
+    def _summary_markdown(self, result) -> str:
+        meta = dict(result.meta or {})
+        lines = ["# onewheel-mj run", "", "| | |", "|---|---|"]
+        for key in ("method", "backend", "seed", "bandwidth", "excitation", "road_rms",
+                    "settle", "duration", "timestep", "callbacks"):
+            if key in meta and meta[key] is not None:
+                lines.append(f"| {key} | {meta[key]} |")
+        friction = meta.get("friction")
+        if isinstance(friction, dict):
+            text = ", ".join(f"{k} {v}" for k, v in friction.items() if v is not None)
+            lines.append(f"| friction | {text} |")
+        lines.append(f"| saturated samples | {result.saturated} |")
+        if result.diverged:
+            lines.append(f"| diverged | {result.diverged} |")
+        lines.append(f"| wall time | {result.wall_time:.2f} s |")
+        units = {s.key: s.label for s in SIGNALS}
+        lines += ["", "## RMS over the record", "", "| signal | RMS |", "|---|---|"]
+        for key in RESULT_KEYS:
+            if key not in result.rms:
+                continue
+            label = units.get(key, "J (paper's form: 10 E[...], u in volts)")
+            lines.append(f"| {label} | {result.rms[key]:.4g} |")
+        return "\n".join(lines) + "\n\n" + self._drawing_note()
+
+    # -- teardown
+
+    def close(self, timeout: float = 10.0) -> None:
+        """Send what is buffered, flush, and close the sinks (the .rrd is complete afterwards)."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self.flush()
+            self.rec.flush(timeout_sec=timeout)
+        except RuntimeError as exc:  # a live viewer that went away must not lose the file
+            warnings.warn(f"Rerun flush failed: {exc}", stacklevel=2)
+        finally:
+            self.rec.disconnect()
+
+    @property
+    def samples_sent(self) -> int:
+        """Rows of the series sent so far."""
+        return self._sent
+
+    def __enter__(self) -> RerunRecorder:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

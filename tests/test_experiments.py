@@ -1,0 +1,85 @@
+"""Calibration, reproduce and sweep: targets reached, structure, bad input."""
+
+import json
+
+import pytest
+
+from onewheel_mj.cli import main
+from onewheel_mj.experiments.calibration import calibrate
+from onewheel_mj.experiments.reproduce import public, reproduce
+from onewheel_mj.experiments.sweep import sweep
+from onewheel_mj.metrics import RESULT_KEYS
+from onewheel_mj.paper import TARGET_PASSIVE_BODY_ACC
+from onewheel_mj.runner import DEFAULT_ROAD_RMS
+
+SHORT = dict(duration=3.0, settle=1.0)
+
+
+def test_calibration_reaches_the_papers_passive_body_acc_within_1_percent():
+    cal = calibrate([0, 1], bandwidth=5.0, **SHORT)
+    # the iteration stops at 0.1%; the issue asks for 1%
+    assert abs(cal.body_acc / TARGET_PASSIVE_BODY_ACC - 1) < 0.01
+    assert cal.iterations <= 6 and cal.road_rms > 0
+
+
+def test_default_road_rms_is_what_a_fresh_16_seed_calibration_finds():
+    # DEFAULT_ROAD_RMS is a declared calibrated unknown: keep it within 3% of the calibration
+    # it stands for (16 seeds, 5 Hz, MuJoCo, no friction); 16 seeds scatter it by ~2%
+    cal = calibrate(list(range(16)), bandwidth=5.0, jobs=2)
+    assert cal.road_rms == pytest.approx(DEFAULT_ROAD_RMS, rel=0.03)
+
+
+def test_reproduce_gives_the_same_numbers_for_the_same_seeds():
+    a = public(reproduce([2.5], [0, 1], ["A", "B"], **SHORT))
+    b = public(reproduce([2.5], [0, 1], ["A", "B"], **SHORT))
+    assert a["2.5"] == b["2.5"] and a["calibration"] == b["calibration"]
+
+
+def test_reproduce_json_has_a_table_per_bandwidth_and_method(tmp_path):
+    out = tmp_path / "r.json"
+    rc = main(["reproduce", "--bandwidth", "5", "--seeds", "2", "--methods", "A", "D",
+               "--duration", "3", "--settle", "1", "--quiet", "--json", str(out)])
+    assert rc == 0
+    data = json.loads(out.read_text())
+    assert set(data) >= {"5.0", "calibration"}
+    for method in ("A", "D"):
+        entry = data["5.0"][method]
+        assert set(RESULT_KEYS) <= set(entry) and set(RESULT_KEYS) <= set(entry["spread"])
+    assert abs(data["calibration"]["5.0"]["relative_error"]) < 0.01
+
+
+def test_sweep_of_dead_time_moves_the_active_methods_and_not_passive():
+    result = sweep("actuator.dead_time", [0.035, 0.010], ["A", "B"], 5.0, [0], **SHORT)
+    rows = result["rows"]
+    a0, a1 = (r["mean"]["A"]["body_acc"] for r in rows)
+    b0, b1 = (r["mean"]["B"]["body_acc"] for r in rows)
+    assert a0 == a1  # the valve is shut in A: the dead time cannot matter (bit for bit)
+    assert b1 < b0  # less dead time, better fuzzy control (SPEC 5)
+    assert "actuator.dead_time" in result["_report"]
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["reproduce", "--methods", "A", "Z"], "unknown method 'Z'"),
+    (["reproduce", "--seeds", "-2"], "--seeds must be >= 1"),
+    (["reproduce", "--bandwidth", "0"], "bandwidth"),
+    (["reproduce", "--bandwidth", "5", "60"], "Nyquist"),
+    (["sweep", "--param", "colour", "--values", "1"], "unknown sweep parameter 'colour'"),
+    (["reproduce", "--plots", "/proc/nope"], "--plots"),
+])
+def test_experiment_bad_input_gives_one_clear_line(argv, needle, capsys):
+    assert main([*argv, "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and needle in err
+
+
+@pytest.mark.slow
+def test_reproduce_end_to_end_writes_json_and_figures(tmp_path):
+    out, plots = tmp_path / "r.json", tmp_path / "plots"
+    rc = main(["reproduce", "--seeds", "3", "--quiet", "--json", str(out), "--plots", str(plots)])
+    assert rc == 0
+    data = json.loads(out.read_text())
+    assert set(data) >= {"5.0", "2.5", "calibration"}
+    for bw in ("5.0", "2.5"):
+        assert set(data[bw]) == {"A", "B", "C", "D"}
+        assert abs(data["calibration"][bw]["relative_error"]) < 0.01
+    assert len(list(plots.glob("fig*.png"))) == 8
