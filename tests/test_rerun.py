@@ -476,9 +476,10 @@ def test_replay_runs_the_viewer_on_the_file(tmp_path, monkeypatch):
 
 def test_a_dm_control_task_episode_streams_to_a_valid_recording(tmp_path):
     # the task's run_policy takes the runner's on_record hook: the same recorder serves both
+    from onewheel_mj.tasks import load, run_policy
+
     from onewheel_mj.controllers import make_controller
     from onewheel_mj.rerun_log import RerunRecorder
-    from onewheel_mj.tasks import load, run_policy
 
     env = load("bump", task_kwargs={"time_limit": 2.0})
     path = tmp_path / "task.rrd"
