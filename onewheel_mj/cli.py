@@ -89,6 +89,9 @@ def _add_rig_options(p: argparse.ArgumentParser, backend: bool = True) -> None:
                    help="contact mode: bushing-pole friction coefficient (default: 0.3)")
     p.add_argument("--timestep", type=float, default=5e-4,
                    help="MuJoCo physics step [s], dividing 10 ms (default: 0.0005)")
+    p.add_argument("--integrator", default="implicitfast", choices=("implicitfast", "RK4"),
+                   help="MuJoCo integrator: implicitfast (1st order, default) or RK4 (4th "
+                        "order, ~3x the cost)")
     p.add_argument("--callbacks", default="compiled", choices=("compiled", "python"),
                    help="MuJoCo callback implementation (default: compiled)")
     p.add_argument("--set", action="append", metavar="PARAM=VALUE",
@@ -184,7 +187,7 @@ def cmd_run(args) -> int:
             rerun_log.check_output_path(args.rerun_save)
         # The geometry drawn in Rerun; the ODE backends are drawn on the same rig.
         model_options = ModelOptions(
-            params=params, timestep=args.timestep,
+            params=params, timestep=args.timestep, integrator=args.integrator,
             friction=FrictionConfig.from_level(args.friction, args.friction_level, mu=args.mu),
         )
     kwargs = dict(
@@ -194,6 +197,8 @@ def cmd_run(args) -> int:
         order=args.order, params=params, timestep=args.timestep, callbacks_impl=args.callbacks,
         method_options=options,
     )
+    if args.integrator != "implicitfast":
+        kwargs["integrator"] = args.integrator
     if args.road_rms is not None:
         kwargs["road_rms"] = args.road_rms
     if args.rerun_live:

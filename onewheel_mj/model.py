@@ -41,6 +41,12 @@ CONTROL_DT = 0.01  # s; the paper's 10 ms sampling
 BUSHING_MASS = 0.05  # kg per bushing (taken out of the body/wheel mass in contact mode)
 BUSHING_STIFFNESS = 1000.0  # N/m, horizontal preload spring of a bushing
 SPRINGS = ("callback", "native")
+# implicitfast (default): semi-implicit Euler with implicit damping, first order; its
+# difference from the ODE halves with the step (0.74 % of RMS z1 at 0.5 ms, passive).
+# RK4: 4th order (1.3e-5 at 0.5 ms, passive), about 3x the cost; the actuator callback's
+# exact-step act_dot is then only approximately exact (force within ~0.06 %).
+INTEGRATORS = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+               "RK4": mujoco.mjtIntegrator.mjINT_RK4}
 ACTUATORS = ("callback", "bare")
 BUSHINGS = {
     "body": ("body_bushing_left", "body_bushing_right"),
@@ -62,11 +68,16 @@ class ModelOptions:
     timestep: float = 5e-4
     spring: str = "callback"
     actuator: str = "callback"
+    integrator: str = "implicitfast"
 
     def __post_init__(self) -> None:
         validate_timestep(self.timestep, self.params.actuator.dead_time)
         if self.spring not in SPRINGS:
             raise ParameterError(f"unknown spring implementation {self.spring!r}; choose {SPRINGS}")
+        if self.integrator not in INTEGRATORS:
+            raise ParameterError(
+                f"unknown integrator {self.integrator!r}; choose one of {', '.join(INTEGRATORS)}"
+            )
         if self.actuator not in ACTUATORS:
             raise ParameterError(
                 f"unknown actuator implementation {self.actuator!r}; choose {ACTUATORS}"
@@ -97,6 +108,7 @@ def build_spec(options: ModelOptions) -> mujoco.MjSpec:
     act = p.actuator
     spec = mujoco.MjSpec.from_file(model_path())
     spec.option.timestep = options.timestep
+    spec.option.integrator = INTEGRATORS[options.integrator]
 
     contact = options.friction.mode == "contact"
     bushing_total = 2 * BUSHING_MASS if contact else 0.0

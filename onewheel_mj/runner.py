@@ -115,6 +115,11 @@ def make_backend(
         options = ModelOptions(params=params, friction=friction, timestep=timestep, **model_kwargs)
         return MujocoRig(excitation, options)
     if backend in ("ode", "ode2"):
+        if model_kwargs:
+            raise ParameterError(
+                f"{', '.join(sorted(model_kwargs))} apply to the MuJoCo backend only, "
+                f"not to {backend!r}"
+            )
         if friction.mode != "none":
             raise ParameterError(
                 f"the ODE backends are the ideal equations (no friction); friction "

@@ -72,6 +72,8 @@ def _common_run_kwargs(args) -> dict:
         duration=args.duration, settle=args.settle, params=_params_from(args),
         jobs=args.jobs,
     )
+    if args.integrator != "implicitfast":
+        kwargs["integrator"] = args.integrator
     if getattr(args, "shape", None):
         kwargs.update(shape=args.shape, order=args.order)
     return kwargs
