@@ -47,6 +47,9 @@ def add_subcommands(sub, add_rig_options, add_excitation_options) -> None:
     add_rig_options(p)
     p.add_argument("--seeds", type=int, default=8, help="seeds per method (default: 8)")
     p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"])
+    p.add_argument("--option", action="append", metavar="KEY=VALUE",
+                   help="controller option for every method that takes it, e.g. "
+                        "observer_sign=-1 (repeatable)")
     p.add_argument("--recalibrate", action="store_true",
                    help="recalibrate the amplitude on A at every value (default: once, nominal)")
     _add_jobs(p)
@@ -120,8 +123,13 @@ def cmd_sweep(args) -> int:
     from onewheel_mj.experiments.batch import Progress
     from onewheel_mj.experiments.sweep import sweep
 
+    from onewheel_mj.cli import _key_values
+
     _check_outputs(args)
     kwargs = _common_run_kwargs(args)
+    options = _key_values(args.option, "--option")
+    if options:
+        kwargs["method_options"] = options
     result = sweep(args.param, args.values, args.methods, args.bandwidth, args.seeds,
                    args.recalibrate, Progress(not args.quiet), **kwargs)
     print(result["_report"])
