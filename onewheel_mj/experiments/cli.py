@@ -120,10 +120,9 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_sweep(args) -> int:
+    from onewheel_mj.cli import _key_values
     from onewheel_mj.experiments.batch import Progress
     from onewheel_mj.experiments.sweep import sweep
-
-    from onewheel_mj.cli import _key_values
 
     _check_outputs(args)
     kwargs = _common_run_kwargs(args)

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from onewheel_mj.experiments.batch import Progress, check_seeds, run_seeds, statistics
 from onewheel_mj.experiments.calibration import calibrate
 from onewheel_mj.metrics import RESULT_KEYS
@@ -96,6 +98,14 @@ def reproduce(
                 k: (mean[m][k] / mean["A"][k] if mean["A"][k] else None)
                 for k in RESULT_KEYS
             }
+            # Paired over seeds: each seed's ratio to A on the same excitation. Much less
+            # noisy than the ratio of means, whose numerator and denominator both scatter ~17%.
+            paired = np.array([r.rms["body_acc"] / a.rms["body_acc"]
+                               for r, a in zip(results[m], results["A"], strict=True)])
+            entry["paired_body_acc_ratio"] = {
+                "mean": float(paired.mean()),
+                "stderr": float(paired.std(ddof=1) / math.sqrt(n)) if n > 1 else 0.0,
+            }
             entry["saturated"] = int(sum(r.saturated for r in results[m]))
             table[m] = entry
         out[key] = table
@@ -104,8 +114,9 @@ def reproduce(
                  f"{cal.road_rms * 1e3:.4f} mm (fe RMS {cal.force_rms:.1f} N), calibrated on "
                  f"A to {cal.body_acc:.4f} m/s^2 in {cal.iterations} iterations")
         report = format_comparison(methods, mean, spread, paper_table(bw), title)
+        paired = {m: table[m]["paired_body_acc_ratio"] for m in methods}
         if paper_table(bw):
-            report += "\n\n" + format_findings(methods, mean, paper_table(bw))
+            report += "\n\n" + format_findings(methods, mean, paper_table(bw), paired)
         reports.append(report)
     out["_report"] = "\n\n".join(reports)
     if keep_series:

@@ -60,9 +60,13 @@ def ordering(values: dict[str, float]) -> str:
 
 def format_findings(
     methods: list[str], mean: dict[str, dict[str, float]], paper: dict[str, dict[str, float]],
-    threshold: float = 0.2,
+    paired: dict[str, dict[str, float]] | None = None, threshold: float = 0.2,
 ) -> str:
-    """Where our numbers disagree with the paper's, in words and numbers."""
+    """Where our numbers disagree with the paper's, in words and numbers.
+
+    ``paired[m]`` holds the mean and standard error over seeds of each seed's body_acc
+    ratio to A; a method "beats" passive only if that mean is below 1 by two standard errors.
+    """
     shared = [m for m in methods if m in paper]
     ours_acc = {m: mean[m]["body_acc"] for m in shared}
     paper_acc = {m: paper[m]["body_acc"] for m in shared}
@@ -71,11 +75,18 @@ def format_findings(
     for m in shared:
         if m == "A":
             continue
-        ours = mean[m]["body_acc"] / mean["A"]["body_acc"] - 1
         theirs = paper[m]["body_acc"] / paper["A"]["body_acc"] - 1
-        verdict = "beats" if ours < 0 else "does not beat"
-        lines.append(f"  {m} {verdict} passive: body_acc {ours:+.1%} against A "
-                     f"(paper {theirs:+.1%})")
+        if paired and m in paired:
+            ours, se = paired[m]["mean"] - 1, paired[m]["stderr"]
+            verdict = ("beats" if ours < -2 * se else
+                       "is worse than" if ours > 2 * se else "is not distinguishable from")
+            lines.append(f"  {m} {verdict} passive: body_acc {ours:+.1%} +-{se:.1%} (paired "
+                         f"over seeds, +-1 SE) against A; paper {theirs:+.1%}")
+        else:
+            ours = mean[m]["body_acc"] / mean["A"]["body_acc"] - 1
+            verdict = "beats" if ours < 0 else "does not beat"
+            lines.append(f"  {m} {verdict} passive: body_acc {ours:+.1%} against A "
+                         f"(paper {theirs:+.1%})")
     off = []
     for key in RESULT_KEYS:
         if key in ("force", "body_acc") or not paper["A"][key]:
