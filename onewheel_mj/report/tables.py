@@ -80,8 +80,8 @@ def format_findings(
             ours, se = paired[m]["mean"] - 1, paired[m]["stderr"]
             verdict = ("beats" if ours < -2 * se else
                        "is worse than" if ours > 2 * se else "is not distinguishable from")
-            lines.append(f"  {m} {verdict} passive: body_acc {ours:+.1%} +-{se:.1%} (paired "
-                         f"over seeds, +-1 SE) against A; paper {theirs:+.1%}")
+            lines.append(f"  {m} {verdict} passive: body_acc {ours:+.1%} +-{se:.1%} "
+                         f"(paired seeds, 1 SE); paper {theirs:+.1%}")
         else:
             ours = mean[m]["body_acc"] / mean["A"]["body_acc"] - 1
             verdict = "beats" if ours < 0 else "does not beat"
