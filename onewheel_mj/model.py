@@ -211,6 +211,8 @@ def write_tag(model: mujoco.MjModel, options: ModelOptions) -> None:
     tag = model.numeric_data[adr : adr + TAG_SIZE]
     tag[TAG_MAGIC] = RIG_MAGIC
     tag[TAG_VERSION_IDX] = TAG_VERSION
+    # Slide joints only: a joint's dof address is also its qpos address, and the
+    # callbacks index both qpos and qvel with it.
     tag[TAG_BODY_DOF] = model.jnt_dofadr[model.joint("body_z").id]
     tag[TAG_WHEEL_DOF] = model.jnt_dofadr[model.joint("wheel_z").id]
     tag[TAG_K1X] = p.susp_extra_stiffness

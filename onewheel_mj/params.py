@@ -19,13 +19,17 @@ class ParameterError(ValueError):
     """A parameter has an invalid value; the message names it."""
 
 
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
 def _check_positive(owner: str, name: str, value: float) -> None:
-    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+    if not (_is_number(value) and value > 0):
         raise ParameterError(f"{owner}.{name} must be a finite number > 0, got {value!r}")
 
 
 def _check_nonnegative(owner: str, name: str, value: float) -> None:
-    if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+    if not (_is_number(value) and value >= 0):
         raise ParameterError(f"{owner}.{name} must be a finite number >= 0, got {value!r}")
 
 

@@ -73,3 +73,8 @@ def test_friction_config_validates_mode_and_levels():
     contact = FrictionConfig.from_level("contact", 4.0, mu=0.4)
     assert contact.preload == pytest.approx(5.0) and contact.sliding_force == pytest.approx(4.0)
     assert FrictionConfig.from_level("coulomb", 3.0).sliding_force == 3.0
+
+
+def test_a_boolean_is_not_a_mass():
+    with pytest.raises(ParameterError, match="body_mass"):
+        RigParams(body_mass=True)
