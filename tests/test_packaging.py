@@ -27,11 +27,18 @@ def test_wheel_ships_the_mjcf_and_tasks_under_onewheel_mj_only(wheel):
     assert top <= {"onewheel_mj", *(n for n in top if n.endswith(".dist-info"))}, top
 
 
+def test_wheel_ships_every_subpackage_of_the_checkout(wheel):
+    names = set(zipfile.ZipFile(wheel).namelist())
+    for init in (ROOT / "onewheel_mj").glob("*/__init__.py"):
+        assert f"onewheel_mj/{init.parent.name}/__init__.py" in names, init.parent.name
+
+
 def test_installed_wheel_loads_its_model_outside_the_checkout(wheel, tmp_path):
     target = tmp_path / "site"
     subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target",
                     str(target), str(wheel)], check=True, capture_output=True)
     code = ("import onewheel_mj.model as m; p = m.model_path(); assert 'site' in p, p; "
+            "import onewheel_mj.cli as c; c.build_parser(); import onewheel_mj.tasks; "
             "print(m.build_model().nq)")
     env = {"PYTHONPATH": str(target), "PATH": "/usr/bin:/bin"}
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env,
