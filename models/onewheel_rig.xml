@@ -29,11 +29,12 @@
 
   <!--
     Rig tag read by the callbacks. data = [magic, version, body dof, wheel dof,
-    k1' (N/m), a (m), cylinder actuator id, wn (rad/s), zeta, extra spring on].
+    k1' (N/m), a (m), cylinder actuator id, wn (rad/s), zeta, extra spring on,
+    exact-step act_dot (1 for Euler-type integrators, 0 for RK4)].
     onewheel_mj.model writes every entry after compiling.
   -->
   <custom>
-    <numeric name="onewheel_rig" data="20040517 1 0 1 20000 0.0014 0 30 0.5 1"/>
+    <numeric name="onewheel_rig" data="20040517 1 0 1 20000 0.0014 0 30 0.5 1 1"/>
   </custom>
 
   <default>

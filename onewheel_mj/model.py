@@ -32,8 +32,8 @@ RIG_MAGIC = 20040517.0
 TAG_VERSION = 1.0
 # Layout of the tag numeric (the compiled callbacks read the same indices).
 TAG_MAGIC, TAG_VERSION_IDX, TAG_BODY_DOF, TAG_WHEEL_DOF, TAG_K1X, TAG_A = range(6)
-TAG_CYL_ACT, TAG_WN, TAG_ZETA, TAG_SPRING_ON = range(6, 10)
-TAG_SIZE = 10
+TAG_CYL_ACT, TAG_WN, TAG_ZETA, TAG_SPRING_ON, TAG_EXACT_STEP = range(6, 11)
+TAG_SIZE = 11
 
 MIN_TIMESTEP = 1e-4  # s; the XML's history buffer is sized for it
 MAX_TIMESTEP = 1e-3  # s
@@ -43,8 +43,9 @@ BUSHING_STIFFNESS = 1000.0  # N/m, horizontal preload spring of a bushing
 SPRINGS = ("callback", "native")
 # implicitfast (default): semi-implicit Euler with implicit damping, first order; its
 # difference from the ODE halves with the step (0.74 % of RMS z1 at 0.5 ms, passive).
-# RK4: 4th order (1.3e-5 at 0.5 ms, passive), about 3x the cost; the actuator callback's
-# exact-step act_dot is then only approximately exact (force within ~0.06 %).
+# RK4: 4th order (1.3e-5 at 0.5 ms, passive), about 3x the cost. Under RK4 the actuator
+# callback writes the filter's true derivative (its exact-step form is exact only for an
+# Euler update of act), so the valve filter is integrated to 4th order too.
 INTEGRATORS = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
                "RK4": mujoco.mjtIntegrator.mjINT_RK4}
 ACTUATORS = ("callback", "bare")
@@ -221,6 +222,9 @@ def write_tag(model: mujoco.MjModel, options: ModelOptions) -> None:
     tag[TAG_WN] = p.actuator.natural_freq
     tag[TAG_ZETA] = p.actuator.damping_ratio
     tag[TAG_SPRING_ON] = 1.0 if options.spring == "callback" else 0.0
+    # 1: act is advanced by one Euler update per step (Euler, implicit, implicitfast), so
+    # act_dot can encode the filter's exact step; 0: RK4 needs the true derivative.
+    tag[TAG_EXACT_STEP] = 0.0 if options.integrator == "RK4" else 1.0
 
 
 def is_rig(model: mujoco.MjModel) -> bool:

@@ -57,12 +57,14 @@ def excitation():
 
 
 @functools.cache
-def agreement_run(backend: str, method: str, timestep: float = 5e-4) -> dict[str, np.ndarray]:
+def agreement_run(backend: str, method: str, timestep: float = 5e-4,
+                  **model_kwargs) -> dict[str, np.ndarray]:
     """Series of one 12 s run through ``onewheel_mj.run`` (cached: several tests share runs)."""
     result = onewheel_mj.run(
         method=method, backend=backend, seed=SEED, settle=SETTLE, duration=DURATION,
-        excitation=excitation(), timestep=timestep, callbacks_impl="python",
+        excitation=excitation(), timestep=timestep,
         method_options=STEP_OPTIONS if method == "const" else None,
+        **({"callbacks_impl": "python", **model_kwargs} if backend == "mujoco" else {}),
     )
     assert result.diverged is None
     return result.series
@@ -248,3 +250,24 @@ def test_reduced_2dof_ode_stays_within_2_percent_of_the_3dof(method):
         assert series_difference < 0.03, name
     # The two backends really are different models (not one wired twice).
     assert relative_rms_difference(reduced, full, "body_acc") > 1e-4
+
+
+def test_mujoco_rk4_with_the_valve_active_matches_the_3dof_ode_within_half_a_percent():
+    """0.5 % of RMS z1 (measured 0.079 %, 2 V step): under RK4 the act_dyn callback writes the
+    filter's true derivative; the order drops because RK4's mid-step stages read the delayed
+    valve voltage half a step early, which no derivative can undo."""
+    mj = agreement_run("mujoco", "const", integrator="RK4")
+    compiled = agreement_run("mujoco", "const", integrator="RK4", callbacks_impl="compiled")
+    assert relative_rms_difference(mj, agreement_run("ode", "const")) < AGREEMENT
+    assert np.array_equal(mj["body_disp"], compiled["body_disp"])  # same RK4 branch in both
+
+
+def test_closed_loop_method_d_differs_from_the_ode_by_first_order_integration_error():
+    """1.5 % of RMS z1 at 0.25 ms (measured 1.01 %; 2.0 % at 0.5 ms): the loop's 35 ms delay
+    amplifies the step's error, which still halves with the step (ratio 2 +- 0.2)."""
+    ode = agreement_run("ode", "D")
+    fine = relative_rms_difference(agreement_run("mujoco", "D", 2.5e-4), ode)
+    coarse = relative_rms_difference(agreement_run("mujoco", "D", 5e-4), ode)
+    print(f"\nclosed loop D vs ODE: z1 {coarse:.2%} at 0.5 ms, {fine:.2%} at 0.25 ms")
+    assert fine < 0.015
+    assert 1.8 < coarse / fine < 2.2

@@ -54,6 +54,7 @@ from onewheel_mj.model import (
     TAG_A,
     TAG_BODY_DOF,
     TAG_CYL_ACT,
+    TAG_EXACT_STEP,
     TAG_K1X,
     TAG_SPRING_ON,
     TAG_WHEEL_DOF,
@@ -305,7 +306,7 @@ def _make_pyfuncs(consts: tuple) -> tuple[Callable, Callable]:
     (
         m_nnumeric, m_timestep, m_actadr, m_ctrlrange, m_numeric_adr, m_numeric_data,
         d_time, d_qpos, d_act, d_act_dot, d_qfrc_passive,
-        magic, t_body, t_wheel, t_k1x, t_a, t_cyl, t_wn, t_zeta, t_spring_on,
+        magic, t_body, t_wheel, t_k1x, t_a, t_cyl, t_wn, t_zeta, t_spring_on, t_exact,
     ) = consts
 
     def passive(m, d):
@@ -350,8 +351,13 @@ def _make_pyfuncs(consts: tuple) -> tuple[Callable, Callable]:
         act_adr = np.int64(_load_i32(_load_ptr(ma + m_actadr) + 4 * np.int64(actuator_id)))
         act = _load_ptr(da + d_act) + 8 * act_adr
         ydot, y = _load_f64(act), _load_f64(act + 8)
-        h = _load_f64(ma + m_timestep)
         wn, zeta = _load_f64(tag + 8 * t_wn), _load_f64(tag + 8 * t_zeta)
+        act_dot = _load_ptr(da + d_act_dot) + 8 * act_adr
+        if _load_f64(tag + 8 * t_exact) == 0.0:  # RK4: python_impl's true derivative
+            _store_f64(act_dot, wn * wn * (v - y) - 2.0 * zeta * wn * ydot)
+            _store_f64(act_dot + 8, ydot)
+            return 0.0
+        h = _load_f64(ma + m_timestep)
         # python_impl.filter_step
         sigma = zeta * wn
         e0 = y - v
@@ -367,7 +373,6 @@ def _make_pyfuncs(consts: tuple) -> tuple[Callable, Callable]:
         decay = math.exp(-sigma * h)
         y_next = v + decay * (e0 * c + (ydot + sigma * e0) * s_over)
         ydot_next = decay * (ydot * c - (wn * wn * e0 + sigma * ydot) * s_over)
-        act_dot = _load_ptr(da + d_act_dot) + 8 * act_adr
         _store_f64(act_dot, (ydot_next - ydot) / h)
         _store_f64(act_dot + 8, (y_next - y) / h)
         return 0.0
@@ -387,7 +392,7 @@ def _compiled_for(key: tuple) -> tuple:
             "numeric_adr", "numeric_data")),
         *(data_offsets[name][0] for name in ("time", "qpos", "act", "act_dot", "qfrc_passive")),
         RIG_MAGIC, TAG_BODY_DOF, TAG_WHEEL_DOF, TAG_K1X, TAG_A, TAG_CYL_ACT, TAG_WN, TAG_ZETA,
-        TAG_SPRING_ON,
+        TAG_SPRING_ON, TAG_EXACT_STEP,
     )
     passive, act_dyn = _make_pyfuncs(consts)
     options = {"cache": True, "error_model": "numpy"}

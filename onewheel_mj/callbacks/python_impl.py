@@ -19,6 +19,7 @@ from onewheel_mj.model import (
     TAG_A,
     TAG_BODY_DOF,
     TAG_CYL_ACT,
+    TAG_EXACT_STEP,
     TAG_K1X,
     TAG_SPRING_ON,
     TAG_WHEEL_DOF,
@@ -89,7 +90,8 @@ def act_dyn(m: mujoco.MjModel, d: mujoco.MjData, actuator_id: int) -> float:
     the *delayed* valve voltage from the history buffer (mj_readCtrl; d.ctrl
     is the undelayed command). act_dot is written so that MuJoCo's Euler
     update of act over one step lands on the filter's exact solution for the
-    step's (held) input, which makes the actuator exact at every step.
+    step's (held) input, which makes the actuator exact at every step; under
+    RK4 (tag flag TAG_EXACT_STEP = 0) it is the filter's true derivative.
     """
     tag = _rig_tag(m)
     if tag is None or actuator_id != int(tag[TAG_CYL_ACT]):
@@ -99,8 +101,13 @@ def act_dyn(m: mujoco.MjModel, d: mujoco.MjData, actuator_id: int) -> float:
     v = min(max(v, lo), hi)
     adr = m.actuator_actadr[actuator_id]
     ydot, y = d.act[adr], d.act[adr + 1]
+    wn, zeta = tag[TAG_WN], tag[TAG_ZETA]
+    if tag[TAG_EXACT_STEP] == 0.0:  # RK4: the filter's true derivative
+        d.act_dot[adr] = wn * wn * (v - y) - 2.0 * zeta * wn * ydot
+        d.act_dot[adr + 1] = ydot
+        return 0.0
     h = m.opt.timestep
-    y_next, ydot_next = filter_step(tag[TAG_WN], tag[TAG_ZETA], h, y, ydot, v)
+    y_next, ydot_next = filter_step(wn, zeta, h, y, ydot, v)
     d.act_dot[adr] = (ydot_next - ydot) / h
     d.act_dot[adr + 1] = (y_next - y) / h
     return 0.0

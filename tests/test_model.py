@@ -1,0 +1,88 @@
+"""The MJCF and its builder: every variant loads and steps without a MuJoCo warning,
+carries the dataclass's numbers, and is written in the project's MJCF style."""
+
+import re
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+
+from onewheel_mj import callbacks
+from onewheel_mj.excitation import band_limited_noise
+from onewheel_mj.model import ModelOptions, build_model, is_rig, model_path
+from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
+
+VARIANTS = {
+    "none": ModelOptions(),
+    "coulomb": ModelOptions(friction=FrictionConfig.from_level("coulomb", 3.0)),
+    "contact": ModelOptions(friction=FrictionConfig.from_level("contact", 3.0)),
+    "native spring": ModelOptions(spring="native"),
+    "bare": ModelOptions(spring="native", actuator="bare"),
+    "rk4 0.25 ms": ModelOptions(integrator="RK4", timestep=2.5e-4),
+}
+
+
+@pytest.mark.parametrize("name", list(VARIANTS))
+def test_every_variant_steps_a_random_run_without_any_mujoco_warning(name):
+    options = VARIANTS[name]
+    model = build_model(options)
+    data = mujoco.MjData(model)
+    exc = band_limited_noise(2.0, 5.0, 1.43e-3, 0, RigParams().support_stiffness)
+    steps = int(round(2.0 / model.opt.timestep))
+    forces = exc.force_at_midpoints(0.0, model.opt.timestep, steps)
+    with callbacks.installed("python"):
+        for k in range(steps):
+            data.ctrl[0] = 2.0 * np.sin(0.01 * k)  # a moving valve voltage
+            data.ctrl[1] = forces[k]
+            mujoco.mj_step(model, data)
+    assert all(w.number == 0 for w in data.warning), [w.number for w in data.warning]
+    assert np.all(np.isfinite(data.qpos)) and np.abs(data.qpos[:3]).max() < 0.05
+
+
+def test_the_compiled_model_carries_the_dataclass_numbers():
+    params = RigParams(body_mass=40.0, susp_damping=321.0, tyre_stiffness=9e4).replace(
+        **{"actuator.force_per_volt": 70.0, "actuator.dead_time": 0.02})
+    model = build_model(ModelOptions(params=params))
+    assert model.body("body").mass[0] == 40.0
+    assert model.tendon_damping[model.tendon("suspension").id] == 321.0
+    assert model.tendon_stiffness[model.tendon("tyre").id] == 9e4
+    assert model.actuator("cylinder").gainprm[0] == 70.0
+    # half a step of margin below the dead time: see model.build_spec
+    assert model.actuator_delay[model.actuator("cylinder").id] == pytest.approx(0.02 - 0.5 * 5e-4)
+    assert is_rig(model)
+
+
+def test_contact_mode_keeps_the_total_masses_and_adds_only_the_bushings():
+    model = build_model(VARIANTS["contact"])
+    bushings = [model.body(n).mass[0] for n in ("body_bushing_left", "body_bushing_right")]
+    assert model.body("body").mass[0] + sum(bushings) == pytest.approx(46.16, abs=1e-12)
+    assert model.npair == 4 and model.nq == 7
+    assert build_model().nq == 3 and build_model().npair == 0
+
+
+@pytest.mark.parametrize("kwargs,needle", [
+    (dict(timestep=7e-4), "timestep"),
+    (dict(timestep=2e-3), "timestep"),
+    (dict(spring="magic"), "spring"),
+    (dict(integrator="Verlet"), "integrator"),
+])
+def test_bad_model_options_raise_naming_the_value(kwargs, needle):
+    with pytest.raises(ParameterError, match=needle):
+        ModelOptions(**kwargs)
+
+
+def test_mjcf_has_a_reference_beside_every_rig_parameter_and_two_cameras():
+    text = open(model_path()).read()
+    for number in ("46.16", "13.4", "1.28", "6800", "100000", "400", "0.035"):
+        lines = [ln for ln in text.splitlines() if f'"{number}' in ln or f" {number}" in ln]
+        assert lines and all("Reference:" in ln for ln in lines if "=" in ln), number
+    assert len(re.findall(r"<camera ", text)) >= 2 and '<key name="rest"' in text
+
+
+@pytest.mark.parametrize("sub", ["run", "reproduce", "sweep", "compare", "replay"])
+def test_every_subcommand_has_help(sub):
+    proc = subprocess.run([sys.executable, "-m", "onewheel_mj.cli", sub, "--help"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0 and "usage: onewheel" in proc.stdout, proc.stderr
