@@ -173,16 +173,17 @@ Callbacks
 ---------
 The rig's MuJoCo callbacks (extra spring stiffness, valve dynamics) are
 process-global. Creating an environment acquires them with
-``onewheel_mj.callbacks.shared_installation.acquire(callbacks_impl)`` (a
-reference count: many environments share one installation); they are released
+``onewheel_mj.callbacks.shared_installation.acquire(callbacks_impl)`` (one
+stack shared with ``with callbacks.installed()`` blocks: many environments
+share one installation, and holders may release in any order); they are released
 by ``env.close()`` (which frees the Physics), by ``physics.free()``, or, if
 neither is called, when the Physics is garbage-collected (a
 ``weakref.finalize``). ``Physics.copy()`` acquires its own reference. While
 any environment is open, compile other MuJoCo models with
 :func:`onewheel_mj.model.build_model` or inside
 ``onewheel_mj.callbacks.suspended()``: MuJoCo 4.0 fails to compile while
-Python callbacks are installed. Environments of one process must use the same
-implementation (asking for another one raises ``ParameterError``).
+Python callbacks are installed. The two implementations give identical results;
+an environment asking for another one than is installed pushes it on top.
 
 Live streaming hook
 -------------------
@@ -332,30 +333,30 @@ class Physics(mujoco.Physics):
         """
         options = options or ModelOptions()
         model = build_model(options)  # compile before any Python callback is installed
-        impl = callbacks.shared_installation.acquire(callbacks_impl)
+        hold = callbacks.shared_installation.acquire(callbacks_impl)
         try:
             physics = cls(wrapper.MjData(wrapper.MjModel(model)))
-            physics._attach(options, callbacks_impl, impl)
+            physics._attach(options, callbacks_impl, hold)
         except BaseException:
-            callbacks.shared_installation.release()
+            hold.release()
             raise
         physics.reset()
         return physics
 
-    def _attach(self, options: ModelOptions, requested: str, impl: str,
+    def _attach(self, options: ModelOptions, requested: str, hold: callbacks.Hold,
                 excitation: Excitation | None = None) -> None:
         if not is_rig(self.model.ptr):
             raise ParameterError("the Physics' model carries no onewheel_rig tag")
         self._options = options
         self._requested_impl = requested
-        self.callbacks_impl = impl
+        self.callbacks_impl = hold.impl
         self.substeps = int(round(CONTROL_DT / self.timestep()))
         self._vibrator = self.model.name2id("vibrator", "actuator")
         self._max_voltage = options.params.actuator.max_voltage
         self._excitation = excitation or zero_force(CONTROL_DT, options.params.support_stiffness)
         self.divergence = None
         # Release the callbacks when this Physics is freed or collected, whichever comes first.
-        self._release = weakref.finalize(self, callbacks.shared_installation.release)
+        self._release = weakref.finalize(self, hold.release)
 
     # -- lifecycle ---------------------------------------------------------------------
 
@@ -372,12 +373,12 @@ class Physics(mujoco.Physics):
 
     def copy(self, share_model: bool = False) -> Physics:
         """A copy with the same state and excitation; it acquires the callbacks too."""
-        impl = callbacks.shared_installation.acquire(self._requested_impl)
+        hold = callbacks.shared_installation.acquire(self._requested_impl)
         try:
             new = type(self)(self.data._make_copy(share_model=share_model))
-            new._attach(self._options, self._requested_impl, impl, self._excitation)
+            new._attach(self._options, self._requested_impl, hold, self._excitation)
         except BaseException:
-            callbacks.shared_installation.release()
+            hold.release()
             raise
         new.divergence = self.divergence
         new.forward()  # construction ran a forward pass with the actuators disabled

@@ -392,3 +392,25 @@ def test_compiled_available_again_once_layout_matches():
         passive, _ = compiled.callbacks()
     assert passive is not python_impl.passive
     assert math.isfinite(compiled.cfuncs()[0].address)
+
+
+def test_an_environment_opened_inside_a_with_block_keeps_its_callbacks_after_the_block():
+    """Exact: one installation stack serves both, so leaving the block removes nothing
+    the environment still holds, and closing it restores the state before the block."""
+    from onewheel_mj.tasks import load
+
+    before = (mujoco.get_mjcb_passive(), mujoco.get_mjcb_act_dyn())
+    with callbacks.installed("python"):
+        env = load("bump", task_kwargs={"time_limit": 2.0, "callbacks_impl": "python"})
+    assert mujoco.get_mjcb_act_dyn() is python_impl.act_dyn  # still held by the env
+    env.close()
+    assert (mujoco.get_mjcb_passive(), mujoco.get_mjcb_act_dyn()) == before
+
+
+def test_stepping_the_rig_without_its_callbacks_raises_instead_of_losing_the_valve():
+    from onewheel_mj.backends.mujoco_rig import MujocoRig
+    from onewheel_mj.excitation import zero_force
+
+    rig = MujocoRig(zero_force(1.0, 1e5))
+    with pytest.raises(RuntimeError, match="callbacks are not installed"):
+        rig.advance(1.0)

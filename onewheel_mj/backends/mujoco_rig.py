@@ -23,6 +23,7 @@ import mujoco
 import numpy as np
 
 from onewheel_mj.backends.base import SensorReading, SimulationDiverged, check_finite
+from onewheel_mj.callbacks import require_installed
 from onewheel_mj.excitation import Excitation
 from onewheel_mj.model import CONTROL_DT, ModelOptions, build_model
 
@@ -111,6 +112,8 @@ class MujocoRig:
             f"{mass}_disp": int(m.jnt_qposadr[m.joint(f"{mass}_z").id])
             for mass in ("body", "wheel", "table")
         }
+        self._needs_callbacks = not (self.options.spring == "native"
+                                     and self.options.actuator == "bare")
         self._step_index = 0
         self.reset()
 
@@ -136,6 +139,8 @@ class MujocoRig:
 
     def advance(self, valve_voltage: float) -> None:
         d = self.data
+        if self._needs_callbacks:
+            require_installed()
         d.ctrl[self._cyl] = valve_voltage
         advance_rig(self.model, d, self.excitation, self._step_index, self.substeps, self._vib)
         self._step_index += self.substeps

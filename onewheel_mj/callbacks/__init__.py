@@ -60,23 +60,96 @@ def _set(passive, act_dyn) -> None:
     mujoco.set_mjcb_act_dyn(act_dyn)
 
 
+class Hold:
+    """One holder's claim on the installed callbacks; :meth:`release` is idempotent."""
+
+    def __init__(self, registry: _Registry, frame: _Frame) -> None:
+        self._registry, self._frame, self._released = registry, frame, False
+
+    @property
+    def impl(self) -> str:
+        """The implementation actually installed ("python" if the compiled one fell back)."""
+        return self._frame.impl
+
+    @property
+    def released(self) -> bool:
+        return self._released
+
+    def release(self) -> None:
+        if not self._released:
+            self._released = True
+            self._registry._release(self._frame)
+
+
+class _Frame:
+    def __init__(self, impl: str, previous: tuple) -> None:
+        self.impl, self.previous, self.holds = impl, previous, 0
+
+
+class _Registry:
+    """One stack of installations shared by ``with installed()`` blocks and long-lived
+    holders such as dm-control environments.
+
+    A request for the implementation already on top joins it; another one is pushed on
+    top (saving what was installed). A frame whose holders have all released is popped,
+    restoring the callbacks it replaced, as soon as nothing above it is still held, so
+    holders may release in any order without removing callbacks from under another.
+    """
+
+    def __init__(self) -> None:
+        self._frames: list[_Frame] = []
+
+    def acquire(self, impl: str = DEFAULT_IMPLEMENTATION) -> Hold:
+        passive, act_dyn = get_callbacks(impl)
+        actual = "python" if _is_python(passive) else impl
+        with _lock:
+            top = self._frames[-1] if self._frames else None
+            if top is None or top.impl != actual:
+                top = _Frame(actual, _current())
+                _set(passive, act_dyn)
+                self._frames.append(top)
+            top.holds += 1
+            return Hold(self, top)
+
+    def _release(self, frame: _Frame) -> None:
+        with _lock:
+            frame.holds -= 1
+            while self._frames and self._frames[-1].holds == 0:
+                _set(*self._frames.pop().previous)
+
+    @property
+    def _count(self) -> int:
+        """Live holds over all frames (for tests)."""
+        return sum(frame.holds for frame in self._frames)
+
+
+shared_installation = _Registry()
+
+
 @contextlib.contextmanager
 def installed(impl: str = DEFAULT_IMPLEMENTATION) -> Iterator[str]:
     """Install the rig's callbacks for the duration of a ``with`` block.
 
     Yields the implementation actually installed (``"python"`` if the compiled
-    one fell back). The previous callbacks are restored on exit, even on error.
+    one fell back). On exit, even on error, the block's hold is released: the
+    previous callbacks come back unless an environment opened inside the block
+    still holds them (then they are restored when it closes).
     """
-    passive, act_dyn = get_callbacks(impl)
-    actual = "python" if impl == "compiled" and _is_python(passive) else impl
-    with _lock:
-        previous = _current()
-        _set(passive, act_dyn)
+    hold = shared_installation.acquire(impl)
     try:
-        yield actual
+        yield hold.impl
     finally:
-        with _lock:
-            _set(*previous)
+        hold.release()
+
+
+def require_installed() -> None:
+    """Raise if the rig's callbacks are not installed (a rig would silently lose its valve
+    dynamics and extra spring stiffness without them)."""
+    if mujoco.get_mjcb_act_dyn() is None or mujoco.get_mjcb_passive() is None:
+        raise RuntimeError(
+            "the rig's MuJoCo callbacks are not installed: step the rig inside "
+            "`with onewheel_mj.callbacks.installed():` (onewheel_mj.run does this)"
+        )
 
 
 @contextlib.contextmanager
@@ -90,46 +163,6 @@ def suspended() -> Iterator[None]:
     finally:
         with _lock:
             _set(*previous)
-
-
-class Installation:
-    """A long-lived installation (e.g. for the lifetime of a dm-control environment).
-
-    ``acquire()`` installs on first use; ``release()`` restores the previous
-    callbacks when the last holder lets go. Prefer :func:`installed` where a
-    ``with`` block fits.
-    """
-
-    def __init__(self) -> None:
-        self._count = 0
-        self._previous: tuple | None = None
-        self._impl: str | None = None
-
-    def acquire(self, impl: str = DEFAULT_IMPLEMENTATION) -> str:
-        with _lock:
-            if self._count == 0:
-                passive, act_dyn = get_callbacks(impl)
-                self._previous = _current()
-                _set(passive, act_dyn)
-                self._impl = "python" if _is_python(passive) else impl
-            elif impl != self._impl and not (impl == "compiled" and self._impl == "python"):
-                raise ParameterError(
-                    f"callbacks {self._impl!r} are already installed; cannot also install {impl!r}"
-                )
-            self._count += 1
-            return self._impl
-
-    def release(self) -> None:
-        with _lock:
-            if self._count == 0:
-                return
-            self._count -= 1
-            if self._count == 0:
-                _set(*self._previous)
-                self._previous, self._impl = None, None
-
-
-shared_installation = Installation()
 
 
 def _is_python(callback) -> bool:
