@@ -253,6 +253,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"onewheel: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except RuntimeError as exc:
+        from onewheel_mj.experiments.batch import StudyFailed
+
+        if isinstance(exc, StudyFailed):
+            print(f"onewheel: study stopped: {exc}", file=sys.stderr)
+            return EXIT_DIVERGED
         if type(exc).__name__ != "RerunUnavailable":
             raise
         print(f"onewheel: error: {exc}", file=sys.stderr)

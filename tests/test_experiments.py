@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from onewheel_mj.cli import main
@@ -10,6 +11,7 @@ from onewheel_mj.experiments.reproduce import public, reproduce
 from onewheel_mj.experiments.sweep import sweep
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.paper import TARGET_PASSIVE_BODY_ACC
+from onewheel_mj.report.tables import format_sweep
 from onewheel_mj.runner import DEFAULT_ROAD_RMS
 
 SHORT = dict(duration=3.0, settle=1.0)
@@ -55,7 +57,7 @@ def test_sweep_of_dead_time_moves_the_active_methods_and_not_passive():
     b0, b1 = (r["mean"]["B"]["body_acc"] for r in rows)
     assert a0 == a1  # the valve is shut in A: the dead time cannot matter (bit for bit)
     assert b1 < b0  # less dead time, better fuzzy control (SPEC 5)
-    assert "actuator.dead_time" in result["_report"]
+    assert "actuator.dead_time" in format_sweep(result)
 
 
 @pytest.mark.parametrize("argv,needle", [
@@ -65,6 +67,8 @@ def test_sweep_of_dead_time_moves_the_active_methods_and_not_passive():
     (["reproduce", "--bandwidth", "5", "60"], "Nyquist"),
     (["sweep", "--param", "colour", "--values", "1"], "unknown sweep parameter 'colour'"),
     (["reproduce", "--plots", "/proc/nope"], "--plots"),
+    (["reproduce", "--option", "observer_sgn=-1"], "applies to none of the methods"),
+    (["sweep", "--param", "body_mass", "--values", "40", "-1"], "body_mass"),
 ])
 def test_experiment_bad_input_gives_one_clear_line(argv, needle, capsys):
     assert main([*argv, "--quiet"]) == 2
@@ -83,3 +87,55 @@ def test_reproduce_end_to_end_writes_json_and_figures(tmp_path):
         assert set(data[bw]) == {"A", "B", "C", "D"}
         assert abs(data["calibration"][bw]["relative_error"]) < 0.01
     assert len(list(plots.glob("fig*.png"))) == 8
+
+
+class _NanAfter:
+    """A controller whose output becomes NaN after t_bad: its runs diverge."""
+
+    name = "nan"
+    road_estimate = fuzzy_variable = float("nan")
+
+    def __init__(self, t_bad):
+        self.t_bad = t_bad
+
+    def reset(self):
+        pass
+
+    def step(self, reading):
+        return float("nan") if reading.time >= self.t_bad else 0.0
+
+
+@pytest.fixture
+def nan_method(monkeypatch):
+    from onewheel_mj import controllers
+
+    monkeypatch.setitem(controllers.METHODS, "nan", lambda params, t_bad=1.5: _NanAfter(t_bad))
+    return "nan"
+
+
+def test_a_diverging_method_in_reproduce_is_reported_and_the_others_are_kept(nan_method):
+    result = public(reproduce([5.0], [0, 1], ["A", "B", nan_method], **SHORT))
+    assert "error" in result["5.0"][nan_method] and "t = 1.500 s" in result["errors"][0]
+    assert set(RESULT_KEYS) <= set(result["5.0"]["B"])  # B's numbers survive
+
+
+def test_cli_study_with_a_diverging_run_exits_3_with_one_line(nan_method, capsys, tmp_path):
+    out = tmp_path / "r.json"
+    rc = main(["reproduce", "--bandwidth", "5", "--seeds", "1", "--methods", "A", nan_method,
+               "--duration", "3", "--settle", "1", "--quiet", "--jobs", "1", "--json", str(out)])
+    assert rc == 3 and "A" in json.loads(out.read_text())["5.0"]
+    assert main(["sweep", "--param", "susp_damping", "--values", "400", "--methods", "A",
+                 nan_method, "--seeds", "1", "--duration", "3", "--settle", "1", "--quiet",
+                 "--jobs", "1"]) == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "study stopped" in err[-1] and "valve_voltage" in err[-1]
+
+
+def test_worker_processes_give_the_same_results_bit_for_bit():
+    from onewheel_mj.experiments.batch import run_seeds
+
+    one = run_seeds("D", [0, 1, 2], jobs=1, **SHORT)
+    two = run_seeds("D", [0, 1, 2], jobs=2, **SHORT)
+    for a, b in zip(one, two, strict=True):
+        for name, values in a.series.items():
+            assert np.array_equal(values, b.series[name], equal_nan=True), name

@@ -94,3 +94,17 @@ def test_cli_bad_output_path_fails_before_the_run(tmp_path, capsys):
 def test_run_api_rejects_unknown_backend():
     with pytest.raises(ParameterError, match="unknown backend 'gpu'"):
         onewheel_mj.run(backend="gpu", **SHORT)
+
+
+def test_cli_run_that_diverges_exits_3_and_still_writes_what_it_recorded(
+        monkeypatch, tmp_path, capsys):
+    from onewheel_mj import controllers
+
+    monkeypatch.setitem(controllers.METHODS, "nan", lambda params: NanAfter(0.7))
+    npz, js = tmp_path / "run.npz", tmp_path / "out.json"
+    rc = main(["run", "--method", "nan", "--duration", "1", "--settle", "0.2", "--callbacks",
+               "python", "--save", str(npz), "--json", str(js)])
+    assert rc == 3
+    assert len(np.load(npz)["t"]) == 50
+    assert json.loads(js.read_text())["diverged"].startswith("simulation diverged at t = 0.700")
+    assert "kept 50 recorded samples" in capsys.readouterr().err

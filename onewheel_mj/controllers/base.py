@@ -23,6 +23,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from onewheel_mj.backends.base import SensorReading
+from onewheel_mj.params import ParameterError
 
 
 @runtime_checkable
@@ -61,8 +62,10 @@ class ConstantVoltage:
     fuzzy_variable = float("nan")
 
     def __init__(self, voltage: float, t_on: float = 0.0) -> None:
-        if not np.isfinite(voltage):
-            raise ValueError(f"constant valve voltage must be finite, got {voltage!r}")
+        if not (np.isfinite(voltage) and np.isfinite(t_on)):
+            raise ParameterError(
+                f"constant valve voltage and t_on must be finite, got {voltage!r}, {t_on!r}"
+            )
         self.voltage, self.t_on = float(voltage), float(t_on)
         self.name = f"const{self.voltage:g}V"
 

@@ -16,6 +16,10 @@ from onewheel_mj.params import ParameterError
 from onewheel_mj.runner import RunResult, run
 
 
+class StudyFailed(RuntimeError):
+    """A run of a study diverged, or a calibration did not converge; the message says which."""
+
+
 class Progress:
     """One status line per finished run on stderr (quiet when ``enabled`` is False)."""
 
@@ -71,7 +75,7 @@ def run_seeds(method, seeds: list[int], progress: Progress | None = None, label:
 
     With ``jobs > 1`` the runs go to that many forked worker processes; each run
     is deterministic, so the results are the same bit for bit as with one job.
-    Raises ``RuntimeError`` naming the seed if a run diverged.
+    Raises :class:`StudyFailed` naming the seed if a run diverged.
     """
     from onewheel_mj.controllers import options_for
 
@@ -91,7 +95,7 @@ def run_seeds(method, seeds: list[int], progress: Progress | None = None, label:
                      f"({i + 1}/{len(seeds)}) body_acc {result.rms['body_acc']:.4f} m/s^2, "
                      f"{result.wall_time:.2f} s")
         if result.diverged:
-            raise RuntimeError(f"{label}method {method}, seed {seed}: {result.diverged}")
+            raise StudyFailed(f"{label}method {method}, seed {seed}: {result.diverged}")
     return results
 
 

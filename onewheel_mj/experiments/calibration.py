@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from onewheel_mj.experiments.batch import Progress, run_seeds, statistics
+from onewheel_mj.experiments.batch import Progress, StudyFailed, run_seeds, statistics
 from onewheel_mj.paper import TARGET_PASSIVE_BODY_ACC
 from onewheel_mj.params import RigParams
 from onewheel_mj.runner import DEFAULT_ROAD_RMS, RunResult
@@ -77,7 +77,7 @@ def calibrate(
             slope = slope if 0.3 < slope < 3.0 else 1.0
             amplitude = r1 * math.exp((math.log(target) - math.log(a1)) / slope)
     else:
-        raise RuntimeError(
+        raise StudyFailed(
             f"{label}calibration did not reach {target} within {tolerance:.1%} in "
             f"{max_iterations} iterations (last: {history[-1][1]:.4f} at "
             f"{history[-1][0] * 1e3:.4f} mm)"

@@ -1,13 +1,18 @@
-"""``onewheel reproduce`` and ``onewheel sweep`` (the experiment subcommands)."""
+"""``onewheel reproduce``, ``sweep`` and ``compare`` (the experiment subcommands).
+
+``compare`` defines its own options and command in :mod:`onewheel_mj.experiments.compare`.
+"""
 
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from onewheel_mj.params import ParameterError
 
 QUICK_SEEDS = 8
+EXIT_STUDY_FAILED = 3  # as a diverged `onewheel run`
 
 
 def add_subcommands(sub, add_rig_options, add_excitation_options) -> None:
@@ -19,7 +24,7 @@ def add_subcommands(sub, add_rig_options, add_excitation_options) -> None:
     add_excitation_options(p, bandwidth_nargs="+")
     add_rig_options(p)
     p.add_argument("--seeds", type=int, default=None,
-                   help="seeds per method (default: 16, about 4%% standard error; --quick: 4)")
+                   help="seeds per method (default: 16; --quick: 8)")
     p.add_argument("--quick", action="store_true",
                    help=f"a quick setting ({QUICK_SEEDS} seeds) for a first look")
     p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"],
@@ -56,6 +61,10 @@ def add_subcommands(sub, add_rig_options, add_excitation_options) -> None:
     p.add_argument("--json", metavar="OUT.json", help="write the results as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(func=cmd_sweep)
+
+    from onewheel_mj.experiments.compare import add_subcommand as add_compare
+
+    add_compare(sub, add_excitation_options, _add_jobs)
 
 
 def _add_jobs(p) -> None:
@@ -95,6 +104,7 @@ def cmd_reproduce(args) -> int:
     from onewheel_mj.cli import _key_values
     from onewheel_mj.experiments.batch import Progress
     from onewheel_mj.experiments.reproduce import check_bandwidths, public, reproduce
+    from onewheel_mj.report.tables import reproduce_report
 
     seeds = args.seeds if args.seeds is not None else (QUICK_SEEDS if args.quick else 16)
     if seeds < 1:
@@ -107,7 +117,7 @@ def cmd_reproduce(args) -> int:
         kwargs["method_options"] = options
     result = reproduce(args.bandwidth, seeds, args.methods, Progress(not args.quiet),
                        keep_series=bool(args.plots), **kwargs)
-    print(result["_report"])
+    print(reproduce_report(public(result)))
     if args.json:
         Path(args.json).write_text(json.dumps(public(result), indent=2) + "\n")
         print(f"\nresults written to {args.json}")
@@ -116,6 +126,10 @@ def cmd_reproduce(args) -> int:
 
         written = plots.paper_figures(args.plots, result, kwargs["params"])
         print(f"{len(written)} figures written to {args.plots}")
+    if result.get("errors"):
+        print(f"onewheel: {len(result['errors'])} part(s) of the study failed; the rest is "
+              f"kept: {result['errors'][0]}", file=sys.stderr)
+        return EXIT_STUDY_FAILED
     return 0
 
 
@@ -123,6 +137,7 @@ def cmd_sweep(args) -> int:
     from onewheel_mj.cli import _key_values
     from onewheel_mj.experiments.batch import Progress
     from onewheel_mj.experiments.sweep import sweep
+    from onewheel_mj.report.tables import format_sweep
 
     _check_outputs(args)
     kwargs = _common_run_kwargs(args)
@@ -131,7 +146,7 @@ def cmd_sweep(args) -> int:
         kwargs["method_options"] = options
     result = sweep(args.param, args.values, args.methods, args.bandwidth, args.seeds,
                    args.recalibrate, Progress(not args.quiet), **kwargs)
-    print(result["_report"])
+    print(format_sweep(result))
     if args.json:
         Path(args.json).write_text(json.dumps(
             {k: v for k, v in result.items() if not k.startswith("_")}, indent=2) + "\n")

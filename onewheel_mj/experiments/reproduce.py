@@ -16,12 +16,16 @@ import math
 
 import numpy as np
 
-from onewheel_mj.experiments.batch import Progress, check_seeds, run_seeds, statistics
+from onewheel_mj.experiments.batch import (
+    Progress,
+    StudyFailed,
+    check_seeds,
+    run_seeds,
+    statistics,
+)
 from onewheel_mj.experiments.calibration import calibrate
 from onewheel_mj.metrics import RESULT_KEYS
-from onewheel_mj.paper import paper_table
 from onewheel_mj.params import ParameterError
-from onewheel_mj.report.tables import format_comparison, format_findings
 
 PAPER_METHODS = ("A", "B", "C", "D")
 DEFAULT_SEEDS = 16  # one record's RMS body_acc scatters ~17%: 16 seeds give a ~4% standard error
@@ -54,10 +58,12 @@ def reproduce(
     -------
     dict
         ``{"<bandwidth>": {"<method>": {"body_acc": mean, ..., "J": mean, "spread": {...},
-        "stderr": {...}, "ratio_to_A": {...}, "saturated": n}}, "calibration": {"<bandwidth>":
-        {...}}, "meta": {...}}``; bandwidth keys like "5.0" and "2.5". With
-        ``keep_series`` the first seed's RunResult per method is under ``"_runs"``
-        (not JSON; for the plots).
+        "stderr": {...}, "ratio_to_A": {...}, "paired_body_acc_ratio": {...},
+        "saturated": n}}, "calibration": {"<bandwidth>": {...}}, "meta": {...}}``;
+        bandwidth keys like "5.0" and "2.5". A method whose runs diverged has
+        ``{"error": message}`` instead (and ``"errors"`` lists the messages); the other
+        methods' results are kept. With ``keep_series`` the first seed's RunResult per
+        method is under ``"_runs"`` (not JSON; for the plots).
     """
     bandwidths = check_bandwidths(bandwidths)
     seeds = check_seeds(seeds)
@@ -69,61 +75,68 @@ def reproduce(
     for m in methods:
         if m not in METHODS:
             raise ParameterError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
+    from onewheel_mj.controllers import check_study_options
+
+    check_study_options(methods, run_kwargs.get("method_options") or {})
     out: dict = {"calibration": {}, "meta": {
         "seeds": seeds, "methods": methods,
         "run_options": {k: v for k, v in run_kwargs.items() if k not in ("params",)},
     }}
     runs: dict = {}
-    reports = []
+    diverged: list[str] = []
     for bw in bandwidths:
         key = f"{bw:.1f}"
         label = f"[{bw:g} Hz] "
-        cal = calibrate(seeds, progress=progress, label=label, bandwidth=bw, **run_kwargs)
+        try:
+            cal = calibrate(seeds, progress=progress, label=label, bandwidth=bw, **run_kwargs)
+        except StudyFailed as exc:
+            out["calibration"][key] = {"error": str(exc)}
+            diverged.append(str(exc))
+            continue
         out["calibration"][key] = cal.as_dict()
         results = {"A": cal.passive_results}
+        table: dict = {}
         for m in methods:
             if m == "A":
                 continue
-            results[m] = run_seeds(m, seeds, progress, label, bandwidth=bw,
-                                   road_rms=cal.road_rms, **run_kwargs)
-        mean, spread = {}, {}
-        table: dict = {}
-        for m in methods:
-            mean[m], spread[m] = statistics(results[m])
-            n = len(results[m])
-            entry = dict(mean[m])
-            entry["spread"] = spread[m]
-            entry["stderr"] = {k: v / math.sqrt(n) for k, v in spread[m].items()}
-            entry["ratio_to_A"] = {
-                k: (mean[m][k] / mean["A"][k] if mean["A"][k] else None)
-                for k in RESULT_KEYS
-            }
-            # Paired over seeds: each seed's ratio to A on the same excitation. Much less
-            # noisy than the ratio of means, whose numerator and denominator both scatter ~17%.
-            paired = np.array([r.rms["body_acc"] / a.rms["body_acc"]
-                               for r, a in zip(results[m], results["A"], strict=True)])
-            entry["paired_body_acc_ratio"] = {
-                "mean": float(paired.mean()),
-                "stderr": float(paired.std(ddof=1) / math.sqrt(n)) if n > 1 else 0.0,
-            }
-            entry["saturated"] = int(sum(r.saturated for r in results[m]))
-            table[m] = entry
-        out[key] = table
-        runs[key] = {m: results[m][0] for m in methods}
-        title = (f"{bw:g} Hz band-limited excitation, {len(seeds)} seeds, road RMS "
-                 f"{cal.road_rms * 1e3:.4f} mm (fe RMS {cal.force_rms:.1f} N), calibrated on "
-                 f"A to {cal.body_acc:.4f} m/s^2 in {cal.iterations} iterations")
-        report = format_comparison(methods, mean, spread, paper_table(bw), title)
-        paired = {m: table[m]["paired_body_acc_ratio"] for m in methods}
-        if paper_table(bw):
-            report += "\n\n" + format_findings(methods, mean, paper_table(bw), paired)
-        reports.append(report)
-    out["_report"] = "\n\n".join(reports)
+            try:
+                results[m] = run_seeds(m, seeds, progress, label, bandwidth=bw,
+                                       road_rms=cal.road_rms, **run_kwargs)
+            except StudyFailed as exc:  # keep the other methods' results
+                table[m] = {"error": str(exc)}
+                diverged.append(str(exc))
+        for m in results:
+            table[m] = _method_entry(results[m], results["A"])
+        out[key] = {m: table[m] for m in methods}
+        runs[key] = {m: results[m][0] for m in results}
+    if diverged:
+        out["errors"] = diverged
     if keep_series:
         out["_runs"] = runs
     return out
 
 
+def _method_entry(results: list, passive: list) -> dict:
+    """Mean, spread, standard error, ratios to A and the paired body_acc ratio of one method."""
+    mean, spread = statistics(results)
+    mean_a = statistics(passive)[0]
+    n = len(results)
+    entry = dict(mean)
+    entry["spread"] = spread
+    entry["stderr"] = {k: v / math.sqrt(n) for k, v in spread.items()}
+    entry["ratio_to_A"] = {k: (mean[k] / mean_a[k] if mean_a[k] else None) for k in RESULT_KEYS}
+    # Paired over seeds: each seed's ratio to A on the same excitation. Much less noisy than
+    # the ratio of means, whose numerator and denominator both scatter ~17%.
+    paired = np.array([r.rms["body_acc"] / a.rms["body_acc"]
+                       for r, a in zip(results, passive, strict=True)])
+    entry["paired_body_acc_ratio"] = {
+        "mean": float(paired.mean()),
+        "stderr": float(paired.std(ddof=1) / math.sqrt(n)) if n > 1 else 0.0,
+    }
+    entry["saturated"] = int(sum(r.saturated for r in results))
+    return entry
+
+
 def public(result: dict) -> dict:
-    """The JSON part of :func:`reproduce`'s result (without the report text and series)."""
+    """The JSON part of :func:`reproduce`'s result (without the series)."""
     return {k: v for k, v in result.items() if not k.startswith("_")}

@@ -9,17 +9,20 @@ fresh calibration at every value.
 Sweepable names: every rig parameter (``onewheel_mj.params.parameter_names()``,
 e.g. ``actuator.dead_time``, ``actuator.natural_freq``, ``susp_damping``),
 ``friction_level`` (Coulomb guide friction [N], MuJoCo backend; contact mode if
-``friction="contact"`` is given) and ``g_d`` (Method D's observer gain [N/m],
-the sign included).
+``friction="contact"`` is given) and ``g_d`` (Method D's observer gain magnitude
+[N/m]; its sign is the controller option ``observer_sign``). Every value is
+checked before the first run.
 """
 
 from __future__ import annotations
 
 import math
 
+from onewheel_mj.controllers import check_study_options, make_controller, options_for
 from onewheel_mj.experiments.batch import Progress, check_seeds, run_seeds, statistics
 from onewheel_mj.experiments.calibration import calibrate
-from onewheel_mj.params import ParameterError, RigParams, parameter_names
+from onewheel_mj.model import ModelOptions
+from onewheel_mj.params import FrictionConfig, ParameterError, RigParams, parameter_names
 
 SPECIAL = ("friction_level", "g_d")
 
@@ -46,6 +49,17 @@ def _configure(param: str, value: float, base: dict, methods: list[str]) -> dict
     return per_method
 
 
+def _validate(per_method: dict) -> None:
+    """Build what each run would build (controller, model options) without running it."""
+    for method, kw in per_method.items():
+        params = kw.get("params") or RigParams()
+        make_controller(method, params, **options_for(method, kw.get("method_options") or {}))
+        friction = FrictionConfig.from_level(kw.get("friction", "none"),
+                                             kw.get("friction_level", 0.0), kw.get("mu", 0.3))
+        if kw.get("backend", "mujoco") == "mujoco":
+            ModelOptions(params=params, friction=friction, timestep=kw.get("timestep", 5e-4))
+
+
 def sweep(
     param: str,
     values: list[float],
@@ -68,12 +82,18 @@ def sweep(
     seeds = check_seeds(seeds)
     methods = list(methods) if "A" in methods else ["A", *methods]
     base = dict(run_kwargs, bandwidth=bandwidth)
+    check_study_options(methods, base.get("method_options") or {})
+    configs = {value: _configure(param, value, base, methods) for value in values}
+    for value, per_method in configs.items():  # every value is checked before any run
+        try:
+            _validate(per_method)
+        except ParameterError as exc:
+            raise ParameterError(f"{param}={value:g}: {exc}") from None
     cal = None
     if not recalibrate:
         cal = calibrate(seeds, progress=progress, label="[nominal] ", **base)
     rows = []
-    for value in values:
-        per_method = _configure(param, value, base, methods)
+    for value, per_method in configs.items():
         label = f"[{param}={value:g}] "
         if recalibrate:
             cal = calibrate(seeds, progress=progress, label=label, **per_method["A"])
@@ -92,17 +112,4 @@ def sweep(
                            for m in methods},
         })
     return {"param": param, "bandwidth": bandwidth, "seeds": seeds, "methods": methods,
-            "recalibrate": recalibrate, "rows": rows, "_report": format_sweep(param, methods, rows)}
-
-
-def format_sweep(param: str, methods: list[str], rows: list[dict]) -> str:
-    head = f"{param:>22} {'A body_acc':>11}" + "".join(
-        f"{m + '/A acc':>10}" for m in methods if m != "A") + "".join(
-        f"{'J ' + m:>9}" for m in methods)
-    lines = [head]
-    for row in rows:
-        line = f"{row['value']:>22g} {row['mean']['A']['body_acc']:>11.4f}"
-        line += "".join(f"{row['ratio_to_A'][m]['body_acc']:>10.3f}" for m in methods if m != "A")
-        line += "".join(f"{row['mean'][m]['J']:>9.3f}" for m in methods)
-        lines.append(line)
-    return "\n".join(lines)
+            "recalibrate": recalibrate, "rows": rows}

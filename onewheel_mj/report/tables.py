@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from onewheel_mj.metrics import RESULT_KEYS
-from onewheel_mj.paper import LABELS, UNITS
+from onewheel_mj.paper import LABELS, UNITS, paper_table
 
 
 def format_rms(rms: dict[str, float]) -> str:
@@ -102,3 +102,46 @@ def format_findings(
 
 def _fmt(value: float, digits: int = 4) -> str:
     return f"{value:.{digits}g}"
+
+
+def reproduce_report(result: dict) -> str:
+    """The text report of :func:`onewheel_mj.experiments.reproduce.reproduce`'s result."""
+    reports = []
+    methods = result["meta"]["methods"]
+    n_seeds = len(result["meta"]["seeds"])
+    for key, cal in result["calibration"].items():
+        bw = float(key)
+        if "error" in cal:
+            reports.append(f"{bw:g} Hz: no table, {cal['error']}")
+            continue
+        table = result[key]
+        done = [m for m in methods if "error" not in table[m]]
+        mean = {m: {k: table[m][k] for k in RESULT_KEYS} for m in done}
+        spread = {m: table[m]["spread"] for m in done}
+        title = (f"{bw:g} Hz band-limited excitation, {n_seeds} seeds, road RMS "
+                 f"{cal['road_rms'] * 1e3:.4f} mm (fe RMS {cal['force_rms']:.1f} N), calibrated "
+                 f"on A to {cal['body_acc']:.4f} m/s^2 in {cal['iterations']} iterations")
+        report = format_comparison(done, mean, spread, paper_table(bw), title)
+        if paper_table(bw):
+            paired = {m: table[m]["paired_body_acc_ratio"] for m in done}
+            report += "\n\n" + format_findings(done, mean, paper_table(bw), paired)
+        for m in methods:
+            if m not in done:
+                report += f"\n  method {m}: {table[m]['error']}"
+        reports.append(report)
+    return "\n\n".join(reports)
+
+
+def format_sweep(result: dict) -> str:
+    """The text table of :func:`onewheel_mj.experiments.sweep.sweep`'s result."""
+    param, methods, rows = result["param"], result["methods"], result["rows"]
+    head = f"{param:>22} {'A body_acc':>11}" + "".join(
+        f"{m + '/A acc':>10}" for m in methods if m != "A") + "".join(
+        f"{'J ' + m:>9}" for m in methods)
+    lines = [head]
+    for row in rows:
+        line = f"{row['value']:>22g} {row['mean']['A']['body_acc']:>11.4f}"
+        line += "".join(f"{row['ratio_to_A'][m]['body_acc']:>10.3f}" for m in methods if m != "A")
+        line += "".join(f"{row['mean'][m]['J']:>9.3f}" for m in methods)
+        lines.append(line)
+    return "\n".join(lines)
