@@ -23,6 +23,13 @@ from onewheel_mj.params import ParameterError
 
 SHAPES = ("ideal", "butterworth")
 DEFAULT_SAMPLE_DT = 1e-3  # s, excitation grid
+# The rig starts at rest; a random force switched on at full strength is a force step
+# (fe(0) up to a few hundred newtons) that rings the lightly damped table mode (63 Hz,
+# decay time ~2.7 s) through the whole 2 s settling run. A raised-cosine fade-in over the
+# first 0.5 s removes it (measured by the comparison study: the MuJoCo-ODE body_acc
+# difference of a 4 s record fell from 8 % to 0.75 %).
+DEFAULT_FADE_IN = 0.5  # s
+RECORD_NYQUIST = 50.0  # Hz, of the 10 ms record
 
 
 @dataclass(frozen=True)
@@ -156,6 +163,33 @@ def band_limited_noise(
         support_stiffness,
         f"random {shape} {bandwidth:g} Hz, road RMS {road_rms * 1e3:.4g} mm, seed {seed}",
     )
+
+
+def fade_in(excitation: Excitation, seconds: float = DEFAULT_FADE_IN) -> Excitation:
+    """The excitation multiplied by a raised-cosine ramp from 0 to 1 over ``seconds``."""
+    if not (math.isfinite(seconds) and seconds >= 0):
+        raise ParameterError(f"fade-in must be a finite number of seconds >= 0, got {seconds!r}")
+    t = np.arange(len(excitation.force_samples)) * excitation.sample_dt
+    ramp = 0.5 * (1.0 - np.cos(np.pi * np.clip(t / seconds, 0.0, 1.0))) if seconds > 0 else 1.0
+    return Excitation(excitation.force_samples * ramp, excitation.sample_dt,
+                      excitation.support_stiffness,
+                      f"{excitation.description}, faded in over {seconds:g} s")
+
+
+def random_road(
+    duration: float, bandwidth: float, road_rms: float, seed: int, support_stiffness: float,
+    shape: str = "ideal", order: int = 4, fade: float = DEFAULT_FADE_IN,
+) -> Excitation:
+    """The experiments' random excitation: :func:`band_limited_noise` on the 1 ms grid,
+    bandwidth below the 10 ms record's Nyquist frequency, faded in over ``fade`` seconds.
+
+    The one place the runner, the dm-control tasks and the studies build it, so that they
+    see the same force for the same seed.
+    """
+    noise = band_limited_noise(duration, bandwidth, road_rms, seed, support_stiffness,
+                               shape=shape, order=order, sample_dt=DEFAULT_SAMPLE_DT,
+                               nyquist_limit=RECORD_NYQUIST)
+    return fade_in(noise, fade)
 
 
 def step_force(

@@ -49,6 +49,13 @@ SPRINGS = ("callback", "native")
 INTEGRATORS = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
                "RK4": mujoco.mjtIntegrator.mjINT_RK4}
 ACTUATORS = ("callback", "bare")
+# MuJoCo solver options a study may change (spec.option fields); enums by name.
+SOLVER_OPTIONS = {
+    "impratio": float, "noslip_iterations": int, "noslip_tolerance": float,
+    "iterations": int, "tolerance": float, "cone": str, "solver": str,
+}
+SOLVER_ENUMS = {"cone": ("mjtCone", "mjCONE_", ("elliptic", "pyramidal")),
+                "solver": ("mjtSolver", "mjSOL_", ("newton", "cg", "pgs"))}
 BUSHINGS = {
     "body": ("body_bushing_left", "body_bushing_right"),
     "wheel": ("wheel_bushing_left", "wheel_bushing_right"),
@@ -70,8 +77,12 @@ class ModelOptions:
     spring: str = "callback"
     actuator: str = "callback"
     integrator: str = "implicitfast"
+    # MuJoCo solver options, e.g. {"impratio": 100} or {"noslip_iterations": 10}; stored as
+    # sorted (name, value) pairs so that the options stay hashable.
+    solver: tuple = ()
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "solver", check_solver(self.solver))
         validate_timestep(self.timestep, self.params.actuator.dead_time)
         if self.spring not in SPRINGS:
             raise ParameterError(f"unknown spring implementation {self.spring!r}; choose {SPRINGS}")
@@ -83,6 +94,34 @@ class ModelOptions:
             raise ParameterError(
                 f"unknown actuator implementation {self.actuator!r}; choose {ACTUATORS}"
             )
+
+
+def check_solver(solver) -> tuple:
+    """Validated MuJoCo solver options (see :data:`SOLVER_OPTIONS`) as sorted pairs."""
+    items = solver.items() if isinstance(solver, dict) else (solver or ())
+    out = {}
+    for key, value in items:
+        if key not in SOLVER_OPTIONS:
+            raise ParameterError(f"unknown solver option {key!r}; choose from "
+                                 f"{', '.join(SOLVER_OPTIONS)}")
+        kind = SOLVER_OPTIONS[key]
+        if kind is str:
+            choices = SOLVER_ENUMS[key][2]
+            if str(value).lower() not in choices:
+                raise ParameterError(f"solver option {key}={value!r}: choose one of "
+                                     f"{', '.join(choices)}")
+            out[key] = str(value).lower()
+        elif kind is int:
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
+                raise ParameterError(f"solver option {key} must be an integer >= 0, got {value!r}")
+            out[key] = value
+        else:
+            if not (isinstance(value, int | float) and not isinstance(value, bool)
+                    and math.isfinite(value) and value > 0):
+                raise ParameterError(f"solver option {key} must be a finite number > 0, "
+                                     f"got {value!r}")
+            out[key] = float(value)
+    return tuple(sorted(out.items()))
 
 
 def validate_timestep(timestep: float, dead_time: float) -> None:
@@ -110,6 +149,11 @@ def build_spec(options: ModelOptions) -> mujoco.MjSpec:
     spec = mujoco.MjSpec.from_file(model_path())
     spec.option.timestep = options.timestep
     spec.option.integrator = INTEGRATORS[options.integrator]
+    for key, value in options.solver:
+        if key in SOLVER_ENUMS:
+            enum, prefix, _ = SOLVER_ENUMS[key]
+            value = getattr(getattr(mujoco, enum), prefix + value.upper())
+        setattr(spec.option, key, value)
 
     contact = options.friction.mode == "contact"
     bushing_total = 2 * BUSHING_MASS if contact else 0.0

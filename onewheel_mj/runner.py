@@ -24,11 +24,7 @@ import numpy as np
 from onewheel_mj import callbacks
 from onewheel_mj.backends.base import Backend, SimulationDiverged
 from onewheel_mj.controllers.base import Controller
-from onewheel_mj.excitation import (
-    DEFAULT_SAMPLE_DT,
-    Excitation,
-    band_limited_noise,
-)
+from onewheel_mj.excitation import Excitation, random_road
 from onewheel_mj.metrics import RESULT_KEYS, summarize
 from onewheel_mj.model import CONTROL_DT, ModelOptions
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
@@ -266,11 +262,8 @@ def run(
     if n_record == 0:
         raise ParameterError("duration must be at least 10 ms")
     if excitation is None:
-        excitation = band_limited_noise(
-            settle + duration + CONTROL_DT, bandwidth, road_rms, seed, params.support_stiffness,
-            shape=shape, order=order, sample_dt=DEFAULT_SAMPLE_DT,
-            nyquist_limit=0.5 / CONTROL_DT,
-        )
+        excitation = random_road(settle + duration + CONTROL_DT, bandwidth, road_rms, seed,
+                                 params.support_stiffness, shape=shape, order=order)
     controller = (
         make_controller(method, params, **(method_options or {}))
         if isinstance(method, str) else method

@@ -222,10 +222,9 @@ from onewheel_mj import callbacks, metrics
 from onewheel_mj.backends.base import SENSOR_FIELDS, SimulationDiverged, check_finite
 from onewheel_mj.backends.mujoco_rig import SENSOR_MAP, advance_rig, reset_rig
 from onewheel_mj.excitation import (
-    DEFAULT_SAMPLE_DT,
     Excitation,
-    band_limited_noise,
     chirp_road,
+    random_road,
     road_bump,
     zero_force,
 )
@@ -264,11 +263,8 @@ class RandomRoad:
     order: int = 4
 
     def make(self, duration: float, support_stiffness: float, seed: int) -> Excitation:
-        return band_limited_noise(
-            duration, self.bandwidth, self.road_rms, seed, support_stiffness,
-            shape=self.shape, order=self.order, sample_dt=DEFAULT_SAMPLE_DT,
-            nyquist_limit=0.5 / CONTROL_DT,
-        )
+        return random_road(duration, self.bandwidth, self.road_rms, seed, support_stiffness,
+                           shape=self.shape, order=self.order)
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,6 @@ from onewheel_mj.experiments.compare import (
     guide_friction,
     make_variants,
     public,
-    run_with_solver,
 )
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.params import FrictionConfig, RigParams
@@ -57,9 +56,11 @@ def test_frictionless_rig_and_contact_at_zero_preload_match_the_3dof_ode_within_
           f", contact 0 N {e['mujoco contact 0N']['diff_vs_ode3']['body_disp']:.3%}")
     assert e["ode3"]["diff_vs_ode3"] == {"body_disp": 0.0, "body_acc": 0.0}
     assert e["mujoco none"]["diff_vs_ode3"]["body_disp"] < 0.01
-    # Bushings touching the poles without preload add no friction (peak 0.17 N measured).
+    # Bushings touching the poles without preload add almost no friction: with the faded-in
+    # excitation, 3 of 1000 samples show a contact force on the body (peak 1.31 N, RMS
+    # 0.047 N on seed 0), against 10 N for the lightest study level.
     assert e["mujoco contact 0N"]["diff_vs_ode3"]["body_disp"] < 0.01
-    assert e["mujoco contact 0N"]["friction_peak"]["body"] < 0.5
+    assert e["mujoco contact 0N"]["friction_peak"]["body"] < 2.0
 
 
 @pytest.mark.parametrize("setting", [dict(integrator="RK4"), dict(timestep=2.5e-4)])
@@ -188,12 +189,12 @@ def test_contact_and_coulomb_modes_agree_at_the_same_friction_force_on_a_short_r
             assert d["of_effect_body_disp"] < 0.30
 
 
-def test_solver_path_equals_run_bit_for_bit_when_the_solver_options_change_nothing():
-    """Exact equality: run_with_solver rebuilds run()'s excitation, controller and record."""
+def test_solver_options_that_change_nothing_give_the_same_run_bit_for_bit():
+    """Exact equality: solver options only change the compiled model's options."""
     friction = FrictionConfig.from_level("contact", 2.0)
     kwargs = dict(method="D", friction=friction, seed=3, duration=1.0, settle=0.5)
     plain = onewheel_mj.run(**kwargs)
-    same = run_with_solver({"impratio": 1.0}, **kwargs)  # MuJoCo's default impratio
+    same = onewheel_mj.run(solver={"impratio": 1.0}, **kwargs)  # MuJoCo's default impratio
     for name, values in plain.series.items():
         np.testing.assert_array_equal(same.series[name], values, err_msg=name)
 

@@ -74,3 +74,13 @@ def test_a_record_too_short_for_the_band_is_rejected_not_nan():
     # 0.1 s at 1 ms: the first nonzero bin is 10 Hz, above a 5 Hz band
     with pytest.raises(ParameterError, match="no frequency bin"):
         band_limited_noise(0.1, 5.0, 1e-3, 0, K)
+
+
+def test_the_random_road_fades_in_from_zero_and_is_untouched_after_the_fade():
+    from onewheel_mj.excitation import random_road
+
+    raw = band_limited_noise(3.0, 5.0, 1e-3, 4, K, nyquist_limit=50.0)
+    faded = random_road(3.0, 5.0, 1e-3, 4, K)
+    assert faded.force(0.0) == 0.0  # no force step at t = 0 on a rig at rest
+    np.testing.assert_array_equal(faded.force_samples[500:], raw.force_samples[500:])
+    assert np.all(np.abs(faded.force_samples[:500]) <= np.abs(raw.force_samples[:500]))

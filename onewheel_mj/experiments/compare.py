@@ -75,10 +75,11 @@ from onewheel_mj.experiments.batch import (
     statistics,
     worker_pool,
 )
-from onewheel_mj.metrics import RESULT_KEYS, rms, summarize
+from onewheel_mj.metrics import RESULT_KEYS, rms
+from onewheel_mj.model import check_solver as model_check_solver
 from onewheel_mj.paper import LABELS, TABLE2_5HZ, TARGET_PASSIVE_BODY_ACC, UNITS, paper_table
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams, susp_spring_force
-from onewheel_mj.runner import DEFAULT_DURATION, DEFAULT_ROAD_RMS, DEFAULT_SETTLE, RunResult, run
+from onewheel_mj.runner import DEFAULT_ROAD_RMS, RunResult, run
 
 DEFAULT_METHODS = ("A", "B", "C", "D")
 DEFAULT_LEVELS = (0.0, 1.0, 2.0, 5.0, 10.0)  # N, sliding friction on body and on wheel
@@ -87,13 +88,6 @@ DEFAULT_MU = 0.3
 STICK_THRESHOLD = 1e-3  # m/s; see the module docstring for why
 HOLDING_RATIO = 0.9  # stuck in the model's sense: guide friction below 90 % of sliding
 DIFF_KEYS = ("body_disp", "body_acc")
-# MuJoCo solver options the study may change (spec.option fields); enums by name.
-SOLVER_OPTIONS = {
-    "impratio": float, "noslip_iterations": int, "noslip_tolerance": float,
-    "iterations": int, "tolerance": float, "cone": str, "solver": str,
-}
-ENUMS = {"cone": ("mjtCone", "mjCONE_", ("elliptic", "pyramidal")),
-         "solver": ("mjtSolver", "mjSOL_", ("newton", "cg", "pgs"))}
 MODEL_ONLY = ("integrator", "spring", "actuator")  # run() options the ODE backends refuse
 
 
@@ -207,93 +201,9 @@ def holding_fraction(series: dict, params: RigParams, sliding_force: float,
             for mass, f in forces.items()}
 
 
-# --------------------------------------------------------------------------- solver options
-
-
 def check_solver(solver: dict | None) -> dict:
-    """Validated MuJoCo solver options (see :data:`SOLVER_OPTIONS`)."""
-    out = {}
-    for key, value in (solver or {}).items():
-        if key not in SOLVER_OPTIONS:
-            raise ParameterError(f"unknown solver option {key!r}; choose from "
-                                 f"{', '.join(SOLVER_OPTIONS)}")
-        kind = SOLVER_OPTIONS[key]
-        if kind is str:
-            choices = ENUMS[key][2]
-            if str(value).lower() not in choices:
-                raise ParameterError(f"solver option {key}={value!r}: choose one of "
-                                     f"{', '.join(choices)}")
-            out[key] = str(value).lower()
-        elif kind is int:
-            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
-                raise ParameterError(f"solver option {key} must be an integer >= 0, got {value!r}")
-            out[key] = value
-        else:
-            out[key] = _check_number(value, f"solver option {key}", strict=True)
-    return out
-
-
-def _solver_model(options, solver: dict):
-    """The rig's MjModel for ``options`` (a ModelOptions) with changed solver options."""
-    import mujoco
-
-    from onewheel_mj import callbacks
-    from onewheel_mj.model import build_spec, write_tag
-
-    spec = build_spec(options)
-    for key, value in solver.items():
-        if key in ENUMS:
-            enum, prefix, _ = ENUMS[key]
-            value = getattr(getattr(mujoco, enum), prefix + value.upper())
-        setattr(spec.option, key, value)
-    with callbacks.suspended():
-        model = spec.compile()
-    write_tag(model, options)
-    return model
-
-
-def run_with_solver(solver: dict, *, method="A", friction: FrictionConfig | None = None,
-                    bandwidth: float = 5.0, duration: float = DEFAULT_DURATION, seed: int = 0,
-                    road_rms: float = DEFAULT_ROAD_RMS, settle: float = DEFAULT_SETTLE,
-                    shape: str = "ideal", order: int = 4, params: RigParams | None = None,
-                    timestep: float = 5e-4, callbacks_impl: str | None = None,
-                    method_options: dict | None = None, excitation=None,
-                    integrator: str = "implicitfast", backend: str = "mujoco") -> RunResult:
-    """:func:`onewheel_mj.run` on the MuJoCo rig with MuJoCo solver options changed.
-
-    The same excitation, controller, recording and RMS as ``run`` (a test holds them equal bit
-    for bit when ``solver`` changes nothing); only the compiled model differs.
-    """
-    from onewheel_mj import callbacks
-    from onewheel_mj.backends.mujoco_rig import MujocoRig
-    from onewheel_mj.controllers import make_controller
-    from onewheel_mj.excitation import DEFAULT_SAMPLE_DT, band_limited_noise
-    from onewheel_mj.model import CONTROL_DT, ModelOptions
-    from onewheel_mj.runner import samples, simulate
-
-    if backend != "mujoco":
-        raise ParameterError("solver options apply to the MuJoCo backend only")
-    params = params or RigParams()
-    friction = friction or FrictionConfig()
-    impl = callbacks_impl or callbacks.DEFAULT_IMPLEMENTATION
-    n_settle, n_record = samples(settle, "settle"), samples(duration, "duration")
-    if excitation is None:
-        excitation = band_limited_noise(
-            settle + duration + CONTROL_DT, bandwidth, road_rms, seed, params.support_stiffness,
-            shape=shape, order=order, sample_dt=DEFAULT_SAMPLE_DT, nyquist_limit=0.5 / CONTROL_DT)
-    controller = make_controller(method, params, **(method_options or {}))
-    options = ModelOptions(params=params, friction=friction, timestep=timestep,
-                           integrator=integrator)
-    rig = MujocoRig(excitation, options, model=_solver_model(options, solver))
-    start = wallclock.perf_counter()
-    with callbacks.installed(impl):
-        series, saturated, diverged = simulate(rig, controller, params.actuator.max_voltage,
-                                               n_settle, n_record)
-    wall = wallclock.perf_counter() - start
-    meta = {"method": controller.name, "backend": "mujoco", "seed": seed, "road_rms": road_rms,
-            "friction": {"mode": friction.mode, "sliding_force": friction.sliding_force},
-            "solver": dict(solver), "excitation": excitation.description}
-    return RunResult(series, summarize(series), saturated, diverged, wall, meta, options)
+    """Validated MuJoCo solver options as a dict (:func:`onewheel_mj.model.check_solver`)."""
+    return dict(model_check_solver(solver or {}))
 
 
 # --------------------------------------------------------------------------- running
@@ -301,10 +211,6 @@ def run_with_solver(solver: dict, *, method="A", friction: FrictionConfig | None
 
 def _execute(call: dict) -> RunResult:
     """One run (module level: the worker processes call it)."""
-    call = dict(call)
-    solver = call.pop("solver", None)
-    if solver:
-        return run_with_solver(solver, **call)
     return run(**call)
 
 
@@ -838,7 +744,7 @@ def creep(mode: str, level: float = 10.0, fraction: float = 0.7, seconds: float 
                   excitation=zero_force(seconds + 0.01, params.support_stiffness),
                   method_options={"voltage": voltage}, params=params, timestep=timestep)
     solver = check_solver(solver)
-    result = run_with_solver(solver, **kwargs) if solver else run(backend="mujoco", **kwargs)
+    result = run(backend="mujoco", solver=solver, **kwargs)
     d = result.series["susp_defl"]
     t = result.series["t"]
     free = force / params.susp_stiffness  # inside the soft zone for force < k1 a = 9.5 N
