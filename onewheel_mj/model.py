@@ -25,6 +25,7 @@ from importlib import resources
 import mujoco
 import numpy as np
 
+from onewheel_mj.mjcb import suspended
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
 
 RIG_TAG = "onewheel_rig"
@@ -237,8 +238,6 @@ def build_model(options: ModelOptions | None = None, **kwargs) -> mujoco.MjModel
         options = ModelOptions(**kwargs)
     elif kwargs:
         raise TypeError("pass either options or keyword arguments, not both")
-    from onewheel_mj.callbacks import suspended
-
     spec = build_spec(options)
     with suspended():
         model = spec.compile()

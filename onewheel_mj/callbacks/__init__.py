@@ -23,17 +23,20 @@ installed callbacks around its compile, so it is safe to call inside
 from __future__ import annotations
 
 import contextlib
-import threading
 from collections.abc import Iterator
 
 import mujoco
 
+from onewheel_mj import mjcb
 from onewheel_mj.params import ParameterError
 
 IMPLEMENTATIONS = ("python", "compiled")
 DEFAULT_IMPLEMENTATION = "compiled"
 
-_lock = threading.RLock()
+_lock = mjcb.lock
+_current = mjcb.current
+_set = mjcb.install
+suspended = mjcb.suspended
 
 
 def get_callbacks(impl: str) -> tuple:
@@ -49,15 +52,6 @@ def get_callbacks(impl: str) -> tuple:
     raise ParameterError(
         f"unknown callbacks implementation {impl!r}; choose one of {IMPLEMENTATIONS}"
     )
-
-
-def _current() -> tuple:
-    return mujoco.get_mjcb_passive(), mujoco.get_mjcb_act_dyn()
-
-
-def _set(passive, act_dyn) -> None:
-    mujoco.set_mjcb_passive(passive)
-    mujoco.set_mjcb_act_dyn(act_dyn)
 
 
 class Hold:
@@ -150,19 +144,6 @@ def require_installed() -> None:
             "the rig's MuJoCo callbacks are not installed: step the rig inside "
             "`with onewheel_mj.callbacks.installed():` (onewheel_mj.run does this)"
         )
-
-
-@contextlib.contextmanager
-def suspended() -> Iterator[None]:
-    """Temporarily remove any installed passive/act_dyn callbacks (e.g. to compile a model)."""
-    with _lock:
-        previous = _current()
-        _set(None, None)
-    try:
-        yield
-    finally:
-        with _lock:
-            _set(*previous)
 
 
 def _is_python(callback) -> bool:
