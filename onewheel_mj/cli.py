@@ -130,7 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--t-on", type=float, default=None,
                    help="const method: time the voltage is switched on [s] (default: 0)")
     p.add_argument("--option", action="append", metavar="KEY=VALUE",
-                   help="controller option, e.g. --option g_d=-3500 (repeatable)")
+                   help="controller option, e.g. --option observer_sign=-1 (repeatable)")
     _add_rig_options(p)
     _add_excitation_options(p)
     p.add_argument("--seed", type=int, default=0, help="excitation seed (default: 0)")
@@ -174,6 +174,9 @@ def cmd_run(args) -> int:
             options["t_on"] = args.t_on
     elif args.voltage is not None or args.t_on is not None:
         raise ParameterError("--voltage and --t-on belong to --method const")
+    if args.friction == "none" and args.friction_level:
+        raise ParameterError(f"--friction-level {args.friction_level:g} needs --friction "
+                             f"coulomb or contact")
     for flag, path in (("--save", args.save), ("--json", args.json)):
         if path:
             _writable_file(path, flag)
@@ -225,8 +228,7 @@ def cmd_run(args) -> int:
         print(f"valve saturated on {result.saturated} of {n} samples "
               f"(+-{params.actuator.max_voltage:g} V)")
     if args.save:
-        result.save_npz(args.save)
-        print(f"series written to {args.save}")
+        print(f"series written to {result.save_npz(args.save)}")
     if args.json:
         result.save_json(args.json)
         print(f"RMS values written to {args.json}")

@@ -73,9 +73,14 @@ class RunResult:
     meta: dict = field(default_factory=dict)
     model_options: ModelOptions | None = None
 
-    def save_npz(self, path: str | Path) -> None:
-        """Write the series as named arrays (numpy .npz)."""
+    def save_npz(self, path: str | Path) -> Path:
+        """Write the series as named arrays (numpy .npz); returns the path written
+        (numpy adds ``.npz`` when the name lacks it)."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_name(path.name + ".npz")
         np.savez(path, **self.series)
+        return path
 
     def summary(self) -> dict:
         """JSON-ready dict: the RMS keys and J, plus run facts."""
@@ -85,7 +90,17 @@ class RunResult:
         return out
 
     def save_json(self, path: str | Path) -> None:
-        Path(path).write_text(json.dumps(self.summary(), indent=2, default=_jsonable) + "\n")
+        """Write :meth:`summary` as JSON (NaN, e.g. the RMS of an empty record, as null)."""
+        Path(path).write_text(json.dumps(_no_nan(self.summary()), indent=2,
+                                         default=_jsonable) + "\n")
+
+
+def _no_nan(obj):
+    if isinstance(obj, dict):
+        return {k: _no_nan(v) for k, v in obj.items()}
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
 
 
 def _jsonable(obj):

@@ -30,7 +30,7 @@ def add_subcommands(sub, add_rig_options, add_excitation_options) -> None:
     p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"],
                    help="methods to run (default: A B C D; A is always run)")
     p.add_argument("--option", action="append", metavar="KEY=VALUE",
-                   help="controller option for every method that takes it, e.g. g_d=-3500")
+                   help="controller option for every method that takes it, e.g. observer_sign=-1")
     _add_jobs(p)
     p.add_argument("--json", metavar="OUT.json", help="write the results as JSON")
     p.add_argument("--plots", metavar="DIR", help="write the paper's figures as PNG into DIR")

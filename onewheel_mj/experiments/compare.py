@@ -847,7 +847,7 @@ def add_subcommand(sub, add_excitation_options, add_jobs) -> None:
     p.add_argument("--set", action="append", metavar="PARAM=VALUE",
                    help="override a rig parameter, e.g. --set actuator.dead_time=0.012")
     p.add_argument("--option", action="append", metavar="KEY=VALUE",
-                   help="controller option for every method that takes it, e.g. g_d=-3500")
+                   help="controller option for every method that takes it, e.g. observer_sign=-1")
     add_jobs(p)
     p.add_argument("--json", metavar="OUT.json", help="write the results as JSON")
     p.add_argument("--plots", metavar="DIR", help="write the study's figures as PNG into DIR")
