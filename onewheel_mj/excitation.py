@@ -53,10 +53,6 @@ class Excitation:
     support_stiffness: float
     description: str = ""
 
-    @property
-    def duration(self) -> float:
-        return (len(self.force_samples) - 1) * self.sample_dt
-
     def force(self, t: float | np.ndarray) -> float | np.ndarray:
         """fe(t) [N], linear interpolation between samples."""
         samples = self.force_samples
@@ -74,14 +70,6 @@ class Excitation:
         """fe at the midpoints of n consecutive steps from t0: the exact step average of a
         piecewise-linear input when no grid point falls inside a step."""
         return np.asarray(self.force(t0 + (np.arange(n) + 0.5) * step))
-
-    def scaled(self, factor: float) -> Excitation:
-        return Excitation(
-            self.force_samples * factor,
-            self.sample_dt,
-            self.support_stiffness,
-            f"{self.description} x{factor:.6g}",
-        )
 
 
 def _grid(duration: float, sample_dt: float) -> int:

@@ -84,3 +84,12 @@ def test_the_random_road_fades_in_from_zero_and_is_untouched_after_the_fade():
     assert faded.force(0.0) == 0.0  # no force step at t = 0 on a rig at rest
     np.testing.assert_array_equal(faded.force_samples[500:], raw.force_samples[500:])
     assert np.all(np.abs(faded.force_samples[:500]) <= np.abs(raw.force_samples[:500]))
+
+
+def test_sine_force_has_the_requested_amplitude_and_frequency():
+    from onewheel_mj.excitation import sine_force
+
+    exc = sine_force(2.0, 30.0, 4.0, K)
+    t = np.arange(0, 2, 1e-3)
+    # exact on the grid: the samples are the sine itself
+    np.testing.assert_allclose(exc.force(t), 30.0 * np.sin(2 * np.pi * 4.0 * t), atol=1e-12)

@@ -27,9 +27,6 @@ SENSOR_FIELDS = (
     "wheel_disp",  # S6, linear encoder, z2 [m]
     "table_disp",  # S7, linear encoder, z3 [m]
 )
-SENSOR_NAMES = dict(
-    zip(SENSOR_FIELDS, ("S1", "S2", "S3", "S4", "S5", "S6", "S7"), strict=True)
-)
 
 
 @dataclass(frozen=True)
