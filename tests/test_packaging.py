@@ -1,5 +1,6 @@
 """Installed from a wheel, the package finds its MJCF and adds no generic top-level names."""
 
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -12,9 +13,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory):
+    # Build from a clean copy: a stale build/ in the checkout would hide a missing package
+    # (setuptools reuses build/lib), and the build must not write into the checkout.
+    source = tmp_path_factory.mktemp("source") / "onewheel-mj"
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(
+        "build", "*.egg-info", ".git", ".ci-venv", "__pycache__", ".*_cache", "*.rrd", "*.npz"))
     out = tmp_path_factory.mktemp("wheel")
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(out),
-                    str(ROOT)], check=True, capture_output=True)
+                    str(source)], check=True, capture_output=True)
     (path,) = out.glob("onewheel_mj-*.whl")
     return path
 
