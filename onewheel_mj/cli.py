@@ -12,106 +12,19 @@ Exit codes: 0 success, 2 bad input (one line naming the bad value),
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-from pathlib import Path
 
-from onewheel_mj.params import FRICTION_MODES, ParameterError, RigParams
+from onewheel_mj.cli_args import (
+    add_excitation_options,
+    add_rig_options,
+    key_values,
+    params_from,
+    writable_file,
+)
+from onewheel_mj.params import ParameterError
 
 EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
-
-
-def _writable_file(path: str, what: str) -> Path:
-    """Fail before any work if ``path`` cannot be written (no file is left behind)."""
-    target = Path(path)
-    if target.is_dir():
-        raise ParameterError(f"{what} {path!r} is a directory, not a file")
-    parent = target.parent if str(target.parent) else Path(".")
-    if not parent.is_dir():
-        raise ParameterError(f"{what} {path!r}: directory {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
-        raise ParameterError(f"{what} {path!r} is not writable")
-    return target
-
-
-def _writable_dir(path: str, what: str) -> Path:
-    target = Path(path)
-    if target.exists() and not target.is_dir():
-        raise ParameterError(f"{what} {path!r} exists and is not a directory")
-    try:
-        target.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ParameterError(f"{what} {path!r} cannot be created: {exc.strerror}") from None
-    if not os.access(target, os.W_OK):
-        raise ParameterError(f"{what} {path!r} is not writable")
-    return target
-
-
-def _parse_value(text: str):
-    try:
-        return int(text)
-    except ValueError:
-        pass
-    try:
-        return float(text)
-    except ValueError:
-        return text
-
-
-def _key_values(items: list[str] | None, what: str) -> dict:
-    out = {}
-    for item in items or []:
-        if "=" not in item:
-            raise ParameterError(f"{what} {item!r} must look like NAME=VALUE")
-        key, value = item.split("=", 1)
-        out[key.strip()] = _parse_value(value.strip())
-    return out
-
-
-def _params_from(args) -> RigParams:
-    changes = _key_values(args.set, "--set")
-    for key, value in changes.items():
-        if not isinstance(value, int | float):
-            raise ParameterError(f"--set {key}={value!r}: the value must be a number")
-    return RigParams().replace(**changes) if changes else RigParams()
-
-
-def _add_rig_options(p: argparse.ArgumentParser, backend: bool = True) -> None:
-    if backend:
-        p.add_argument("--backend", default="mujoco", choices=("mujoco", "ode", "ode2"),
-                       help="MuJoCo rig, 3-DOF ODE or reduced 2-DOF ODE (default: mujoco)")
-    p.add_argument("--friction", default="none", choices=FRICTION_MODES,
-                   help="guide friction mode, MuJoCo only (default: none)")
-    p.add_argument("--friction-level", type=float, default=0.0, metavar="N",
-                   help="sliding friction force on body and wheel [N] (default: 0)")
-    p.add_argument("--mu", type=float, default=0.3,
-                   help="contact mode: bushing-pole friction coefficient (default: 0.3)")
-    p.add_argument("--timestep", type=float, default=5e-4,
-                   help="MuJoCo physics step [s], dividing 10 ms (default: 0.0005)")
-    p.add_argument("--integrator", default="implicitfast", choices=("implicitfast", "RK4"),
-                   help="MuJoCo integrator: implicitfast (1st order, default) or RK4 (4th "
-                        "order, ~3x the cost)")
-    p.add_argument("--callbacks", default="compiled", choices=("compiled", "python"),
-                   help="MuJoCo callback implementation (default: compiled)")
-    p.add_argument("--set", action="append", metavar="PARAM=VALUE",
-                   help="override a rig parameter, e.g. --set actuator.dead_time=0.012 "
-                        "(repeatable)")
-
-
-def _add_excitation_options(p: argparse.ArgumentParser, bandwidth_nargs: str | None = None) -> None:
-    if bandwidth_nargs:
-        p.add_argument("--bandwidth", type=float, nargs=bandwidth_nargs, default=[5.0, 2.5],
-                       metavar="HZ", help="excitation band limits [Hz] (default: 5 2.5)")
-    else:
-        p.add_argument("--bandwidth", type=float, default=5.0, metavar="HZ",
-                       help="excitation band limit [Hz] (default: 5)")
-    p.add_argument("--duration", type=float, default=10.0, help="recorded time [s] (default: 10)")
-    p.add_argument("--settle", type=float, default=2.0,
-                   help="settling time before the record, not recorded [s] (default: 2)")
-    p.add_argument("--shape", default="ideal", choices=("ideal", "butterworth"),
-                   help="excitation spectrum shape (default: ideal band limit)")
-    p.add_argument("--order", type=int, default=4, help="Butterworth order (default: 4)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -131,8 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="const method: time the voltage is switched on [s] (default: 0)")
     p.add_argument("--option", action="append", metavar="KEY=VALUE",
                    help="controller option, e.g. --option observer_sign=-1 (repeatable)")
-    _add_rig_options(p)
-    _add_excitation_options(p)
+    add_rig_options(p)
+    add_excitation_options(p)
     p.add_argument("--seed", type=int, default=0, help="excitation seed (default: 0)")
     p.add_argument("--road-rms", type=float, default=None, metavar="M",
                    help="process RMS of the road input w = fe/K [m] (default: calibrated 1.43 mm)")
@@ -152,7 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     from onewheel_mj.experiments import cli as experiments_cli
 
-    experiments_cli.add_subcommands(sub, _add_rig_options, _add_excitation_options)
+    experiments_cli.add_subcommands(sub, add_rig_options, add_excitation_options)
     return parser
 
 
@@ -165,8 +78,8 @@ def _print_table(rms: dict[str, float]) -> None:
 def cmd_run(args) -> int:
     import onewheel_mj
 
-    params = _params_from(args)
-    options = _key_values(args.option, "--option")
+    params = params_from(args)
+    options = key_values(args.option, "--option")
     if args.method == "const":
         if args.voltage is not None:
             options["voltage"] = args.voltage
@@ -179,7 +92,7 @@ def cmd_run(args) -> int:
                              f"coulomb or contact")
     for flag, path in (("--save", args.save), ("--json", args.json)):
         if path:
-            _writable_file(path, flag)
+            writable_file(path, flag)
     recorder = model_options = None
     if args.rerun_save or args.rerun_live:
         from onewheel_mj import rerun_log

@@ -76,12 +76,12 @@ def _add_jobs(p) -> None:
 
 
 def _common_run_kwargs(args) -> dict:
-    from onewheel_mj.cli import _params_from
+    from onewheel_mj.cli_args import params_from
 
     kwargs = dict(
         backend=args.backend, friction=args.friction, friction_level=args.friction_level,
         mu=args.mu, timestep=args.timestep, callbacks_impl=args.callbacks,
-        duration=args.duration, settle=args.settle, params=_params_from(args),
+        duration=args.duration, settle=args.settle, params=params_from(args),
         jobs=args.jobs,
     )
     if args.integrator != "implicitfast":
@@ -92,16 +92,16 @@ def _common_run_kwargs(args) -> dict:
 
 
 def _check_outputs(args) -> None:
-    from onewheel_mj.cli import _writable_dir, _writable_file
+    from onewheel_mj.cli_args import writable_dir, writable_file
 
     if getattr(args, "json", None):
-        _writable_file(args.json, "--json")
+        writable_file(args.json, "--json")
     if getattr(args, "plots", None):
-        _writable_dir(args.plots, "--plots")
+        writable_dir(args.plots, "--plots")
 
 
 def cmd_reproduce(args) -> int:
-    from onewheel_mj.cli import _key_values
+    from onewheel_mj.cli_args import key_values
     from onewheel_mj.experiments.batch import Progress
     from onewheel_mj.experiments.reproduce import check_bandwidths, public, reproduce
     from onewheel_mj.report.tables import reproduce_report
@@ -112,7 +112,7 @@ def cmd_reproduce(args) -> int:
     check_bandwidths(args.bandwidth)
     _check_outputs(args)
     kwargs = _common_run_kwargs(args)
-    options = _key_values(args.option, "--option")
+    options = key_values(args.option, "--option")
     if options:
         kwargs["method_options"] = options
     result = reproduce(args.bandwidth, seeds, args.methods, Progress(not args.quiet),
@@ -134,14 +134,14 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from onewheel_mj.cli import _key_values
+    from onewheel_mj.cli_args import key_values
     from onewheel_mj.experiments.batch import Progress
     from onewheel_mj.experiments.sweep import sweep
     from onewheel_mj.report.tables import format_sweep
 
     _check_outputs(args)
     kwargs = _common_run_kwargs(args)
-    options = _key_values(args.option, "--option")
+    options = key_values(args.option, "--option")
     if options:
         kwargs["method_options"] = options
     result = sweep(args.param, args.values, args.methods, args.bandwidth, args.seeds,

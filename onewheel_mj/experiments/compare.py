@@ -859,7 +859,7 @@ def cmd_compare(args) -> int:
     import json
     from pathlib import Path
 
-    from onewheel_mj.cli import _key_values, _params_from
+    from onewheel_mj.cli_args import key_values, params_from
     from onewheel_mj.experiments.cli import _check_outputs
 
     if args.seeds < 1:
@@ -869,14 +869,14 @@ def cmd_compare(args) -> int:
     _check_number(args.mu, "--mu", strict=True)
     for p in args.preload or []:
         _check_number(p, "--preload [N]")
-    solver = check_solver(_key_values(args.solver, "--solver"))
+    solver = check_solver(key_values(args.solver, "--solver"))
     _check_outputs(args)
     kwargs = dict(duration=args.duration, settle=args.settle, timestep=args.timestep,
-                  callbacks_impl=args.callbacks, params=_params_from(args), shape=args.shape,
+                  callbacks_impl=args.callbacks, params=params_from(args), shape=args.shape,
                   order=args.order)
     if args.integrator != "implicitfast":
         kwargs["integrator"] = args.integrator
-    options = _key_values(args.option, "--option")
+    options = key_values(args.option, "--option")
     if options:
         kwargs["method_options"] = options
     result = compare(args.method, args.friction_levels, args.mu, args.preload, args.seeds,

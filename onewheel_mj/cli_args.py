@@ -1,0 +1,102 @@
+"""Argument helpers shared by every ``onewheel`` subcommand: option groups, output-path
+checks before any work, ``KEY=VALUE`` parsing, rig parameters from ``--set``."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from onewheel_mj.params import FRICTION_MODES, ParameterError, RigParams
+
+
+def writable_file(path: str, what: str) -> Path:
+    """Fail before any work if ``path`` cannot be written (no file is left behind)."""
+    target = Path(path)
+    if target.is_dir():
+        raise ParameterError(f"{what} {path!r} is a directory, not a file")
+    parent = target.parent if str(target.parent) else Path(".")
+    if not parent.is_dir():
+        raise ParameterError(f"{what} {path!r}: directory {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
+        raise ParameterError(f"{what} {path!r} is not writable")
+    return target
+
+
+def writable_dir(path: str, what: str) -> Path:
+    target = Path(path)
+    if target.exists() and not target.is_dir():
+        raise ParameterError(f"{what} {path!r} exists and is not a directory")
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ParameterError(f"{what} {path!r} cannot be created: {exc.strerror}") from None
+    if not os.access(target, os.W_OK):
+        raise ParameterError(f"{what} {path!r} is not writable")
+    return target
+
+
+def parse_value(text: str):
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def key_values(items: list[str] | None, what: str) -> dict:
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ParameterError(f"{what} {item!r} must look like NAME=VALUE")
+        key, value = item.split("=", 1)
+        out[key.strip()] = parse_value(value.strip())
+    return out
+
+
+def params_from(args) -> RigParams:
+    changes = key_values(args.set, "--set")
+    for key, value in changes.items():
+        if not isinstance(value, int | float):
+            raise ParameterError(f"--set {key}={value!r}: the value must be a number")
+    return RigParams().replace(**changes) if changes else RigParams()
+
+
+def add_rig_options(p: argparse.ArgumentParser, backend: bool = True) -> None:
+    if backend:
+        p.add_argument("--backend", default="mujoco", choices=("mujoco", "ode", "ode2"),
+                       help="MuJoCo rig, 3-DOF ODE or reduced 2-DOF ODE (default: mujoco)")
+    p.add_argument("--friction", default="none", choices=FRICTION_MODES,
+                   help="guide friction mode, MuJoCo only (default: none)")
+    p.add_argument("--friction-level", type=float, default=0.0, metavar="N",
+                   help="sliding friction force on body and wheel [N] (default: 0)")
+    p.add_argument("--mu", type=float, default=0.3,
+                   help="contact mode: bushing-pole friction coefficient (default: 0.3)")
+    p.add_argument("--timestep", type=float, default=5e-4,
+                   help="MuJoCo physics step [s], dividing 10 ms (default: 0.0005)")
+    p.add_argument("--integrator", default="implicitfast", choices=("implicitfast", "RK4"),
+                   help="MuJoCo integrator: implicitfast (1st order, default) or RK4 (4th "
+                        "order for the passive rig, ~3x the cost)")
+    p.add_argument("--callbacks", default="compiled", choices=("compiled", "python"),
+                   help="MuJoCo callback implementation (default: compiled)")
+    p.add_argument("--set", action="append", metavar="PARAM=VALUE",
+                   help="override a rig parameter, e.g. --set actuator.dead_time=0.012 "
+                        "(repeatable)")
+
+
+def add_excitation_options(p: argparse.ArgumentParser, bandwidth_nargs: str | None = None) -> None:
+    if bandwidth_nargs:
+        p.add_argument("--bandwidth", type=float, nargs=bandwidth_nargs, default=[5.0, 2.5],
+                       metavar="HZ", help="excitation band limits [Hz] (default: 5 2.5)")
+    else:
+        p.add_argument("--bandwidth", type=float, default=5.0, metavar="HZ",
+                       help="excitation band limit [Hz] (default: 5)")
+    p.add_argument("--duration", type=float, default=10.0, help="recorded time [s] (default: 10)")
+    p.add_argument("--settle", type=float, default=2.0,
+                   help="settling time before the record, not recorded [s] (default: 2)")
+    p.add_argument("--shape", default="ideal", choices=("ideal", "butterworth"),
+                   help="excitation spectrum shape (default: ideal band limit)")
+    p.add_argument("--order", type=int, default=4, help="Butterworth order (default: 4)")
