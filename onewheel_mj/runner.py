@@ -13,7 +13,6 @@ The record starts after a settling run (default 2 s, not recorded) and holds
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import time as wallclock
 from dataclasses import dataclass, field
@@ -25,6 +24,7 @@ from onewheel_mj import callbacks
 from onewheel_mj.backends.base import Backend, SimulationDiverged
 from onewheel_mj.controllers.base import Controller
 from onewheel_mj.excitation import Excitation, random_road
+from onewheel_mj.jsonio import write_json
 from onewheel_mj.metrics import RESULT_KEYS, summarize
 from onewheel_mj.model import CONTROL_DT, ModelOptions
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
@@ -91,24 +91,7 @@ class RunResult:
 
     def save_json(self, path: str | Path) -> None:
         """Write :meth:`summary` as JSON (NaN, e.g. the RMS of an empty record, as null)."""
-        Path(path).write_text(json.dumps(_no_nan(self.summary()), indent=2,
-                                         default=_jsonable) + "\n")
-
-
-def _no_nan(obj):
-    if isinstance(obj, dict):
-        return {k: _no_nan(v) for k, v in obj.items()}
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
-def _jsonable(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    return str(obj)
+        write_json(path, self.summary())
 
 
 def make_backend(

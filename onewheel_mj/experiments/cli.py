@@ -5,10 +5,9 @@
 
 from __future__ import annotations
 
-import json
 import sys
-from pathlib import Path
 
+from onewheel_mj.jsonio import write_json
 from onewheel_mj.params import ParameterError
 
 QUICK_SEEDS = 8
@@ -119,7 +118,7 @@ def cmd_reproduce(args) -> int:
                        keep_series=bool(args.plots), **kwargs)
     print(reproduce_report(public(result)))
     if args.json:
-        Path(args.json).write_text(json.dumps(public(result), indent=2) + "\n")
+        write_json(args.json, public(result))
         print(f"\nresults written to {args.json}")
     if args.plots:
         from onewheel_mj.report import plots
@@ -148,7 +147,6 @@ def cmd_sweep(args) -> int:
                    args.recalibrate, Progress(not args.quiet), **kwargs)
     print(format_sweep(result))
     if args.json:
-        Path(args.json).write_text(json.dumps(
-            {k: v for k, v in result.items() if not k.startswith("_")}, indent=2) + "\n")
+        write_json(args.json, {k: v for k, v in result.items() if not k.startswith("_")})
         print(f"\nresults written to {args.json}")
     return 0

@@ -75,6 +75,7 @@ from onewheel_mj.experiments.batch import (
     statistics,
     worker_pool,
 )
+from onewheel_mj.jsonio import write_json
 from onewheel_mj.metrics import RESULT_KEYS, rms
 from onewheel_mj.model import check_solver as model_check_solver
 from onewheel_mj.paper import LABELS, TABLE2_5HZ, TARGET_PASSIVE_BODY_ACC, UNITS, paper_table
@@ -856,8 +857,6 @@ def add_subcommand(sub, add_excitation_options, add_jobs) -> None:
 
 
 def cmd_compare(args) -> int:
-    import json
-    from pathlib import Path
 
     from onewheel_mj.cli_args import key_values, params_from
     from onewheel_mj.experiments.cli import _check_outputs
@@ -890,7 +889,7 @@ def cmd_compare(args) -> int:
         result["_report"] = format_compare(result)
     print(result["_report"])
     if args.json:
-        Path(args.json).write_text(json.dumps(public(result), indent=2, default=_jsonable) + "\n")
+        write_json(args.json, public(result))
         print(f"\nresults written to {args.json}")
     if args.plots:
         from onewheel_mj.report import compare_plots
@@ -898,11 +897,3 @@ def cmd_compare(args) -> int:
         written = compare_plots.write_figures(args.plots, result)
         print(f"{len(written)} figures written to {args.plots}")
     return 0
-
-
-def _jsonable(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    return str(obj)
