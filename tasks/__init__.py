@@ -12,9 +12,21 @@ tables, reward, episode end, arguments, callbacks) is the docstring of
 
 ``ALL_TASKS`` names the tasks; ``SUITE`` is their ``containers.TaggedTasks``
 registry (tags: ``random``, ``paper``, ``transient``, ``sweep``).
+
+The tasks simulate; they do not render. On a machine without a display and
+without ``MUJOCO_GL`` set, importing this package sets ``MUJOCO_GL=disable``
+before dm_control loads, so that dm_control does not try (and warn about) a
+GLFW window; set ``MUJOCO_GL=egl`` or ``osmesa`` yourself to render offscreen.
 """
 
-from onewheel_mj.tasks.onewheel import (
+import os
+
+if "MUJOCO_GL" not in os.environ and not (
+    os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+):
+    os.environ["MUJOCO_GL"] = "disable"
+
+from onewheel_mj.tasks.onewheel import (  # noqa: E402
     ALL_TASKS,
     OBSERVATION_KEYS,
     REWARD_SCALE,
@@ -24,7 +36,7 @@ from onewheel_mj.tasks.onewheel import (
     RigEnvironment,
     load,
 )
-from onewheel_mj.tasks.policies import (
+from onewheel_mj.tasks.policies import (  # noqa: E402
     ControllerPolicy,
     TaskBackend,
     reading_from_observation,
