@@ -45,9 +45,7 @@ def add_subcommands(sub, add_rig_options, add_excitation_options) -> None:
                    help="actuator.dead_time, actuator.natural_freq, friction_level, g_d, or any "
                         "rig parameter name")
     p.add_argument("--values", type=float, nargs="+", required=True, help="values to run")
-    p.add_argument("--bandwidth", type=float, default=5.0, help="band limit [Hz] (default: 5)")
-    p.add_argument("--duration", type=float, default=10.0, help="recorded time [s]")
-    p.add_argument("--settle", type=float, default=2.0, help="settling time [s]")
+    add_excitation_options(p)
     add_rig_options(p)
     p.add_argument("--seeds", type=int, default=8, help="seeds per method (default: 8)")
     p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"])
