@@ -25,7 +25,7 @@ from importlib import resources
 import mujoco
 import numpy as np
 
-from onewheel_mj.mjcb import suspended
+from onewheel_mj.mjcb import python_installed, suspended
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
 
 RIG_TAG = "onewheel_rig"
@@ -239,7 +239,10 @@ def build_model(options: ModelOptions | None = None, **kwargs) -> mujoco.MjModel
     elif kwargs:
         raise TypeError("pass either options or keyword arguments, not both")
     spec = build_spec(options)
-    with suspended():
+    if python_installed():
+        with suspended():
+            model = spec.compile()
+    else:
         model = spec.compile()
     write_tag(model, options)
     return model

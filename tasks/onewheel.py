@@ -407,6 +407,7 @@ class Physics(mujoco.Physics):
 
     def step(self, nstep: int = 1) -> None:
         """``nstep`` physics steps with fe at each step's midpoint, then ``mj_forward``."""
+        callbacks.require_installed()  # without them the valve and the extra spring vanish
         with self.check_invalid_state():
             advance_rig(self.model.ptr, self.data.ptr, self._excitation, self.step_index(),
                         int(nstep), self._vibrator)

@@ -414,3 +414,27 @@ def test_stepping_the_rig_without_its_callbacks_raises_instead_of_losing_the_val
     rig = MujocoRig(zero_force(1.0, 1e5))
     with pytest.raises(RuntimeError, match="callbacks are not installed"):
         rig.advance(1.0)
+
+
+def test_callbacks_replaced_by_other_code_are_detected_and_reinstalled_on_join():
+    """Identity of the installed objects: joining a frame puts its callbacks back, and a
+    rig stepped while foreign callbacks sit in the slots raises instead of losing its valve."""
+    from onewheel_mj.backends.mujoco_rig import MujocoRig
+    from onewheel_mj.excitation import zero_force
+
+    rig = MujocoRig(zero_force(1.0, 1e5))
+    with callbacks.installed("python"):
+        mujoco.set_mjcb_act_dyn(_foreign_act_dyn)  # someone else's code
+        with pytest.raises(RuntimeError, match="replaced by other code"):
+            rig.advance(1.0)
+        with callbacks.installed("python"):  # joining the frame reinstalls its pair
+            assert mujoco.get_mjcb_act_dyn() is python_impl.act_dyn
+            rig.advance(1.0)
+
+
+def test_building_a_model_with_compiled_callbacks_installed_leaves_them_in_place():
+    with callbacks.installed("compiled") as actual:
+        pair = (mujoco.get_mjcb_passive(), mujoco.get_mjcb_act_dyn())
+        build_model()
+        if actual == "compiled":  # no suspension needed: C callbacks do not stop a compile
+            assert (mujoco.get_mjcb_passive(), mujoco.get_mjcb_act_dyn()) == pair

@@ -25,8 +25,6 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Iterator
 
-import mujoco
-
 from onewheel_mj import mjcb
 from onewheel_mj.params import ParameterError
 
@@ -70,14 +68,15 @@ class Hold:
         return self._released
 
     def release(self) -> None:
-        if not self._released:
-            self._released = True
-            self._registry._release(self._frame)
+        with _lock:
+            if not self._released:
+                self._released = True
+                self._registry._release(self._frame)
 
 
 class _Frame:
-    def __init__(self, impl: str, previous: tuple) -> None:
-        self.impl, self.previous, self.holds = impl, previous, 0
+    def __init__(self, impl: str, installed: tuple, previous: tuple) -> None:
+        self.impl, self.installed, self.previous, self.holds = impl, installed, previous, 0
 
 
 class _Registry:
@@ -99,11 +98,17 @@ class _Registry:
         with _lock:
             top = self._frames[-1] if self._frames else None
             if top is None or top.impl != actual:
-                top = _Frame(actual, _current())
-                _set(passive, act_dyn)
+                top = _Frame(actual, (passive, act_dyn), _current())
                 self._frames.append(top)
+            # Also when joining: other code may have replaced what the frame installed.
+            _set(*top.installed)
             top.holds += 1
             return Hold(self, top)
+
+    def installed_pair(self) -> tuple | None:
+        """The (passive, act_dyn) pair the stack says is installed, or None."""
+        with _lock:
+            return self._frames[-1].installed if self._frames else None
 
     def _release(self, frame: _Frame) -> None:
         with _lock:
@@ -137,11 +142,15 @@ def installed(impl: str = DEFAULT_IMPLEMENTATION) -> Iterator[str]:
 
 
 def require_installed() -> None:
-    """Raise if the rig's callbacks are not installed (a rig would silently lose its valve
-    dynamics and extra spring stiffness without them)."""
-    if mujoco.get_mjcb_act_dyn() is None or mujoco.get_mjcb_passive() is None:
+    """Raise unless the rig's callbacks are the ones in MuJoCo's slots (a rig would silently
+    lose its valve dynamics and extra spring stiffness without them)."""
+    expected = shared_installation.installed_pair()
+    current = _current()
+    if expected is None or current[0] is not expected[0] or current[1] is not expected[1]:
+        why = ("are not installed" if expected is None
+               else "were replaced by other code (mujoco.set_mjcb_passive/act_dyn)")
         raise RuntimeError(
-            "the rig's MuJoCo callbacks are not installed: step the rig inside "
+            f"the rig's MuJoCo callbacks {why}: step the rig inside "
             "`with onewheel_mj.callbacks.installed():` (onewheel_mj.run does this)"
         )
 
