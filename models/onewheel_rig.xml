@@ -34,7 +34,7 @@
     onewheel_mj.model writes every entry after compiling.
   -->
   <custom>
-    <numeric name="onewheel_rig" data="20040517 1 0 1 20000 0.0014 0 30 0.5 1 1"/>
+    <numeric name="onewheel_rig" data="20040517 2 0 1 20000 0.0014 0 30 0.5 1 1"/>
   </custom>
 
   <default>

@@ -30,7 +30,7 @@ from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
 
 RIG_TAG = "onewheel_rig"
 RIG_MAGIC = 20040517.0
-TAG_VERSION = 1.0
+TAG_VERSION = 2.0  # 2: the exact-step flag (11 entries)
 # Layout of the tag numeric (the compiled callbacks read the same indices).
 TAG_MAGIC, TAG_VERSION_IDX, TAG_BODY_DOF, TAG_WHEEL_DOF, TAG_K1X, TAG_A = range(6)
 TAG_CYL_ACT, TAG_WN, TAG_ZETA, TAG_SPRING_ON, TAG_EXACT_STEP = range(6, 11)
@@ -44,9 +44,10 @@ BUSHING_STIFFNESS = 1000.0  # N/m, horizontal preload spring of a bushing
 SPRINGS = ("callback", "native")
 # implicitfast (default): semi-implicit Euler with implicit damping, first order; its
 # difference from the ODE halves with the step (0.74 % of RMS z1 at 0.5 ms, passive).
-# RK4: 4th order (1.3e-5 at 0.5 ms, passive), about 3x the cost. Under RK4 the actuator
-# callback writes the filter's true derivative (its exact-step form is exact only for an
-# Euler update of act), so the valve filter is integrated to 4th order too.
+# RK4: 4th order for the passive rig (1.3e-5 at 0.5 ms), about 3x the cost. Under RK4 the
+# actuator callback writes the filter's true derivative (its exact-step form is exact only
+# for an Euler update of act); with the valve active RK4 stays first order all the same,
+# because its mid-step stages read the delayed valve voltage half a step early.
 INTEGRATORS = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
                "RK4": mujoco.mjtIntegrator.mjINT_RK4}
 ACTUATORS = ("callback", "bare")
@@ -278,4 +279,21 @@ def is_rig(model: mujoco.MjModel) -> bool:
     if model.nnumeric == 0:
         return False
     return model.numeric_data[model.numeric_adr[0]] == RIG_MAGIC
+
+
+def check_tag(model: mujoco.MjModel) -> None:
+    """Raise if the rig tag does not fit the model as it is now: another tag version, or
+    ``model.opt.integrator`` changed after :func:`build_model` (the valve callback's form
+    depends on it; rebuild with ``ModelOptions(integrator=...)``)."""
+    adr, size = model.numeric_adr[0], model.numeric_size[0]
+    tag = model.numeric_data[adr : adr + size]
+    if size != TAG_SIZE or tag[TAG_VERSION_IDX] != TAG_VERSION:
+        raise ParameterError(f"rig tag version {tag[TAG_VERSION_IDX]:g} with {size} entries; "
+                             f"this onewheel_mj writes version {TAG_VERSION:g}: rebuild the model")
+    rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    if rk4 != (tag[TAG_EXACT_STEP] == 0.0):
+        raise ParameterError(
+            "model.opt.integrator was changed after build_model; rebuild with "
+            "ModelOptions(integrator=...) so that the valve callback matches it"
+        )
 

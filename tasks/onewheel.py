@@ -228,7 +228,7 @@ from onewheel_mj.excitation import (
     road_bump,
     zero_force,
 )
-from onewheel_mj.model import CONTROL_DT, ModelOptions, build_model, is_rig
+from onewheel_mj.model import CONTROL_DT, ModelOptions, build_model, check_tag, is_rig
 from onewheel_mj.paper import TABLE2_5HZ
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
 from onewheel_mj.runner import DEFAULT_DURATION, DEFAULT_ROAD_RMS, DEFAULT_SETTLE, samples
@@ -408,6 +408,7 @@ class Physics(mujoco.Physics):
     def step(self, nstep: int = 1) -> None:
         """``nstep`` physics steps with fe at each step's midpoint, then ``mj_forward``."""
         callbacks.require_installed()  # without them the valve and the extra spring vanish
+        check_tag(self.model.ptr)
         with self.check_invalid_state():
             advance_rig(self.model.ptr, self.data.ptr, self._excitation, self.step_index(),
                         int(nstep), self._vibrator)

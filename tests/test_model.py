@@ -86,3 +86,13 @@ def test_every_subcommand_has_help(sub):
     proc = subprocess.run([sys.executable, "-m", "onewheel_mj.cli", sub, "--help"],
                           capture_output=True, text=True)
     assert proc.returncode == 0 and "usage: onewheel" in proc.stdout, proc.stderr
+
+
+def test_changing_the_integrator_after_building_is_refused_when_stepping():
+    from onewheel_mj.backends.mujoco_rig import MujocoRig
+    from onewheel_mj.excitation import zero_force
+
+    rig = MujocoRig(zero_force(1.0, 1e5))
+    rig.model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    with callbacks.installed("python"), pytest.raises(ParameterError, match="integrator"):
+        rig.advance(1.0)

@@ -60,7 +60,8 @@ def excitation():
 @functools.cache
 def agreement_run(backend: str, method: str, timestep: float = 5e-4,
                   **model_kwargs) -> dict[str, np.ndarray]:
-    """Series of one 12 s run through ``onewheel_mj.run`` (cached: several tests share runs)."""
+    """Series of one 12 s run through ``onewheel_mj.run`` on the un-faded road of
+    :func:`excitation` (cached: several tests share runs)."""
     result = onewheel_mj.run(
         method=method, backend=backend, seed=SEED, settle=SETTLE, duration=DURATION,
         excitation=excitation(), timestep=timestep,
@@ -272,3 +273,11 @@ def test_closed_loop_method_d_differs_from_the_ode_by_first_order_integration_er
     print(f"\nclosed loop D vs ODE: z1 {coarse:.2%} at 0.5 ms, {fine:.2%} at 0.25 ms")
     assert fine < 0.015
     assert 1.8 < coarse / fine < 2.2
+
+
+def test_rk4_closed_loop_uses_the_filters_true_derivative():
+    """2 % of RMS z1 for Method D under RK4 at 0.5 ms (measured 1.41 %; 3.2 % when the
+    callback wrote its Euler exact-step form under RK4, the bug this guards against)."""
+    error = relative_rms_difference(agreement_run("mujoco", "D", integrator="RK4"),
+                                    agreement_run("ode", "D"))
+    assert error < 0.02

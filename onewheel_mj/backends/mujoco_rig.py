@@ -25,7 +25,7 @@ import numpy as np
 from onewheel_mj.backends.base import SensorReading, SimulationDiverged, check_finite
 from onewheel_mj.callbacks import require_installed
 from onewheel_mj.excitation import Excitation
-from onewheel_mj.model import CONTROL_DT, ModelOptions, build_model
+from onewheel_mj.model import CONTROL_DT, ModelOptions, build_model, check_tag
 
 SENSOR_MAP = {  # reading field -> (sensor name, component)
     "body_acc": ("S1_body_acc", 2),
@@ -141,6 +141,7 @@ class MujocoRig:
         d = self.data
         if self._needs_callbacks:
             require_installed()
+            check_tag(self.model)
         d.ctrl[self._cyl] = valve_voltage
         advance_rig(self.model, d, self.excitation, self._step_index, self.substeps, self._vib)
         self._step_index += self.substeps
