@@ -164,6 +164,12 @@ def fade_in(excitation: Excitation, seconds: float = DEFAULT_FADE_IN) -> Excitat
                       f"{excitation.description}, faded in over {seconds:g} s")
 
 
+def fade_for(settle: float) -> float:
+    """The fade-in for a record that starts after ``settle`` seconds: 0.5 s, or the whole
+    settling time if shorter, so that the recorded part never holds a faded force."""
+    return min(DEFAULT_FADE_IN, max(float(settle), 0.0))
+
+
 def random_road(
     duration: float, bandwidth: float, road_rms: float, seed: int, support_stiffness: float,
     shape: str = "ideal", order: int = 4, fade: float = DEFAULT_FADE_IN,

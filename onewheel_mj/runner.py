@@ -23,7 +23,7 @@ import numpy as np
 from onewheel_mj import callbacks
 from onewheel_mj.backends.base import Backend, SimulationDiverged
 from onewheel_mj.controllers.base import Controller
-from onewheel_mj.excitation import Excitation, random_road
+from onewheel_mj.excitation import Excitation, fade_for, random_road
 from onewheel_mj.jsonio import write_json
 from onewheel_mj.metrics import RESULT_KEYS, summarize
 from onewheel_mj.model import CONTROL_DT, ModelOptions
@@ -261,7 +261,8 @@ def run(
         raise ParameterError("duration must be at least 10 ms")
     if excitation is None:
         excitation = random_road(settle + duration + CONTROL_DT, bandwidth, road_rms, seed,
-                                 params.support_stiffness, shape=shape, order=order)
+                                 params.support_stiffness, shape=shape, order=order,
+                                 fade=fade_for(settle))
     controller = (
         make_controller(method, params, **(method_options or {}))
         if isinstance(method, str) else method

@@ -222,8 +222,10 @@ from onewheel_mj import callbacks, metrics
 from onewheel_mj.backends.base import SENSOR_FIELDS, SimulationDiverged, check_finite
 from onewheel_mj.backends.mujoco_rig import SENSOR_MAP, advance_rig, reset_rig
 from onewheel_mj.excitation import (
+    DEFAULT_FADE_IN,
     Excitation,
     chirp_road,
+    fade_for,
     random_road,
     road_bump,
     zero_force,
@@ -261,10 +263,11 @@ class RandomRoad:
     road_rms: float = DEFAULT_ROAD_RMS
     shape: str = "ideal"
     order: int = 4
+    fade: float = DEFAULT_FADE_IN  # s, as the runner: min(0.5 s, settle)
 
     def make(self, duration: float, support_stiffness: float, seed: int) -> Excitation:
         return random_road(duration, self.bandwidth, self.road_rms, seed, support_stiffness,
-                           shape=self.shape, order=self.order)
+                           shape=self.shape, order=self.order, fade=self.fade)
 
 
 @dataclass(frozen=True)
@@ -734,7 +737,8 @@ def random_5hz(time_limit=DEFAULT_RANDOM_TIME_LIMIT, random=None, *, road_rms=DE
                shape="ideal", order=4, settle=DEFAULT_SETTLE, environment_kwargs=None,
                **options) -> RigEnvironment:
     """Band-limited (5 Hz) random road, the paper's main experiment."""
-    return _environment(RandomRoad(5.0, road_rms, shape, order), time_limit=time_limit,
+    return _environment(RandomRoad(5.0, road_rms, shape, order, fade_for(settle)),
+                        time_limit=time_limit,
                         settle=settle, random=random, environment_kwargs=environment_kwargs,
                         **options)
 
@@ -744,7 +748,8 @@ def random_2p5hz(time_limit=DEFAULT_RANDOM_TIME_LIMIT, random=None, *, road_rms=
                  shape="ideal", order=4, settle=DEFAULT_SETTLE, environment_kwargs=None,
                  **options) -> RigEnvironment:
     """Band-limited (2.5 Hz) random road, the paper's robustness test."""
-    return _environment(RandomRoad(2.5, road_rms, shape, order), time_limit=time_limit,
+    return _environment(RandomRoad(2.5, road_rms, shape, order, fade_for(settle)),
+                        time_limit=time_limit,
                         settle=settle, random=random, environment_kwargs=environment_kwargs,
                         **options)
 

@@ -93,3 +93,9 @@ def test_sine_force_has_the_requested_amplitude_and_frequency():
     t = np.arange(0, 2, 1e-3)
     # exact on the grid: the samples are the sine itself
     np.testing.assert_allclose(exc.force(t), 30.0 * np.sin(2 * np.pi * 4.0 * t), atol=1e-12)
+
+
+def test_the_fade_in_never_reaches_into_the_record():
+    from onewheel_mj.excitation import fade_for
+
+    assert fade_for(2.0) == 0.5 and fade_for(0.2) == 0.2 and fade_for(0.0) == 0.0

@@ -128,7 +128,19 @@ def test_cli_study_with_a_diverging_run_exits_3_with_one_line(nan_method, capsys
                  nan_method, "--seeds", "1", "--duration", "3", "--settle", "1", "--quiet",
                  "--jobs", "1"]) == 3
     err = capsys.readouterr().err.strip().splitlines()
-    assert "study stopped" in err[-1] and "valve_voltage" in err[-1]
+    assert "failed; the rest is kept" in err[-1] and "valve_voltage" in err[-1]
+
+
+def test_a_sweep_keeps_the_values_that_ran_when_one_diverges(monkeypatch):
+    from onewheel_mj import controllers
+
+    # a controller that breaks only on the rig with c = 400 N s/m
+    monkeypatch.setitem(controllers.METHODS, "fragile", lambda params: _NanAfter(
+        1.5 if params.susp_damping == 400.0 else 1e9))
+    result = sweep("susp_damping", [300.0, 400.0], ["A", "fragile"], 5.0, [0], **SHORT)
+    ok, failed = result["rows"]
+    assert "error" not in ok and set(ok["mean"]) == {"A", "fragile"}
+    assert "t = 1.500 s" in failed["error"] and len(result["errors"]) == 1
 
 
 def test_worker_processes_give_the_same_results_bit_for_bit():

@@ -147,4 +147,8 @@ def cmd_sweep(args) -> int:
     if args.json:
         write_json(args.json, {k: v for k, v in result.items() if not k.startswith("_")})
         print(f"\nresults written to {args.json}")
+    if result.get("errors"):
+        print(f"onewheel: {len(result['errors'])} value(s) of the sweep failed; the rest is "
+              f"kept: {result['errors'][0]}", file=sys.stderr)
+        return EXIT_STUDY_FAILED
     return 0

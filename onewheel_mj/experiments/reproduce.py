@@ -91,6 +91,7 @@ def reproduce(
             cal = calibrate(seeds, progress=progress, label=label, bandwidth=bw, **run_kwargs)
         except StudyFailed as exc:
             out["calibration"][key] = {"error": str(exc)}
+            out[key] = {m: {"error": str(exc)} for m in methods}  # same shape as a success
             diverged.append(str(exc))
             continue
         out["calibration"][key] = cal.as_dict()

@@ -19,7 +19,13 @@ from __future__ import annotations
 import math
 
 from onewheel_mj.controllers import check_study_options, make_controller, options_for
-from onewheel_mj.experiments.batch import Progress, check_seeds, run_seeds, statistics
+from onewheel_mj.experiments.batch import (
+    Progress,
+    StudyFailed,
+    check_seeds,
+    run_seeds,
+    statistics,
+)
 from onewheel_mj.experiments.calibration import calibrate
 from onewheel_mj.model import ModelOptions
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams, parameter_names
@@ -83,6 +89,8 @@ def sweep(
     methods = list(methods) if "A" in methods else ["A", *methods]
     base = dict(run_kwargs, bandwidth=bandwidth)
     check_study_options(methods, base.get("method_options") or {})
+    if param == "g_d" and "D" not in methods:
+        raise ParameterError("sweeping g_d needs method D among --methods")
     configs = {value: _configure(param, value, base, methods) for value in values}
     for value, per_method in configs.items():  # every value is checked before any run
         try:
@@ -95,13 +103,17 @@ def sweep(
     rows = []
     for value, per_method in configs.items():
         label = f"[{param}={value:g}] "
-        if recalibrate:
-            cal = calibrate(seeds, progress=progress, label=label, **per_method["A"])
-        stats = {}
-        for m in methods:
-            kw = per_method[m]
-            results = run_seeds(m, seeds, progress, label, road_rms=cal.road_rms, **kw)
-            stats[m] = statistics(results)
+        try:
+            if recalibrate:
+                cal = calibrate(seeds, progress=progress, label=label, **per_method["A"])
+            stats = {}
+            for m in methods:
+                kw = per_method[m]
+                results = run_seeds(m, seeds, progress, label, road_rms=cal.road_rms, **kw)
+                stats[m] = statistics(results)
+        except StudyFailed as exc:  # keep the other values' rows
+            rows.append({"value": value, "error": str(exc)})
+            continue
         mean = {m: stats[m][0] for m in methods}
         rows.append({
             "value": value,
@@ -111,5 +123,6 @@ def sweep(
             "ratio_to_A": {m: {k: mean[m][k] / mean["A"][k] for k in ("body_acc", "J")}
                            for m in methods},
         })
+    errors = [row["error"] for row in rows if "error" in row]
     return {"param": param, "bandwidth": bandwidth, "seeds": seeds, "methods": methods,
-            "recalibrate": recalibrate, "rows": rows}
+            "recalibrate": recalibrate, "rows": rows, **({"errors": errors} if errors else {})}

@@ -140,6 +140,9 @@ def format_sweep(result: dict) -> str:
         f"{'J ' + m:>9}" for m in methods)
     lines = [head]
     for row in rows:
+        if "error" in row:
+            lines.append(f"{row['value']:>22g}  {row['error']}")
+            continue
         line = f"{row['value']:>22g} {row['mean']['A']['body_acc']:>11.4f}"
         line += "".join(f"{row['ratio_to_A'][m]['body_acc']:>10.3f}" for m in methods if m != "A")
         line += "".join(f"{row['mean'][m]['J']:>9.3f}" for m in methods)
