@@ -100,3 +100,11 @@ def add_excitation_options(p: argparse.ArgumentParser, bandwidth_nargs: str | No
     p.add_argument("--shape", default="ideal", choices=("ideal", "butterworth"),
                    help="excitation spectrum shape (default: ideal band limit)")
     p.add_argument("--order", type=int, default=4, help="Butterworth order (default: 4)")
+
+
+def check_outputs(args) -> None:
+    """Check ``--json`` and ``--plots`` of a study before it starts."""
+    if getattr(args, "json", None):
+        writable_file(args.json, "--json")
+    if getattr(args, "plots", None):
+        writable_dir(args.plots, "--plots")

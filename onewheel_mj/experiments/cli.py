@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import sys
 
+from onewheel_mj.cli_args import check_outputs
 from onewheel_mj.jsonio import write_json
 from onewheel_mj.params import ParameterError
 
@@ -88,15 +89,6 @@ def _common_run_kwargs(args) -> dict:
     return kwargs
 
 
-def _check_outputs(args) -> None:
-    from onewheel_mj.cli_args import writable_dir, writable_file
-
-    if getattr(args, "json", None):
-        writable_file(args.json, "--json")
-    if getattr(args, "plots", None):
-        writable_dir(args.plots, "--plots")
-
-
 def cmd_reproduce(args) -> int:
     from onewheel_mj.cli_args import key_values
     from onewheel_mj.experiments.batch import Progress
@@ -107,7 +99,7 @@ def cmd_reproduce(args) -> int:
     if seeds < 1:
         raise ParameterError(f"--seeds must be >= 1, got {seeds}")
     check_bandwidths(args.bandwidth)
-    _check_outputs(args)
+    check_outputs(args)
     kwargs = _common_run_kwargs(args)
     options = key_values(args.option, "--option")
     if options:
@@ -136,7 +128,7 @@ def cmd_sweep(args) -> int:
     from onewheel_mj.experiments.sweep import sweep
     from onewheel_mj.report.tables import format_sweep
 
-    _check_outputs(args)
+    check_outputs(args)
     kwargs = _common_run_kwargs(args)
     options = key_values(args.option, "--option")
     if options:

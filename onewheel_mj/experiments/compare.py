@@ -78,7 +78,6 @@ from onewheel_mj.experiments.batch import (
 from onewheel_mj.jsonio import write_json
 from onewheel_mj.metrics import RESULT_KEYS, rms
 from onewheel_mj.model import check_solver as model_check_solver
-from onewheel_mj.paper import LABELS, TABLE2_5HZ, TARGET_PASSIVE_BODY_ACC, UNITS, paper_table
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams, susp_spring_force
 from onewheel_mj.runner import DEFAULT_ROAD_RMS, RunResult, run
 
@@ -431,7 +430,6 @@ def compare(
         },
     }
     out["meta"]["wall_time_total"] = wallclock.perf_counter() - started
-    out["_report"] = format_compare(out)
     if keep_series:
         out["_series"] = {m: {v.name: results[m][v.name][0].series for v in rows}
                           for m in methods}
@@ -567,159 +565,6 @@ def ranking(entries: list[dict], methods: list[str], rows: list[Variant]) -> dic
     return result
 
 
-def _fmt(value, digits: int = 4) -> str:
-    if value is None:
-        return "-"
-    return f"{value:.{digits}g}"
-
-
-def _pct(value) -> str:
-    return "-" if value is None else f"{100 * value:.2f}"
-
-
-def format_compare(result: dict) -> str:
-    """The study as text: a table per method (variants as rows), ratios, ranking, paper."""
-    meta = result["meta"]
-    entries = result["variants"]
-    methods = meta["methods"]
-    names = list(dict.fromkeys(e["name"] for e in entries))
-    w = max([24, *(len(n) + 1 for n in names)])
-    by = {(e["name"], e["method"]): e for e in entries}
-    seeds = meta["seeds"]
-    lines = [f"compare: {meta['bandwidth']:g} Hz band-limited excitation, road RMS "
-             f"{meta['road_rms'] * 1e3:.4g} mm, {len(seeds)} seeds ({_seed_text(seeds)}), "
-             f"mu {meta['mu']:g}" + (f", solver {meta['solver']}" if meta["solver"] else "")]
-    lines.append(f"diff = RMS of the difference from the 3-DOF ODE on the same seed, % of "
-                 f"its RMS; stick = |velocity| < {meta['stick_threshold'] * 1e3:g} mm/s, % of "
-                 f"samples (body/wheel); hold = guide friction < {HOLDING_RATIO:g} x sliding "
-                 f"force, %; wall = s per run")
-    keys = ("body_acc", "body_vel", "body_disp", "susp_defl", "tyre_defl", "force")
-    head = (f"{'variant':<{w}}" + "".join(f"{LABELS[k]:>10}" for k in keys)
-            + f"{'J':>8}{'diff z1':>9}{'diff z1' + chr(39) * 2:>10}"
-            + f"{'stick':>12}{'hold':>12}{'wall':>7}")
-    head2 = (f"{'':<{w}}" + "".join(f"{UNITS[k]:>10}" for k in keys)
-             + f"{'-':>8}{'%':>9}{'%':>10}{'% b/w':>12}{'% b/w':>12}{'s':>7}")
-    for m in methods:
-        lines += ["", f"Method {m}", head, head2]
-        for name in names:
-            e = by[(name, m)]
-            diff = e["diff_vs_ode3"] or {}
-            stick = e["stick_fraction"]
-            hold = e["holding_fraction"]
-            lines.append(
-                f"{name:<{w}}" + "".join(f"{_fmt(e['rms'][k]):>10}" for k in keys)
-                + f"{_fmt(e['J']):>8}{_pct(diff.get('body_disp')):>9}"
-                + f"{_pct(diff.get('body_acc')):>10}"
-                + f"{_pct(stick['body']) + '/' + _pct(stick['wheel']):>12}"
-                + f"{(_pct(hold['body']) + '/' + _pct(hold['wheel'])) if hold else '-':>12}"
-                + f"{e['wall_time']:>7.2f}")
-    twins = [n for n in names if by[(n, methods[0])]["diff_vs_coulomb"]]
-    if twins:
-        lines += ["", "contact against Coulomb at the same sliding force, same seed (series "
-                      "difference in % of Coulomb's RMS, and in % of the friction's own effect "
-                      "RMS(coulomb - none))",
-                  f"{'variant':<{w}}{'method':>7}{'z1' + chr(39) * 2 + ' RMS':>10}{'diff z1':>9}"
-                  f"{'diff z1' + chr(39) * 2:>10}{'of effect':>11}{'of effect':>11}",
-                  f"{'':<{w}}{'':>7}{'ratio':>10}{'%':>9}{'%':>10}{'z1 %':>11}"
-                  f"{'z1' + chr(39) * 2 + ' %':>11}"]
-        for n in twins:
-            for m in methods:
-                d = by[(n, m)]["diff_vs_coulomb"]
-                lines.append(f"{n:<{w}}{m:>7}{d['rms_body_acc_ratio']:>10.3f}"
-                             f"{_pct(d['body_disp']):>9}{_pct(d['body_acc']):>10}"
-                             f"{_pct(d.get('of_effect_body_disp')):>11}"
-                             f"{_pct(d.get('of_effect_body_acc')):>11}")
-    if "A" in methods and len(methods) > 1:
-        lines += _ratio_lines("body_acc ratio to A (paired mean over seeds)", names, methods,
-                              lambda n, m: by[(n, m)]["ratio_to_A"]["body_acc"]["mean"],
-                              meta["bandwidth"], w)
-    rank = result.get("ranking")
-    if rank:
-        lines += ["", f"ranking by {rank['by']}:"]
-        for view in ("fixed", "calibrated"):
-            if view not in rank:
-                continue
-            r = rank[view]
-            lines.append(f"  {view} amplitude: frictionless {r['frictionless']}")
-            for what in ("first_reorder", "first_reversal"):
-                lines.append(f"    {what.replace('_', ' ')}: " + "; ".join(
-                    f"{mode} {_level_text(level)}" for mode, level in r[what].items()))
-            for name, order in r["order"].items():
-                lines.append(f"    {name:<{w}}{order}")
-    if "A" in methods:
-        lines += ["", *_paper_lines(by, names, meta, w)]
-    if any(e["calibrated"] for e in entries):
-        lines += ["", *_calibrated_lines(by, names, methods, meta, w)]
-    if result.get("limits"):
-        lines += ["", format_limits(result["limits"])]
-    lines += ["", f"total wall time {meta['wall_time_total']:.1f} s"]
-    return "\n".join(lines)
-
-
-def _seed_text(seeds: list[int]) -> str:
-    if seeds == list(range(seeds[0], seeds[0] + len(seeds))) and len(seeds) > 2:
-        return f"{seeds[0]}-{seeds[-1]}"
-    return ", ".join(str(s) for s in seeds)
-
-
-def _level_text(level) -> str:
-    return "none up to the largest level" if level is None else f"at {level:g} N"
-
-
-def _ratio_lines(title, names, methods, get, bandwidth, w: int = 24) -> list[str]:
-    paper = paper_table(bandwidth)
-    others = [m for m in methods if m != "A"]
-    lines = ["", title, f"{'variant':<{w}}" + "".join(f"{m + '/A':>9}" for m in others)]
-    for name in names:
-        lines.append(f"{name:<{w}}" + "".join(f"{get(name, m):>9.3f}" for m in others))
-    if paper:
-        lines.append(f"{'paper, Table 2':<{w}}" + "".join(
-            f"{paper[m]['body_acc'] / paper['A']['body_acc']:>9.3f}" if m in paper else
-            f"{'-':>9}" for m in others))
-    return lines
-
-
-PAPER_SHAPE_KEYS = ("body_vel", "body_disp", "susp_defl", "tyre_defl")
-
-
-def _paper_lines(by, names, meta, w: int = 24) -> list[str]:
-    """Method A's signals against the paper's, scaled to the paper's body acceleration."""
-    lines = ["Method A against the paper's Table 2, each signal scaled by "
-             "0.8732 / (A's RMS z1'') (amplitude-free shape; +x% = above the paper):",
-             f"{'variant':<{w}}" + "".join(f"{LABELS[k]:>10}" for k in PAPER_SHAPE_KEYS)
-             + f"{'A z1' + chr(39) * 2:>10}"]
-    for name in names:
-        e = by[(name, "A")]
-        scale = TARGET_PASSIVE_BODY_ACC / e["rms"]["body_acc"]
-        cells = "".join(f"{e['rms'][k] * scale / TABLE2_5HZ['A'][k] - 1:>+10.1%}"
-                        for k in PAPER_SHAPE_KEYS)
-        lines.append(f"{name:<{w}}{cells}{e['rms']['body_acc']:>10.4f}")
-    return lines
-
-
-def _calibrated_lines(by, names, methods, meta, w: int = 24) -> list[str]:
-    lines = ["calibrated view: amplitude recalibrated on A with each variant's friction "
-             "(A's mean RMS z1'' = 0.8732 m/s^2)",
-             f"{'variant':<{w}}{'road mm':>9}" + "".join(f"{LABELS[k]:>9}"
-                                                       for k in PAPER_SHAPE_KEYS)
-             + "".join(f"{m + '/A':>8}" for m in methods if m != "A")
-             + "".join(f"{'J ' + m:>8}" for m in methods)]
-    for name in names:
-        cal_a = by[(name, "A")]["calibrated"] if "A" in methods else None
-        if cal_a is None:
-            continue
-        vs_paper = "".join(f"{cal_a['rms'][k] / TABLE2_5HZ['A'][k] - 1:>+9.1%}"
-                           for k in PAPER_SHAPE_KEYS)
-        ratios = "".join(f"{by[(name, m)]['calibrated']['ratio_to_A']['body_acc']['mean']:>8.3f}"
-                         for m in methods if m != "A")
-        js = "".join(f"{by[(name, m)]['calibrated']['J']:>8.3f}" for m in methods)
-        lines.append(f"{name:<{w}}{cal_a['road_rms'] * 1e3:>9.4f}{vs_paper}{ratios}{js}")
-    return lines
-
-
-# --------------------------------------------------------------------------- creep (limits)
-
-
 def creep(mode: str, level: float = 10.0, fraction: float = 0.7, seconds: float = 3.0,
           mu: float = DEFAULT_MU, solver: dict | None = None, timestep: float = 5e-4,
           params: RigParams | None = None) -> dict:
@@ -776,23 +621,6 @@ def limits(level: float = 10.0, mu: float = DEFAULT_MU, seconds: float = 3.0,
     """:func:`creep` for each friction model and solver setting of :data:`LIMIT_CASES`."""
     return [creep(mode, level, mu=mu, solver=solver, seconds=seconds, params=params)
             for mode, solver in LIMIT_CASES]
-
-
-def format_limits(rows: list[dict]) -> str:
-    first = rows[0]
-    last_key = list(first["deflection_fraction"])[-1]
-    lines = [f"creep: steady force {first['force']:g} N (0.7 x the {first['level']:g} N "
-             f"friction level) between body and wheel, no excitation; suspension deflection "
-             f"as a fraction of the frictionless {first['free_deflection'] * 1e3:.3f} mm "
-             f"(ideal Coulomb friction: 0)",
-             f"{'mode':<9}{'solver':<38}{'0.5 s':>8}{'1 s':>8}{last_key + ' s':>8}"
-             f"{'creep mm/s':>12}"]
-    for r in rows:
-        frac = r["deflection_fraction"]
-        solver = ", ".join(f"{k}={v}" for k, v in (r["solver"] or {}).items()) or "default"
-        lines.append(f"{r['mode']:<9}{solver:<38}{frac['0.5']:>8.3f}{frac['1']:>8.3f}"
-                     f"{frac[last_key]:>8.3f}{r['creep_rate'] * 1e3:>12.4f}")
-    return "\n".join(lines)
 
 
 def public(result: dict) -> dict:
@@ -858,8 +686,8 @@ def add_subcommand(sub, add_excitation_options, add_jobs) -> None:
 
 def cmd_compare(args) -> int:
 
-    from onewheel_mj.cli_args import key_values, params_from
-    from onewheel_mj.experiments.cli import _check_outputs
+    from onewheel_mj.cli_args import check_outputs, key_values, params_from
+    from onewheel_mj.report.compare_tables import format_compare
 
     if args.seeds < 1:
         raise ParameterError(f"--seeds must be >= 1, got {args.seeds}")
@@ -869,7 +697,7 @@ def cmd_compare(args) -> int:
     for p in args.preload or []:
         _check_number(p, "--preload [N]")
     solver = check_solver(key_values(args.solver, "--solver"))
-    _check_outputs(args)
+    check_outputs(args)
     kwargs = dict(duration=args.duration, settle=args.settle, timestep=args.timestep,
                   callbacks_impl=args.callbacks, params=params_from(args), shape=args.shape,
                   order=args.order)
@@ -886,8 +714,7 @@ def cmd_compare(args) -> int:
         level = max([*args.friction_levels, 0.0]) or 10.0
         Progress(not args.quiet)(f"[limits] creep at {level:g} N")
         result["limits"] = limits(level, args.mu, params=kwargs["params"])
-        result["_report"] = format_compare(result)
-    print(result["_report"])
+    print(format_compare(result))
     if args.json:
         write_json(args.json, public(result))
         print(f"\nresults written to {args.json}")
