@@ -108,3 +108,17 @@ def check_outputs(args) -> None:
         writable_file(args.json, "--json")
     if getattr(args, "plots", None):
         writable_dir(args.plots, "--plots")
+
+
+def add_study_options(p: argparse.ArgumentParser, add_jobs, plots: str | None) -> None:
+    """``--option``, ``--jobs``, ``--json``, ``--plots`` (when ``plots`` says what they are)
+    and ``--quiet``: the options every study shares."""
+    p.add_argument("--option", action="append", metavar="KEY=VALUE",
+                   help="controller option for every method that takes it, e.g. "
+                        "observer_sign=-1 (repeatable)")
+    add_jobs(p)
+    p.add_argument("--json", metavar="OUT.json", help="write the results as JSON")
+    if plots:
+        p.add_argument("--plots", metavar="DIR", help=f"write {plots} as PNG into DIR")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+

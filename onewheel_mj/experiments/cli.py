@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import sys
 
-from onewheel_mj.cli_args import check_outputs
+from onewheel_mj.cli_args import add_study_options, check_outputs
 from onewheel_mj.jsonio import write_json
 from onewheel_mj.params import ParameterError
 
@@ -29,12 +29,7 @@ def add_subcommands(sub, add_rig_options, add_excitation_options) -> None:
                    help=f"a quick setting ({QUICK_SEEDS} seeds) for a first look")
     p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"],
                    help="methods to run (default: A B C D; A is always run)")
-    p.add_argument("--option", action="append", metavar="KEY=VALUE",
-                   help="controller option for every method that takes it, e.g. observer_sign=-1")
-    _add_jobs(p)
-    p.add_argument("--json", metavar="OUT.json", help="write the results as JSON")
-    p.add_argument("--plots", metavar="DIR", help="write the paper's figures as PNG into DIR")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    add_study_options(p, _add_jobs, plots="the paper's figures")
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser(
@@ -50,14 +45,9 @@ def add_subcommands(sub, add_rig_options, add_excitation_options) -> None:
     add_rig_options(p)
     p.add_argument("--seeds", type=int, default=8, help="seeds per method (default: 8)")
     p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"])
-    p.add_argument("--option", action="append", metavar="KEY=VALUE",
-                   help="controller option for every method that takes it, e.g. "
-                        "observer_sign=-1 (repeatable)")
     p.add_argument("--recalibrate", action="store_true",
                    help="recalibrate the amplitude on A at every value (default: once, nominal)")
-    _add_jobs(p)
-    p.add_argument("--json", metavar="OUT.json", help="write the results as JSON")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    add_study_options(p, _add_jobs, plots=None)
     p.set_defaults(func=cmd_sweep)
 
     from onewheel_mj.experiments.compare import add_subcommand as add_compare
@@ -115,11 +105,17 @@ def cmd_reproduce(args) -> int:
 
         written = plots.paper_figures(args.plots, result, kwargs["params"])
         print(f"{len(written)} figures written to {args.plots}")
-    if result.get("errors"):
-        print(f"onewheel: {len(result['errors'])} part(s) of the study failed; the rest is "
-              f"kept: {result['errors'][0]}", file=sys.stderr)
-        return EXIT_STUDY_FAILED
-    return 0
+    return _exit_code(result, "part(s) of the study")
+
+
+def _exit_code(result: dict, what: str) -> int:
+    """0, or EXIT_STUDY_FAILED with one line on stderr if parts of the study failed."""
+    errors = result.get("errors")
+    if not errors:
+        return 0
+    print(f"onewheel: {len(errors)} {what} failed; the rest is kept: {errors[0]}",
+          file=sys.stderr)
+    return EXIT_STUDY_FAILED
 
 
 def cmd_sweep(args) -> int:
@@ -139,8 +135,4 @@ def cmd_sweep(args) -> int:
     if args.json:
         write_json(args.json, {k: v for k, v in result.items() if not k.startswith("_")})
         print(f"\nresults written to {args.json}")
-    if result.get("errors"):
-        print(f"onewheel: {len(result['errors'])} value(s) of the sweep failed; the rest is "
-              f"kept: {result['errors'][0]}", file=sys.stderr)
-        return EXIT_STUDY_FAILED
-    return 0
+    return _exit_code(result, "value(s) of the sweep")

@@ -675,12 +675,9 @@ def add_subcommand(sub, add_excitation_options, add_jobs) -> None:
                    help="MuJoCo callback implementation (default: compiled)")
     p.add_argument("--set", action="append", metavar="PARAM=VALUE",
                    help="override a rig parameter, e.g. --set actuator.dead_time=0.012")
-    p.add_argument("--option", action="append", metavar="KEY=VALUE",
-                   help="controller option for every method that takes it, e.g. observer_sign=-1")
-    add_jobs(p)
-    p.add_argument("--json", metavar="OUT.json", help="write the results as JSON")
-    p.add_argument("--plots", metavar="DIR", help="write the study's figures as PNG into DIR")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    from onewheel_mj.cli_args import add_study_options
+
+    add_study_options(p, add_jobs, plots="the study's figures")
     p.set_defaults(func=cmd_compare)
 
 
