@@ -65,7 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     from onewheel_mj.experiments import cli as experiments_cli
 
-    experiments_cli.add_subcommands(sub, add_rig_options, add_excitation_options)
+    experiments_cli.add_subcommands(sub)
     return parser
 
 

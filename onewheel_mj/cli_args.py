@@ -110,7 +110,16 @@ def check_outputs(args) -> None:
         writable_dir(args.plots, "--plots")
 
 
-def add_study_options(p: argparse.ArgumentParser, add_jobs, plots: str | None) -> None:
+def add_jobs(p: argparse.ArgumentParser) -> None:
+    """``--jobs``: worker processes for a study (results do not depend on it)."""
+    from onewheel_mj.experiments.batch import default_jobs
+
+    p.add_argument("--jobs", type=int, default=default_jobs(),
+                   help=f"worker processes; results do not depend on it (default: "
+                        f"{default_jobs()}, this machine's cores up to 4)")
+
+
+def add_study_options(p: argparse.ArgumentParser, plots: str | None) -> None:
     """``--option``, ``--jobs``, ``--json``, ``--plots`` (when ``plots`` says what they are)
     and ``--quiet``: the options every study shares."""
     p.add_argument("--option", action="append", metavar="KEY=VALUE",

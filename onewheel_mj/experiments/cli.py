@@ -7,7 +7,12 @@ from __future__ import annotations
 
 import sys
 
-from onewheel_mj.cli_args import add_study_options, check_outputs
+from onewheel_mj.cli_args import (
+    add_excitation_options,
+    add_rig_options,
+    add_study_options,
+    check_outputs,
+)
 from onewheel_mj.jsonio import write_json
 from onewheel_mj.params import ParameterError
 
@@ -15,7 +20,7 @@ QUICK_SEEDS = 8
 EXIT_STUDY_FAILED = 3  # as a diverged `onewheel run`
 
 
-def add_subcommands(sub, add_rig_options, add_excitation_options) -> None:
+def add_subcommands(sub) -> None:
     p = sub.add_parser(
         "reproduce", help="the paper's experiment: Methods A-D against Table 2",
         description="Calibrate the excitation on Method A to the paper's 0.8732 m/s^2, run "
@@ -29,7 +34,7 @@ def add_subcommands(sub, add_rig_options, add_excitation_options) -> None:
                    help=f"a quick setting ({QUICK_SEEDS} seeds) for a first look")
     p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"],
                    help="methods to run (default: A B C D; A is always run)")
-    add_study_options(p, _add_jobs, plots="the paper's figures")
+    add_study_options(p, plots="the paper's figures")
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser(
@@ -47,20 +52,12 @@ def add_subcommands(sub, add_rig_options, add_excitation_options) -> None:
     p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"])
     p.add_argument("--recalibrate", action="store_true",
                    help="recalibrate the amplitude on A at every value (default: once, nominal)")
-    add_study_options(p, _add_jobs, plots=None)
+    add_study_options(p, plots=None)
     p.set_defaults(func=cmd_sweep)
 
     from onewheel_mj.experiments.compare import add_subcommand as add_compare
 
-    add_compare(sub, add_excitation_options, _add_jobs)
-
-
-def _add_jobs(p) -> None:
-    from onewheel_mj.experiments.batch import default_jobs
-
-    p.add_argument("--jobs", type=int, default=default_jobs(),
-                   help=f"worker processes; results do not depend on it (default: "
-                        f"{default_jobs()}, this machine's cores up to 4)")
+    add_compare(sub)
 
 
 def _common_run_kwargs(args) -> dict:

@@ -631,8 +631,10 @@ def public(result: dict) -> dict:
 # --------------------------------------------------------------------------- command line
 
 
-def add_subcommand(sub, add_excitation_options, add_jobs) -> None:
+def add_subcommand(sub) -> None:
     """Register ``onewheel compare`` (called from :mod:`onewheel_mj.experiments.cli`)."""
+    from onewheel_mj.cli_args import add_excitation_options, add_study_options
+
     p = sub.add_parser(
         "compare", help="contact and Coulomb friction against the ideal ODE",
         description="Run one excitation and each controller through the 3-DOF and 2-DOF ODEs, "
@@ -675,9 +677,7 @@ def add_subcommand(sub, add_excitation_options, add_jobs) -> None:
                    help="MuJoCo callback implementation (default: compiled)")
     p.add_argument("--set", action="append", metavar="PARAM=VALUE",
                    help="override a rig parameter, e.g. --set actuator.dead_time=0.012")
-    from onewheel_mj.cli_args import add_study_options
-
-    add_study_options(p, add_jobs, plots="the study's figures")
+    add_study_options(p, plots="the study's figures")
     p.set_defaults(func=cmd_compare)
 
 
