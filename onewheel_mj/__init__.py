@@ -1,12 +1,42 @@
 """onewheel-mj: a MuJoCo model of a pneumatic active-suspension quarter-car rig.
 
-Layers, top-down (lower layers never import higher ones):
-params -> excitation -> model (MJCF) -> callbacks -> backends (MuJoCo, ODE)
--> controllers -> runner / experiments -> outputs (CLI, tables, plots, Rerun).
+Layers, top-down (lower layers never import higher ones; ``pyproject.toml``'s
+import-linter contract checks it):
+params -> spec -> excitation -> model (MJCF) -> callbacks -> backends (MuJoCo, ODE)
+-> controllers -> runner -> studies -> outputs (tables, plots, Rerun) -> cli.
+
+The names below are loaded on first use, so that ``import onewheel_mj.params`` or
+``onewheel_mj.spec`` loads neither MuJoCo nor scipy.
 """
 
-from onewheel_mj.params import ActuatorParams, FrictionConfig, ParameterError, RigParams
-from onewheel_mj.runner import RunResult, run
+from __future__ import annotations
 
-__all__ = ["ActuatorParams", "FrictionConfig", "ParameterError", "RigParams", "RunResult", "run"]
+import importlib
+
 __version__ = "0.1.0"
+
+_EXPORTS = {
+    "ActuatorParams": "onewheel_mj.params",
+    "FrictionConfig": "onewheel_mj.params",
+    "ParameterError": "onewheel_mj.params",
+    "RigParams": "onewheel_mj.params",
+    "ControllerSpec": "onewheel_mj.spec",
+    "ModelSettings": "onewheel_mj.spec",
+    "RandomExcitation": "onewheel_mj.spec",
+    "RunSpec": "onewheel_mj.spec",
+    "RunResult": "onewheel_mj.runner",
+    "run": "onewheel_mj.runner",
+}
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(_EXPORTS[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'onewheel_mj' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})

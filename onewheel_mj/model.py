@@ -18,7 +18,6 @@ Variants (keyword arguments of :func:`build_model`):
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from importlib import resources
 
@@ -27,6 +26,15 @@ import numpy as np
 
 from onewheel_mj.mjcb import python_installed, suspended
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
+from onewheel_mj.spec import (  # noqa: F401 (CONTROL_DT, MIN/MAX_TIMESTEP: re-exported)
+    ACTUATORS,
+    CONTROL_DT,
+    MAX_TIMESTEP,
+    MIN_TIMESTEP,
+    SPRINGS,
+    check_solver,
+    validate_timestep,
+)
 
 RIG_TAG = "onewheel_rig"
 RIG_MAGIC = 20040517.0
@@ -36,12 +44,8 @@ TAG_MAGIC, TAG_VERSION_IDX, TAG_BODY_DOF, TAG_WHEEL_DOF, TAG_K1X, TAG_A = range(
 TAG_CYL_ACT, TAG_WN, TAG_ZETA, TAG_SPRING_ON, TAG_EXACT_STEP = range(6, 11)
 TAG_SIZE = 11
 
-MIN_TIMESTEP = 1e-4  # s; the XML's history buffer is sized for it
-MAX_TIMESTEP = 1e-3  # s
-CONTROL_DT = 0.01  # s; the paper's 10 ms sampling
 BUSHING_MASS = 0.05  # kg per bushing (taken out of the body/wheel mass in contact mode)
 BUSHING_STIFFNESS = 1000.0  # N/m, horizontal preload spring of a bushing
-SPRINGS = ("callback", "native")
 # implicitfast (default): semi-implicit Euler with implicit damping, first order; its
 # difference from the ODE halves with the step (0.74 % of RMS z1 at 0.5 ms, passive).
 # RK4: 4th order for the passive rig (1.3e-5 at 0.5 ms), about 3x the cost. Under RK4 the
@@ -50,12 +54,7 @@ SPRINGS = ("callback", "native")
 # because its mid-step stages read the delayed valve voltage half a step early.
 INTEGRATORS = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
                "RK4": mujoco.mjtIntegrator.mjINT_RK4}
-ACTUATORS = ("callback", "bare")
-# MuJoCo solver options a study may change (spec.option fields); enums by name.
-SOLVER_OPTIONS = {
-    "impratio": float, "noslip_iterations": int, "noslip_tolerance": float,
-    "iterations": int, "tolerance": float, "cone": str, "solver": str,
-}
+# MuJoCo's enums of the solver options that take names (onewheel_mj.spec.SOLVER_OPTIONS).
 SOLVER_ENUMS = {"cone": ("mjtCone", "mjCONE_", ("elliptic", "pyramidal")),
                 "solver": ("mjtSolver", "mjSOL_", ("newton", "cg", "pgs"))}
 BUSHINGS = {
@@ -95,52 +94,6 @@ class ModelOptions:
         if self.actuator not in ACTUATORS:
             raise ParameterError(
                 f"unknown actuator implementation {self.actuator!r}; choose {ACTUATORS}"
-            )
-
-
-def check_solver(solver) -> tuple:
-    """Validated MuJoCo solver options (see :data:`SOLVER_OPTIONS`) as sorted pairs."""
-    items = solver.items() if isinstance(solver, dict) else (solver or ())
-    out = {}
-    for key, value in items:
-        if key not in SOLVER_OPTIONS:
-            raise ParameterError(f"unknown solver option {key!r}; choose from "
-                                 f"{', '.join(SOLVER_OPTIONS)}")
-        kind = SOLVER_OPTIONS[key]
-        if kind is str:
-            choices = SOLVER_ENUMS[key][2]
-            if str(value).lower() not in choices:
-                raise ParameterError(f"solver option {key}={value!r}: choose one of "
-                                     f"{', '.join(choices)}")
-            out[key] = str(value).lower()
-        elif kind is int:
-            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
-                raise ParameterError(f"solver option {key} must be an integer >= 0, got {value!r}")
-            out[key] = value
-        else:
-            if not (isinstance(value, int | float) and not isinstance(value, bool)
-                    and math.isfinite(value) and value > 0):
-                raise ParameterError(f"solver option {key} must be a finite number > 0, "
-                                     f"got {value!r}")
-            out[key] = float(value)
-    return tuple(sorted(out.items()))
-
-
-def validate_timestep(timestep: float, dead_time: float) -> None:
-    """The physics step must lie in [0.1, 1] ms, divide the 10 ms control step and the dead time."""
-    if not (
-        isinstance(timestep, int | float)
-        and math.isfinite(timestep)
-        and MIN_TIMESTEP - 1e-15 <= timestep <= MAX_TIMESTEP + 1e-15
-    ):
-        raise ParameterError(
-            f"timestep must be between {MIN_TIMESTEP} and {MAX_TIMESTEP} s, got {timestep!r}"
-        )
-    for what, span in (("the 10 ms control step", CONTROL_DT), ("the dead time", dead_time)):
-        ratio = span / timestep
-        if abs(ratio - round(ratio)) > 1e-6:
-            raise ParameterError(
-                f"timestep {timestep!r} s must divide {what} ({span!r} s) into whole steps"
             )
 
 
