@@ -1,10 +1,11 @@
-"""One run of the rig: excitation + backend + controller, recorded at 10 ms.
+"""One run of the rig: a :class:`~onewheel_mj.spec.RunSpec` in, a :class:`RunResult` out.
 
 :func:`run` is the Python API behind ``onewheel run``::
 
     import onewheel_mj
-    result = onewheel_mj.run(method="A", backend="mujoco", bandwidth=5.0, seed=0)
-    result.rms["body_acc"], result.series["body_acc"]
+    result = onewheel_mj.run(onewheel_mj.RunSpec())          # Method A, MuJoCo, 5 Hz, seed 0
+    result = onewheel_mj.run(method="D", bandwidth=2.5, seed=3)   # the keyword shorthand
+    result.rms["body_acc"], result.series["body_acc"], result.spec.to_dict()
 
 The record starts after a settling run (default 2 s, not recorded) and holds
 ``duration / 0.01`` samples taken at the controller's sample instants.
@@ -13,7 +14,6 @@ The record starts after a settling run (default 2 s, not recorded) and holds
 from __future__ import annotations
 
 import contextlib
-import math
 import time as wallclock
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,26 +23,30 @@ import numpy as np
 from onewheel_mj import callbacks
 from onewheel_mj.backends.base import Backend, SimulationDiverged
 from onewheel_mj.controllers.base import Controller
-from onewheel_mj.excitation import Excitation, fade_for, random_road
+from onewheel_mj.excitation import Excitation
 from onewheel_mj.jsonio import write_json
 from onewheel_mj.metrics import RESULT_KEYS, summarize
-from onewheel_mj.model import CONTROL_DT, ModelOptions
+from onewheel_mj.model import ModelOptions
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
+from onewheel_mj.spec import (  # noqa: F401 (BACKENDS, DEFAULT_*, samples: re-exported)
+    BACKENDS,
+    DEFAULT_DURATION,
+    DEFAULT_ROAD_RMS,
+    DEFAULT_SETTLE,
+    ControllerSpec,
+    CustomExcitation,
+    ModelSettings,
+    RandomExcitation,
+    RunSpec,
+    as_controller,
+    samples,
+)
 
-BACKENDS = ("mujoco", "ode", "ode2")
 SERIES = (
     "t", "body_acc", "body_vel", "body_disp", "wheel_disp", "table_disp",
     "susp_defl", "tyre_defl", "road", "force", "valve_voltage",
 )
 EXTRA_SERIES = ("wheel_acc", "wheel_vel", "road_hat", "fuzzy_s", "valve_command")
-
-# Process RMS of the road input w = fe / K used when none is given [m]. A calibrated
-# unknown, not a paper value: the paper gives no amplitude. It is what `onewheel reproduce`
-# finds on the MuJoCo rig at 5 Hz so that Method A's mean RMS body acceleration is the
-# paper's 0.8732 m/s^2 (a test keeps it within 3% of a fresh calibration).
-DEFAULT_ROAD_RMS = 1.43e-3
-DEFAULT_SETTLE = 2.0  # s, not recorded
-DEFAULT_DURATION = 10.0  # s, recorded
 
 
 @dataclass
@@ -63,6 +67,10 @@ class RunResult:
         Seconds of wall-clock time the run took.
     meta : dict
         Method, backend, friction, excitation, seed and parameters of the run.
+    model_options : ModelOptions or None
+        The compiled MuJoCo model's options (None for the ODE backends).
+    spec : RunSpec
+        The run's specification: ``run(result.spec)`` repeats it bit for bit.
     """
 
     series: dict[str, np.ndarray]
@@ -72,6 +80,7 @@ class RunResult:
     wall_time: float = 0.0
     meta: dict = field(default_factory=dict)
     model_options: ModelOptions | None = None
+    spec: RunSpec | None = None
 
     def save_npz(self, path: str | Path) -> Path:
         """Write the series as named arrays (numpy .npz); returns the path written
@@ -83,10 +92,13 @@ class RunResult:
         return path
 
     def summary(self) -> dict:
-        """JSON-ready dict: the RMS keys and J, plus run facts."""
+        """JSON-ready dict: the RMS keys and J, run facts, and the spec (``"spec"``), which
+        ``onewheel run --spec FILE`` and :meth:`RunSpec.from_dict` read back."""
         out = {key: self.rms[key] for key in RESULT_KEYS}
         out.update(saturated=self.saturated, diverged=self.diverged, wall_time=self.wall_time,
                    meta=self.meta)
+        if self.spec is not None:
+            out["spec"] = self.spec.to_dict()
         return out
 
     def save_json(self, path: str | Path) -> None:
@@ -94,36 +106,17 @@ class RunResult:
         write_json(path, self.summary())
 
 
-def make_backend(
-    backend: str,
-    excitation: Excitation,
-    params: RigParams,
-    friction: FrictionConfig,
-    timestep: float = 5e-4,
-    **model_kwargs,
-) -> Backend:
-    """Instantiate a backend by name (``mujoco``, ``ode`` = 3-DOF, ``ode2`` = reduced 2-DOF)."""
-    if backend == "mujoco":
+def make_backend(spec: RunSpec, excitation: Excitation) -> Backend:
+    """The simulated rig of ``spec`` (``mujoco``, ``ode`` = 3-DOF, ``ode2`` = reduced 2-DOF)
+    driven by ``excitation``."""
+    if spec.backend == "mujoco":
         from onewheel_mj.backends.mujoco_rig import MujocoRig
 
-        options = ModelOptions(params=params, friction=friction, timestep=timestep, **model_kwargs)
-        return MujocoRig(excitation, options)
-    if backend in ("ode", "ode2"):
-        if model_kwargs:
-            raise ParameterError(
-                f"{', '.join(sorted(model_kwargs))} apply to the MuJoCo backend only, "
-                f"not to {backend!r}"
-            )
-        if friction.mode != "none":
-            raise ParameterError(
-                f"the ODE backends are the ideal equations (no friction); friction "
-                f"{friction.mode!r} needs --backend mujoco"
-            )
-        from onewheel_mj.backends import ode
+        return MujocoRig(excitation, spec.model.options_for(spec.rig))
+    from onewheel_mj.backends import ode
 
-        cls = ode.Ode3Dof if backend == "ode" else ode.Ode2Dof
-        return cls(excitation, params)
-    raise ParameterError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+    cls = ode.Ode3Dof if spec.backend == "ode" else ode.Ode2Dof
+    return cls(excitation, spec.rig)
 
 
 def simulate(
@@ -193,21 +186,90 @@ def simulate(
     return rec, int(saturated), diverged
 
 
-def samples(seconds: float, what: str) -> int:
-    """Whole 10 ms samples in ``seconds`` (which must be a multiple of 10 ms)."""
-    if not (isinstance(seconds, int | float) and math.isfinite(seconds) and seconds >= 0):
-        raise ParameterError(f"{what} must be a finite number of seconds >= 0, got {seconds!r}")
-    n = round(seconds / CONTROL_DT)
-    if abs(n * CONTROL_DT - seconds) > 1e-9:
-        raise ParameterError(f"{what} must be a multiple of 10 ms, got {seconds!r}")
-    return int(n)
-
-
 def run(
+    spec: RunSpec | str | Controller | None = None,
+    /,
+    *,
+    progress=None,
+    on_record=None,
+    **fields,
+) -> RunResult:
+    """Run the rig once and return the recorded series and their RMS values.
+
+    Parameters
+    ----------
+    spec : RunSpec, or a method name or controller object
+        The whole run (:class:`~onewheel_mj.spec.RunSpec`). Without one, the keyword
+        shorthand of :func:`spec_from_kwargs` builds it (``method``, ``backend``,
+        ``bandwidth``, ``seed``, ...); a method name or controller object given first
+        stands for ``method=``.
+    progress : callable, optional
+        ``progress(k, n)`` after every sample.
+    on_record : callable, optional
+        ``on_record(j, series)`` after every recorded sample j (e.g. live streaming).
+
+    Returns
+    -------
+    RunResult
+        With ``result.spec``, the spec that ran: ``run(result.spec)`` gives the same
+        numbers bit for bit.
+    """
+    if not isinstance(spec, RunSpec):
+        if spec is not None:
+            if "method" in fields:
+                raise TypeError("give the method once: positionally or as method=")
+            fields["method"] = spec
+        spec = spec_from_kwargs(**fields)
+    elif fields:
+        raise TypeError(f"run(spec) takes no run fields besides the spec; got "
+                        f"{', '.join(sorted(fields))} (use spec.replace(...))")
+    controller = spec.controller.build(spec.rig)
+    excitation = spec.excitation.build(spec)
+    sim = make_backend(spec, excitation)
+    start = wallclock.perf_counter()
+    mujoco_backend = spec.backend == "mujoco"
+    guard = (callbacks.installed(spec.model.callbacks) if mujoco_backend
+             else contextlib.nullcontext())
+    with guard as impl:
+        series, saturated, diverged = simulate(
+            sim, controller, spec.rig.actuator.max_voltage, spec.n_settle, spec.n_record,
+            progress, on_record,
+        )
+    wall = wallclock.perf_counter() - start
+    meta = run_meta(spec, getattr(controller, "name", spec.method), excitation.description,
+                    impl if mujoco_backend else None)
+    options = getattr(sim, "options", None)
+    return RunResult(series, summarize(series), saturated, diverged, wall, meta, options, spec)
+
+
+def run_meta(spec: RunSpec, method: str, excitation: str, callbacks_impl: str | None) -> dict:
+    """The facts of a run for people and files (the spec holds the rest): one place for the
+    runner and the dm-control tasks."""
+    friction = spec.model.friction
+    return {
+        "method": method,
+        "backend": spec.backend,
+        "friction": {"mode": friction.mode, "sliding_force": friction.sliding_force,
+                     "mu": friction.mu if friction.mode == "contact" else None},
+        "excitation": excitation,
+        "bandwidth": getattr(spec.excitation, "bandwidth", None),
+        "seed": spec.seed,
+        "road_rms": getattr(spec.excitation, "road_rms", None),
+        "settle": spec.settle,
+        "duration": spec.duration,
+        "timestep": spec.model.timestep if spec.backend == "mujoco" else None,
+        "callbacks": callbacks_impl,
+    }
+
+
+_MODEL_FIELDS = ("timestep", "integrator", "solver", "spring", "actuator")
+
+
+def spec_from_kwargs(
     method: str | Controller = "A",
     backend: str = "mujoco",
     friction: str | FrictionConfig = "none",
-    friction_level: float = 0.0,
+    friction_level: float | None = None,
     bandwidth: float = 5.0,
     duration: float = DEFAULT_DURATION,
     seed: int = 0,
@@ -217,77 +279,46 @@ def run(
     shape: str = "ideal",
     order: int = 4,
     params: RigParams | None = None,
-    timestep: float = 5e-4,
     callbacks_impl: str = callbacks.DEFAULT_IMPLEMENTATION,
     excitation: Excitation | None = None,
     method_options: dict | None = None,
-    mu: float = 0.3,
-    progress=None,
-    on_record=None,
-    **model_kwargs,
-) -> RunResult:
-    """Run the rig once and return the recorded series and their RMS values.
+    mu: float | None = None,
+    **model_fields,
+) -> RunSpec:
+    """The :class:`RunSpec` of :func:`run`'s keyword shorthand.
 
-    Parameters
-    ----------
-    method : str or Controller
-        A method name (``onewheel_mj.controllers.METHODS``: ``A``, ``const``, and the
-        paper's ``B``, ``C``, ``D``, baselines ``skyhook``, ``lqr``) or a controller object.
-    backend : {"mujoco", "ode", "ode2"}
-        MuJoCo rig, 3-DOF ODE, or reduced 2-DOF ODE (both by scipy).
-    friction : {"none", "coulomb", "contact"} or FrictionConfig
-        Guide friction mode (MuJoCo only); ``friction_level`` [N] is the sliding friction
-        on body and wheel (contact mode: ``preload = level / (2 mu)`` per bushing).
-    bandwidth : float
-        Band limit of the random excitation [Hz] (ignored when ``excitation`` is given).
-    duration, settle : float
-        Recorded time and unrecorded settling time [s], multiples of 10 ms.
-    seed : int
-        Seed of the random excitation.
-    road_rms : float
-        Process RMS of the road input w = fe/K [m] (default: the calibrated 5 Hz value).
-    params : RigParams
-        Rig parameters (paper's defaults).
-    method_options : dict
-        Keyword arguments for the method's controller (e.g. ``voltage`` for ``const``).
+    ``method`` is a registered method name (``onewheel_mj.controllers.METHODS``) or a
+    controller object; ``method_options`` its options (by name only). ``friction`` is a mode
+    name with ``friction_level`` [N] of sliding friction on body and wheel (and ``mu`` for
+    the contact mode), or a FrictionConfig. ``excitation`` replaces the random road by an
+    :class:`~onewheel_mj.excitation.Excitation` object (such a spec cannot be written to a
+    file and rebuilt). ``timestep``, ``integrator``, ``solver``, ``spring``, ``actuator``
+    are MuJoCo model options (:class:`~onewheel_mj.spec.ModelSettings`).
     """
-    from onewheel_mj.controllers import make_controller
-
-    params = params or RigParams()
-    if isinstance(friction, str):
-        friction = FrictionConfig.from_level(friction, friction_level, mu=mu)
-    n_settle, n_record = samples(settle, "settle"), samples(duration, "duration")
-    if n_record == 0:
-        raise ParameterError("duration must be at least 10 ms")
-    if excitation is None:
-        excitation = random_road(settle + duration + CONTROL_DT, bandwidth, road_rms, seed,
-                                 params.support_stiffness, shape=shape, order=order,
-                                 fade=fade_for(settle))
-    controller = (
-        make_controller(method, params, **(method_options or {}))
-        if isinstance(method, str) else method
-    )
-    sim = make_backend(backend, excitation, params, friction, timestep, **model_kwargs)
-    start = wallclock.perf_counter()
-    guard = callbacks.installed(callbacks_impl) if backend == "mujoco" else contextlib.nullcontext()
-    with guard as impl:
-        series, saturated, diverged = simulate(
-            sim, controller, params.actuator.max_voltage, n_settle, n_record, progress, on_record
-        )
-    wall = wallclock.perf_counter() - start
-    meta = {
-        "method": getattr(controller, "name", str(method)),
-        "backend": backend,
-        "friction": {"mode": friction.mode, "sliding_force": friction.sliding_force,
-                     "mu": friction.mu if friction.mode == "contact" else None},
-        "excitation": excitation.description,
-        "bandwidth": bandwidth,
-        "seed": seed,
-        "road_rms": road_rms,
-        "settle": settle,
-        "duration": duration,
-        "timestep": timestep if backend == "mujoco" else None,
-        "callbacks": impl if backend == "mujoco" else None,
-    }
-    options = getattr(sim, "options", None)
-    return RunResult(series, summarize(series), saturated, diverged, wall, meta, options)
+    unknown = sorted(set(model_fields) - set(_MODEL_FIELDS))
+    if unknown:
+        raise TypeError(f"run() got an unexpected keyword argument {unknown[0]!r}")
+    if isinstance(friction, FrictionConfig):
+        if friction_level is not None or mu is not None:
+            raise ParameterError("friction_level and mu describe a friction mode by name; "
+                                 "a FrictionConfig carries its own forces")
+    else:
+        if friction == "none" and friction_level:
+            raise ParameterError(f"friction_level {friction_level:g} needs friction "
+                                 f"'coulomb' or 'contact'")
+        if mu is not None and friction != "contact":
+            raise ParameterError(f"mu {mu:g} belongs to the contact friction mode, not to "
+                                 f"{friction!r}")
+        friction = FrictionConfig.from_level(friction, friction_level or 0.0,
+                                             mu=0.3 if mu is None else mu)
+    controller = as_controller(method)
+    if method_options:
+        if not isinstance(controller, ControllerSpec):
+            raise ParameterError("method_options apply to a method given by name, not to a "
+                                 "controller object")
+        controller = ControllerSpec(controller.name, method_options)
+    model = ModelSettings(friction=friction, callbacks=callbacks_impl, **model_fields)
+    exc = (CustomExcitation(excitation) if excitation is not None
+           else RandomExcitation(bandwidth, road_rms, shape, order))
+    return RunSpec(backend=backend, rig=params or RigParams(), model=model, excitation=exc,
+                   controller=controller, settle=settle, duration=duration, seed=seed)
