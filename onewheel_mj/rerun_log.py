@@ -77,6 +77,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from onewheel_mj.errors import RerunUnavailable  # noqa: F401 (raised here, re-exported)
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.model import ModelOptions, build_model
 from onewheel_mj.params import ParameterError
@@ -86,10 +87,6 @@ DEFAULT_BATCH = 50  # samples per send_columns batch in on_record (0.5 s of simu
 DEFAULT_FORCE_ARROW_SCALE = 2e-3  # m/N: 77 N (1 V, settled) draws a 15 cm arrow; 26 N RMS ~ 5 cm
 DEFAULT_GRPC_PORT = 9876
 METADATA_ENTITY = "run/metadata"
-
-
-class RerunUnavailable(RuntimeError):
-    """The Rerun viewer or server cannot be reached or started; the message says why."""
 
 
 @dataclass(frozen=True)

@@ -1,13 +1,23 @@
 """Argument helpers shared by every ``onewheel`` subcommand: option groups, output-path
-checks before any work, ``KEY=VALUE`` parsing, rig parameters from ``--set``."""
+checks before any work, ``KEY=VALUE`` parsing, and :func:`spec_from_args`, the one place
+where command-line options become a :class:`~onewheel_mj.spec.RunSpec`."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 from pathlib import Path
 
-from onewheel_mj.params import FRICTION_MODES, ParameterError, RigParams
+from onewheel_mj.params import FRICTION_MODES, FrictionConfig, ParameterError, RigParams
+from onewheel_mj.spec import (
+    DEFAULT_ROAD_RMS,
+    INTEGRATORS,
+    ControllerSpec,
+    ModelSettings,
+    RandomExcitation,
+    RunSpec,
+)
 
 
 def writable_file(path: str, what: str) -> Path:
@@ -71,13 +81,13 @@ def add_rig_options(p: argparse.ArgumentParser, backend: bool = True) -> None:
                        help="MuJoCo rig, 3-DOF ODE or reduced 2-DOF ODE (default: mujoco)")
     p.add_argument("--friction", default="none", choices=FRICTION_MODES,
                    help="guide friction mode, MuJoCo only (default: none)")
-    p.add_argument("--friction-level", type=float, default=0.0, metavar="N",
+    p.add_argument("--friction-level", type=float, default=None, metavar="N",
                    help="sliding friction force on body and wheel [N] (default: 0)")
-    p.add_argument("--mu", type=float, default=0.3,
+    p.add_argument("--mu", type=float, default=None,
                    help="contact mode: bushing-pole friction coefficient (default: 0.3)")
     p.add_argument("--timestep", type=float, default=5e-4,
                    help="MuJoCo physics step [s], dividing 10 ms (default: 0.0005)")
-    p.add_argument("--integrator", default="implicitfast", choices=("implicitfast", "RK4"),
+    p.add_argument("--integrator", default="implicitfast", choices=INTEGRATORS,
                    help="MuJoCo integrator: implicitfast (1st order, default) or RK4 (4th "
                         "order for the passive rig, ~3x the cost)")
     p.add_argument("--callbacks", default="compiled", choices=("compiled", "python"),
@@ -131,3 +141,82 @@ def add_study_options(p: argparse.ArgumentParser, plots: str | None) -> None:
         p.add_argument("--plots", metavar="DIR", help=f"write {plots} as PNG into DIR")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
+
+
+def add_run_options(p: argparse.ArgumentParser) -> None:
+    """``--seed`` and ``--road-rms``: the rest of one run's spec beside the rig and excitation
+    options."""
+    p.add_argument("--seed", type=int, default=0, help="excitation seed (default: 0)")
+    p.add_argument("--road-rms", type=float, default=None, metavar="M",
+                   help=f"process RMS of the road input w = fe/K [m] (default: calibrated "
+                        f"{DEFAULT_ROAD_RMS * 1e3:g} mm)")
+
+
+def friction_from(args) -> FrictionConfig:
+    """The friction mode of ``--friction``, ``--friction-level`` and ``--mu``; a level without
+    a mode, or ``--mu`` without the contact mode, is an error."""
+    mode = getattr(args, "friction", "none")
+    level, mu = getattr(args, "friction_level", None), getattr(args, "mu", None)
+    if mode == "none" and level:
+        raise ParameterError(f"--friction-level {level:g} needs --friction coulomb or contact")
+    if mu is not None and mode != "contact":
+        raise ParameterError(f"--mu {mu:g} belongs to --friction contact")
+    return FrictionConfig.from_level(mode, level or 0.0, mu=0.3 if mu is None else mu)
+
+
+def spec_from_args(args, method: str | None = None, options: dict | None = None) -> RunSpec:
+    """The run spec the options of ``args`` describe: the one place the CLI builds it.
+
+    Options a subcommand does not define take the spec's defaults. ``method`` and
+    ``options`` name the controller (default: ``--method`` and ``--option``).
+    """
+    method = method if method is not None else getattr(args, "method", "A")
+    if options is None:
+        options = key_values(getattr(args, "option", None), "--option")
+    solver = key_values(getattr(args, "solver", None), "--solver")
+    model = ModelSettings(
+        friction=friction_from(args),
+        timestep=getattr(args, "timestep", 5e-4),
+        integrator=getattr(args, "integrator", "implicitfast"),
+        callbacks=getattr(args, "callbacks", "compiled"),
+        solver=solver,
+    )
+    road_rms = getattr(args, "road_rms", None)
+    bandwidth = getattr(args, "bandwidth", 5.0)
+    excitation = RandomExcitation(
+        bandwidth=bandwidth[0] if isinstance(bandwidth, list) else bandwidth,
+        road_rms=DEFAULT_ROAD_RMS if road_rms is None else road_rms,
+        shape=getattr(args, "shape", "ideal"), order=getattr(args, "order", 4),
+    )
+    backend = getattr(args, "backend", "mujoco")
+    if backend != "mujoco":
+        changed = [flag for flag, value, default in (
+            ("--timestep", model.timestep, 5e-4), ("--integrator", model.integrator,
+                                                   "implicitfast"),
+            ("--callbacks", model.callbacks, "compiled")) if value != default]
+        if changed:
+            raise ParameterError(f"{changed[0]} applies to --backend mujoco only, not to "
+                                 f"{backend!r}")
+        model = ModelSettings(friction=model.friction)
+    return RunSpec(
+        backend=backend, rig=params_from(args), model=model, excitation=excitation,
+        controller=ControllerSpec(method, options), settle=getattr(args, "settle", 2.0),
+        duration=getattr(args, "duration", 10.0), seed=getattr(args, "seed", 0),
+    )
+
+
+def load_spec(path: str) -> RunSpec:
+    """The spec in a JSON file: a result of ``onewheel run --json`` (its ``"spec"``) or a spec
+    of its own (:meth:`RunSpec.to_dict`)."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise ParameterError(f"--spec {path!r}: {exc.strerror}") from None
+    except json.JSONDecodeError as exc:
+        raise ParameterError(f"--spec {path!r} is not JSON: {exc}") from None
+    if isinstance(data, dict) and "spec" in data:
+        data = data["spec"]
+    try:
+        return RunSpec.from_dict(data)
+    except ParameterError as exc:
+        raise ParameterError(f"--spec {path!r}: {exc}") from None

@@ -1,0 +1,113 @@
+"""``onewheel compare``: contact and Coulomb friction against the ideal ODE."""
+
+from __future__ import annotations
+
+from onewheel_mj.cli.args import (
+    add_excitation_options,
+    add_study_options,
+    check_outputs,
+    key_values,
+    spec_from_args,
+)
+from onewheel_mj.jsonio import write_json
+from onewheel_mj.params import ParameterError
+from onewheel_mj.spec import CALLBACK_IMPLEMENTATIONS, DEFAULT_ROAD_RMS, INTEGRATORS
+
+# The study's defaults, as in onewheel_mj.experiments.compare (not imported here, so that
+# `onewheel --help` does not load MuJoCo).
+DEFAULT_METHODS = ("A", "B", "C", "D")
+DEFAULT_LEVELS = (0.0, 1.0, 2.0, 5.0, 10.0)
+DEFAULT_SEEDS = 4
+DEFAULT_MU = 0.3
+STICK_THRESHOLD = 1e-3
+
+
+def add_subcommand(sub) -> None:
+    p = sub.add_parser(
+        "compare", help="contact and Coulomb friction against the ideal ODE",
+        description="Run one excitation and each controller through the 3-DOF and 2-DOF ODEs, "
+                    "the frictionless MuJoCo rig, Coulomb frictionloss and real pole contacts "
+                    "at several friction levels; print RMS values, J, the difference from the "
+                    "3-DOF ODE on the same seed, stick fractions and wall time per variant.")
+    p.add_argument("--method", nargs="+", default=list(DEFAULT_METHODS), metavar="M",
+                   help="controllers (default: A B C D)")
+    add_excitation_options(p)
+    p.add_argument("--road-rms", type=float, default=None, metavar="M",
+                   help=f"process RMS of the road input w = fe/K [m] (default: the calibrated "
+                        f"{DEFAULT_ROAD_RMS * 1e3:g} mm)")
+    p.add_argument("--friction-levels", type=float, nargs="+", default=list(DEFAULT_LEVELS),
+                   metavar="N", help="sliding friction forces on body and wheel [N] "
+                                     "(default: 0 1 2 5 10)")
+    p.add_argument("--mu", type=float, default=DEFAULT_MU, dest="contact_mu",
+                   help=f"contact mode: bushing-pole friction coefficient (default: {DEFAULT_MU})")
+    p.add_argument("--preload", type=float, nargs="+", default=None, metavar="N",
+                   help="contact mode: explicit normal preloads per bushing [N] instead of "
+                        "level / (2 mu)")
+    p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS,
+                   help=f"seeds 0..N-1 per method and variant (default: {DEFAULT_SEEDS})")
+    p.add_argument("--calibrate", action="store_true",
+                   help="also recalibrate the amplitude on A for each MuJoCo variant and rerun "
+                        "every method there (a second view)")
+    p.add_argument("--stick-threshold", type=float, default=STICK_THRESHOLD, metavar="M/S",
+                   help=f"speed below which a mass counts as stuck to its poles (default: "
+                        f"{STICK_THRESHOLD:g} m/s)")
+    p.add_argument("--solver", action="append", metavar="KEY=VALUE",
+                   help="MuJoCo solver option for the rig variants, e.g. impratio=100 or "
+                        "noslip_iterations=10 (repeatable)")
+    p.add_argument("--limits", action="store_true",
+                   help="also measure creep under a steady force below the friction level, per "
+                        "friction model and solver setting")
+    p.add_argument("--timestep", type=float, default=5e-4,
+                   help="MuJoCo physics step [s] (default: 0.0005)")
+    p.add_argument("--integrator", default="implicitfast", choices=INTEGRATORS,
+                   help="MuJoCo integrator (default: implicitfast)")
+    p.add_argument("--callbacks", default="compiled", choices=CALLBACK_IMPLEMENTATIONS,
+                   help="MuJoCo callback implementation (default: compiled)")
+    p.add_argument("--set", action="append", metavar="PARAM=VALUE",
+                   help="override a rig parameter, e.g. --set actuator.dead_time=0.012")
+    add_study_options(p, plots="the study's figures")
+    p.set_defaults(func=cmd_compare)
+
+
+def cmd_compare(args) -> int:
+    from onewheel_mj.experiments.batch import Progress
+    from onewheel_mj.experiments.compare import (
+        _check_number,
+        check_solver,
+        compare,
+        limits,
+        public,
+    )
+    from onewheel_mj.report.compare_tables import format_compare
+
+    if args.seeds < 1:
+        raise ParameterError(f"--seeds must be >= 1, got {args.seeds}")
+    for level in args.friction_levels:
+        _check_number(level, "--friction-levels: a friction level [N]")
+    _check_number(args.contact_mu, "--mu", strict=True)
+    for p in args.preload or []:
+        _check_number(p, "--preload [N]")
+    solver = check_solver(key_values(args.solver, "--solver"))
+    check_outputs(args)
+    # The rows set backend, friction and solver; the base spec carries the rest.
+    base = dict(vars(args), solver=None)
+    spec = spec_from_args(type(args)(**base), method="A", options={})
+    options = key_values(args.option, "--option")
+    progress = Progress(not args.quiet)
+    result = compare(spec, args.method, args.friction_levels, args.contact_mu, args.preload,
+                     args.seeds, args.calibrate, args.stick_threshold, solver, progress,
+                     args.jobs, keep_series=bool(args.plots), options=options)
+    if args.limits:
+        level = max([*args.friction_levels, 0.0]) or 10.0
+        progress(f"[limits] creep at {level:g} N")
+        result["limits"] = limits(level, args.contact_mu, params=spec.rig)
+    print(format_compare(result))
+    if args.json:
+        write_json(args.json, public(result))
+        print(f"\nresults written to {args.json}")
+    if args.plots:
+        from onewheel_mj.report import compare_plots
+
+        written = compare_plots.write_figures(args.plots, result)
+        print(f"{len(written)} figures written to {args.plots}")
+    return 0

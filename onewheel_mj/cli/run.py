@@ -1,0 +1,143 @@
+"""``onewheel run`` (one run of the rig) and ``onewheel replay`` (open a Rerun recording)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from onewheel_mj.cli.args import (
+    add_excitation_options,
+    add_rig_options,
+    add_run_options,
+    key_values,
+    load_spec,
+    spec_from_args,
+    writable_file,
+)
+from onewheel_mj.params import ParameterError
+
+EXIT_DIVERGED = 3
+# Options that describe the run itself (its spec); --spec FILE gives them all at once.
+SPEC_OPTIONS = ("method", "voltage", "t_on", "option", "backend", "friction", "friction_level",
+                "mu", "timestep", "integrator", "callbacks", "set", "bandwidth", "duration",
+                "settle", "shape", "order", "seed", "road_rms")
+
+
+def add_subcommands(sub) -> None:
+    p = sub.add_parser("run", help="one run of the rig", description="One run of the rig: "
+                       "excitation, backend and controller; prints the RMS table. "
+                       "`--spec result.json` runs a written result (or spec) again, bit for bit.")
+    p.add_argument("--spec", metavar="FILE.json",
+                   help="run the spec in FILE: a result of `onewheel run --json` or a spec of "
+                        "its own (RunSpec.to_dict()); the options that describe a run are then "
+                        "not allowed")
+    p.add_argument("--method", default="A",
+                   help="A (passive), B, C, D (the paper's), skyhook, lqr, const (default: A)")
+    p.add_argument("--voltage", type=float, default=None,
+                   help="const method: valve voltage [V] (default: 1)")
+    p.add_argument("--t-on", type=float, default=None,
+                   help="const method: time the voltage is switched on [s] (default: 0)")
+    p.add_argument("--option", action="append", metavar="KEY=VALUE",
+                   help="controller option, e.g. --option observer_sign=-1 (repeatable)")
+    add_rig_options(p)
+    add_excitation_options(p)
+    add_run_options(p)
+    p.add_argument("--save", metavar="RUN.npz", help="write the recorded series (.npz)")
+    p.add_argument("--json", metavar="OUT.json",
+                   help="write RMS values, J and the run's spec (.json)")
+    p.add_argument("--rerun-save", metavar="RUN.rrd", help="write a Rerun recording")
+    p.add_argument("--rerun-live", nargs="?", const=True, default=None, metavar="URL",
+                   help="stream to a Rerun viewer while the run goes: spawns one (needs a "
+                        "display) or, given a URL such as rerun+http://127.0.0.1:9876/proxy, "
+                        "streams to a running viewer")
+    p.set_defaults(func=cmd_run, parser=p)
+
+    p = sub.add_parser("replay", help="open a Rerun recording",
+                       description="Open a Rerun recording (.rrd) in the Rerun viewer.")
+    p.add_argument("path", help="the .rrd file")
+    p.set_defaults(func=cmd_replay)
+
+
+def run_spec(args: argparse.Namespace):
+    """The spec of ``onewheel run``: from ``--spec FILE``, or from the options."""
+    if args.spec:
+        given = [name for name in SPEC_OPTIONS
+                 if getattr(args, name) != args.parser.get_default(name)]
+        if given:
+            flag = "--" + given[0].replace("_", "-")
+            raise ParameterError(f"{flag} cannot be combined with --spec (the file gives the "
+                                 f"whole run)")
+        return load_spec(args.spec)
+    options = key_values(args.option, "--option")
+    if args.method == "const":
+        if args.voltage is not None:
+            options["voltage"] = args.voltage
+        if args.t_on is not None:
+            options["t_on"] = args.t_on
+    elif args.voltage is not None or args.t_on is not None:
+        raise ParameterError("--voltage and --t-on belong to --method const")
+    return spec_from_args(args, options=options)
+
+
+def cmd_run(args) -> int:
+    import onewheel_mj
+
+    spec = run_spec(args).check()
+    for flag, path in (("--save", args.save), ("--json", args.json)):
+        if path:
+            writable_file(path, flag)
+    recorder = model_options = None
+    if args.rerun_save or args.rerun_live:
+        from onewheel_mj import rerun_log
+
+        if args.rerun_save:
+            rerun_log.check_output_path(args.rerun_save)
+        # The geometry drawn in Rerun; the ODE backends are drawn on the same rig.
+        model_options = spec.model.options_for(spec.rig)
+    on_record = None
+    if args.rerun_live:
+        recorder = rerun_log.RerunRecorder(model_options, save_path=args.rerun_save,
+                                           live=args.rerun_live)
+        on_record = recorder.on_record
+    try:
+        result = onewheel_mj.run(spec, on_record=on_record)
+        if recorder is not None:
+            recorder.log_result(result)  # the unsent tail and the run's metadata
+    finally:
+        if recorder is not None:
+            recorder.close()
+    if args.rerun_save and not args.rerun_live:
+        with rerun_log.RerunRecorder(model_options, save_path=args.rerun_save) as rec:
+            rec.log_result(result)
+    _print_run(result)
+    if args.save:
+        print(f"series written to {result.save_npz(args.save)}")
+    if args.json:
+        result.save_json(args.json)
+        print(f"RMS values and spec written to {args.json}")
+    if result.diverged:
+        print(f"onewheel: {result.diverged}; kept {len(result.series['t'])} recorded samples",
+              file=sys.stderr)
+        return EXIT_DIVERGED
+    return 0
+
+
+def _print_run(result) -> None:
+    from onewheel_mj.report.tables import format_rms
+
+    meta = result.meta
+    print(f"method {meta['method']}, backend {meta['backend']}, friction "
+          f"{meta['friction']['mode']} ({meta['friction']['sliding_force']:g} N), "
+          f"{meta['excitation']}; {result.wall_time:.2f} s wall")
+    print(format_rms(result.rms))
+    if result.saturated:
+        n = len(result.series["t"])
+        print(f"valve saturated on {result.saturated} of {n} samples "
+              f"(+-{result.spec.rig.actuator.max_voltage:g} V)")
+
+
+def cmd_replay(args) -> int:
+    from onewheel_mj import rerun_log
+
+    rerun_log.replay(args.path)
+    return 0
