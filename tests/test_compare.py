@@ -23,9 +23,11 @@ from onewheel_mj.experiments.compare import (
 )
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.params import FrictionConfig, RigParams
+from onewheel_mj.spec import RunSpec
 
 PARAMS = RigParams()
 SHORT = dict(duration=3.0, settle=1.0)
+SHORT_SPEC = RunSpec(**SHORT)
 ENTRY_KEYS = {"name", "method", "backend", "friction", "road_rms", "rms", "J", "diff_vs_ode3",
               "stick_fraction", "wall_time", "ratio_to_A", "holding_fraction", "calibrated"}
 
@@ -49,7 +51,7 @@ def by_name(result: dict, method: str = "A") -> dict:
 def test_frictionless_rig_and_contact_at_zero_preload_match_the_3dof_ode_within_1_percent():
     """1 % of RMS z1 at the default 0.5 ms implicitfast step (measured 0.74 %, 0.74 %):
     first-order integration error, the project's bound at this step (test_physics_agreement)."""
-    result = compare(["A"], variants=rows("ode3", "mujoco none", "mujoco contact 0N"),
+    result = compare(RunSpec(), ["A"], variants=rows("ode3", "mujoco none", "mujoco contact 0N"),
                      seeds=[0])
     e = by_name(result)
     print(f"\nz1 difference from the ODE: rig {e['mujoco none']['diff_vs_ode3']['body_disp']:.3%}"
@@ -67,7 +69,8 @@ def test_frictionless_rig_and_contact_at_zero_preload_match_the_3dof_ode_within_
 def test_frictionless_rig_matches_the_3dof_ode_within_half_a_percent_when_integrated_finer(
         setting):
     """0.5 % of RMS z1, the project's target (measured 0.0013 % with RK4, 0.37 % at 0.25 ms)."""
-    result = compare(["A"], variants=rows("ode3", "mujoco none"), seeds=[0], **setting)
+    result = compare(RunSpec().replace(**setting), ["A"], variants=rows("ode3", "mujoco none"),
+                     seeds=[0])
     error = by_name(result)["mujoco none"]["diff_vs_ode3"]["body_disp"]
     print(f"\n{setting}: z1 difference from the ODE {error:.4%}")
     assert error < 0.005
@@ -99,8 +102,8 @@ def test_guide_friction_recovered_from_the_series_is_zero_without_friction_and_F
 def test_coulomb_friction_lowers_suspension_travel_and_body_acceleration():
     """At least -10 % in RMS z1-z2 and z1'' at 5 N (measured -21 % and -28 %, 3 s record):
     the friction removes energy; 10 % is far outside the 0.7 % integration error."""
-    result = compare(["A"], variants=rows("mujoco none", "mujoco coulomb 5N",
-                                          "mujoco contact 5N"), seeds=[0], **SHORT)
+    result = compare(SHORT_SPEC, ["A"], variants=rows("mujoco none", "mujoco coulomb 5N",
+                                                      "mujoco contact 5N"), seeds=[0])
     e = by_name(result)
     for name in ("mujoco coulomb 5N", "mujoco contact 5N"):
         for key in ("susp_defl", "body_acc"):
@@ -112,8 +115,8 @@ def test_coulomb_friction_lowers_suspension_travel_and_body_acceleration():
 def test_at_low_excitation_friction_makes_the_body_stick_to_its_poles():
     """Body stuck > 90 % of the time at 5 N and 0.2 mm road RMS (measured 98.8 % by speed,
     91 % by force) against < 40 % without friction (28 %: slow motion, no stick)."""
-    result = compare(["A"], variants=rows("mujoco none", "mujoco coulomb 5N"), seeds=[0],
-                     road_rms=0.2e-3, **SHORT)
+    result = compare(SHORT_SPEC.replace(road_rms=0.2e-3), ["A"],
+                     variants=rows("mujoco none", "mujoco coulomb 5N"), seeds=[0])
     e = by_name(result)
     assert e["mujoco none"]["stick_fraction"]["body"] < 0.4
     assert e["mujoco none"]["holding_fraction"] is None
@@ -175,9 +178,9 @@ def test_contact_and_coulomb_modes_agree_at_the_same_friction_force_on_a_short_r
     reproduces most of the Coulomb effect; the rest is its soft, velocity-smoothed friction
     law and the bushings' normal-force fluctuations."""
     for seed in (0, 1):
-        result = compare(["A", "D"], variants=rows(
+        result = compare(SHORT_SPEC, ["A", "D"], variants=rows(
             "mujoco none", "mujoco coulomb 2N", "mujoco contact 2N", "mujoco coulomb 10N",
-            "mujoco contact 10N"), seeds=[seed], **SHORT)
+            "mujoco contact 10N"), seeds=[seed])
         for e in result["variants"]:
             d = e["diff_vs_coulomb"]
             if d is None:
@@ -257,9 +260,9 @@ def test_compare_plots_are_written_as_png(tmp_path):
     """Structure only: four kinds of figure, PNG signature, for each method."""
     from onewheel_mj.report.compare_plots import write_figures
 
-    result = compare(["A", "D"], variants=rows("ode3", "mujoco none", "mujoco coulomb 2N",
-                                               "mujoco contact 2N"),
-                     seeds=[0], keep_series=True, **SHORT)
+    result = compare(SHORT_SPEC, ["A", "D"],
+                     variants=rows("ode3", "mujoco none", "mujoco coulomb 2N",
+                                   "mujoco contact 2N"), seeds=[0], keep_series=True)
     written = write_figures(tmp_path, result)
     assert sorted(p.name for p in written) == sorted(
         [f"compare_{kind}_{m}.png" for kind in ("timeseries", "psd", "loop") for m in "AD"]

@@ -12,13 +12,13 @@ from onewheel_mj.experiments.sweep import sweep
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.paper import TARGET_PASSIVE_BODY_ACC
 from onewheel_mj.report.tables import format_sweep
-from onewheel_mj.runner import DEFAULT_ROAD_RMS
+from onewheel_mj.spec import DEFAULT_ROAD_RMS, RunSpec
 
-SHORT = dict(duration=3.0, settle=1.0)
+SHORT = RunSpec(duration=3.0, settle=1.0)
 
 
 def test_calibration_reaches_the_papers_passive_body_acc_within_1_percent():
-    cal = calibrate([0, 1], bandwidth=5.0, **SHORT)
+    cal = calibrate(SHORT, [0, 1])
     # the iteration stops at 0.1%; the issue asks for 1%
     assert abs(cal.body_acc / TARGET_PASSIVE_BODY_ACC - 1) < 0.01
     assert cal.iterations <= 6 and cal.road_rms > 0
@@ -27,13 +27,13 @@ def test_calibration_reaches_the_papers_passive_body_acc_within_1_percent():
 def test_default_road_rms_is_what_a_fresh_16_seed_calibration_finds():
     # DEFAULT_ROAD_RMS is a declared calibrated unknown: keep it within 3% of the calibration
     # it stands for (16 seeds, 5 Hz, MuJoCo, no friction); 16 seeds scatter it by ~2%
-    cal = calibrate(list(range(16)), bandwidth=5.0, jobs=2)
+    cal = calibrate(RunSpec(), list(range(16)), jobs=2)
     assert cal.road_rms == pytest.approx(DEFAULT_ROAD_RMS, rel=0.03)
 
 
 def test_reproduce_gives_the_same_numbers_for_the_same_seeds():
-    a = public(reproduce([2.5], [0, 1], ["A", "B"], **SHORT))
-    b = public(reproduce([2.5], [0, 1], ["A", "B"], **SHORT))
+    a = public(reproduce(SHORT, [2.5], [0, 1], ["A", "B"]))
+    b = public(reproduce(SHORT, [2.5], [0, 1], ["A", "B"]))
     assert a["2.5"] == b["2.5"] and a["calibration"] == b["calibration"]
 
 
@@ -51,7 +51,7 @@ def test_reproduce_json_has_a_table_per_bandwidth_and_method(tmp_path):
 
 
 def test_sweep_of_dead_time_moves_the_active_methods_and_not_passive():
-    result = sweep("actuator.dead_time", [0.035, 0.010], ["A", "B"], 5.0, [0], **SHORT)
+    result = sweep(SHORT, "actuator.dead_time", [0.035, 0.010], ["A", "B"], [0])
     rows = result["rows"]
     a0, a1 = (r["mean"]["A"]["body_acc"] for r in rows)
     b0, b1 = (r["mean"]["B"]["body_acc"] for r in rows)
@@ -65,7 +65,7 @@ def test_sweep_of_dead_time_moves_the_active_methods_and_not_passive():
     (["reproduce", "--seeds", "-2"], "--seeds must be >= 1"),
     (["reproduce", "--bandwidth", "0"], "bandwidth"),
     (["reproduce", "--bandwidth", "5", "60"], "Nyquist"),
-    (["sweep", "--param", "colour", "--values", "1"], "unknown sweep parameter 'colour'"),
+    (["sweep", "--param", "colour", "--values", "1"], "unknown spec field 'colour'"),
     (["reproduce", "--plots", "/proc/nope"], "--plots"),
     (["reproduce", "--option", "observer_sgn=-1"], "applies to none of the methods"),
     (["sweep", "--param", "body_mass", "--values", "40", "-1"], "body_mass"),
@@ -114,7 +114,7 @@ def nan_method(monkeypatch):
 
 
 def test_a_diverging_method_in_reproduce_is_reported_and_the_others_are_kept(nan_method):
-    result = public(reproduce([5.0], [0, 1], ["A", "B", nan_method], **SHORT))
+    result = public(reproduce(SHORT, [5.0], [0, 1], ["A", "B", nan_method]))
     assert "error" in result["5.0"][nan_method] and "t = 1.500 s" in result["errors"][0]
     assert set(RESULT_KEYS) <= set(result["5.0"]["B"])  # B's numbers survive
 
@@ -137,7 +137,7 @@ def test_a_sweep_keeps_the_values_that_ran_when_one_diverges(monkeypatch):
     # a controller that breaks only on the rig with c = 400 N s/m
     monkeypatch.setitem(controllers.METHODS, "fragile", lambda params: _NanAfter(
         1.5 if params.susp_damping == 400.0 else 1e9))
-    result = sweep("susp_damping", [300.0, 400.0], ["A", "fragile"], 5.0, [0], **SHORT)
+    result = sweep(SHORT, "susp_damping", [300.0, 400.0], ["A", "fragile"], [0])
     ok, failed = result["rows"]
     assert "error" not in ok and set(ok["mean"]) == {"A", "fragile"}
     assert "t = 1.500 s" in failed["error"] and len(result["errors"]) == 1
@@ -146,8 +146,8 @@ def test_a_sweep_keeps_the_values_that_ran_when_one_diverges(monkeypatch):
 def test_worker_processes_give_the_same_results_bit_for_bit():
     from onewheel_mj.experiments.batch import run_seeds
 
-    one = run_seeds("D", [0, 1, 2], jobs=1, **SHORT)
-    two = run_seeds("D", [0, 1, 2], jobs=2, **SHORT)
+    one = run_seeds(SHORT.replace(method="D"), [0, 1, 2], jobs=1)
+    two = run_seeds(SHORT.replace(method="D"), [0, 1, 2], jobs=2)
     for a, b in zip(one, two, strict=True):
         for name, values in a.series.items():
             assert np.array_equal(values, b.series[name], equal_nan=True), name

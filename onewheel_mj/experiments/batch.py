@@ -1,4 +1,5 @@
-"""Many runs of one configuration over seeds, with progress output and statistics."""
+"""Many runs of one spec over seeds, with progress output and statistics: the one seed loop
+of every study (``reproduce``, ``sweep``, ``compare``, the calibration)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import numpy as np
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.params import ParameterError
 from onewheel_mj.runner import RunResult, run
+from onewheel_mj.spec import ControllerSpec, RunSpec
 
 
 class StudyFailed(RuntimeError):
@@ -65,28 +67,27 @@ def worker_pool(jobs: int) -> ProcessPoolExecutor:
     return _pools[jobs]
 
 
-def _run_one(kwargs: dict) -> RunResult:
-    return run(**kwargs)
+def for_method(spec: RunSpec, method: str, options: dict | None = None) -> RunSpec:
+    """``spec`` with controller ``method`` and those of the study-wide ``options`` that the
+    method takes (``observer_sign`` reaches D and not A)."""
+    from onewheel_mj.controllers import options_for
+
+    return spec.replace(controller=ControllerSpec(method, options_for(method, options or {})))
 
 
-def run_seeds(method, seeds: list[int], progress: Progress | None = None, label: str = "",
-              jobs: int = 1, **run_kwargs) -> list[RunResult]:
-    """``run(method=method, seed=s, **run_kwargs)`` for each seed, in seed order.
+def run_seeds(spec: RunSpec, seeds: list[int], progress: Progress | None = None,
+              label: str = "", jobs: int = 1) -> list[RunResult]:
+    """``run(spec.replace(seed=s))`` for each seed, in seed order.
 
     With ``jobs > 1`` the runs go to that many forked worker processes; each run
     is deterministic, so the results are the same bit for bit as with one job.
     Raises :class:`StudyFailed` naming the seed if a run diverged.
     """
-    from onewheel_mj.controllers import options_for
-
-    if isinstance(method, str) and run_kwargs.get("method_options"):
-        options = options_for(method, run_kwargs["method_options"])
-        run_kwargs = dict(run_kwargs, method_options=options)
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ParameterError(f"jobs must be an integer >= 1, got {jobs!r}")
-    calls = [dict(run_kwargs, method=method, seed=seed) for seed in seeds]
-    pool = worker_pool(jobs) if jobs > 1 and len(calls) > 1 else None
-    outcomes = map(_run_one, calls) if pool is None else pool.map(_run_one, calls)
+    specs = [spec.replace(seed=seed) for seed in seeds]
+    pool = worker_pool(jobs) if jobs > 1 and len(specs) > 1 else None
+    outcomes = map(run, specs) if pool is None else pool.map(run, specs)
     results = []
     for i, (seed, result) in enumerate(zip(seeds, outcomes, strict=True)):
         results.append(result)
@@ -95,7 +96,7 @@ def run_seeds(method, seeds: list[int], progress: Progress | None = None, label:
                      f"({i + 1}/{len(seeds)}) body_acc {result.rms['body_acc']:.4f} m/s^2, "
                      f"{result.wall_time:.2f} s")
         if result.diverged:
-            raise StudyFailed(f"{label}method {method}, seed {seed}: {result.diverged}")
+            raise StudyFailed(f"{label}method {spec.method}, seed {seed}: {result.diverged}")
     return results
 
 

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 from onewheel_mj.experiments.batch import Progress, StudyFailed, run_seeds, statistics
 from onewheel_mj.paper import TARGET_PASSIVE_BODY_ACC
-from onewheel_mj.params import RigParams
-from onewheel_mj.runner import DEFAULT_ROAD_RMS, RunResult
+from onewheel_mj.runner import RunResult
+from onewheel_mj.spec import RunSpec
 
 
 @dataclass
@@ -43,25 +43,26 @@ class Calibration:
 
 
 def calibrate(
+    spec: RunSpec,
     seeds: list[int],
     target: float = TARGET_PASSIVE_BODY_ACC,
     tolerance: float = 1e-3,
     max_iterations: int = 10,
-    start: float = DEFAULT_ROAD_RMS,
     progress: Progress | None = None,
     label: str = "",
-    **run_kwargs,
+    jobs: int = 1,
 ) -> Calibration:
-    """Road RMS [m] for which Method A's mean RMS body acceleration is ``target``.
+    """Road RMS [m] for which the mean RMS body acceleration of ``spec`` (Method A's, as the
+    paper's protocol has it) over ``seeds`` is ``target``.
 
-    ``run_kwargs`` go to :func:`onewheel_mj.run` (bandwidth, backend, friction...).
-    Stops when the relative error is below ``tolerance`` (default 0.1%).
+    Starts from ``spec.excitation.road_rms``; stops when the relative error is below
+    ``tolerance`` (default 0.1%).
     """
     history: list[tuple[float, float]] = []
-    amplitude = start
+    amplitude = spec.excitation.road_rms
     results: list[RunResult] = []
     for iteration in range(1, max_iterations + 1):
-        results = run_seeds("A", seeds, None, **run_kwargs, road_rms=amplitude)
+        results = run_seeds(spec.replace(road_rms=amplitude), seeds, None, jobs=jobs)
         achieved = statistics(results)[0]["body_acc"]
         history.append((amplitude, achieved))
         if progress:
@@ -82,6 +83,5 @@ def calibrate(
             f"{max_iterations} iterations (last: {history[-1][1]:.4f} at "
             f"{history[-1][0] * 1e3:.4f} mm)"
         )
-    params = run_kwargs.get("params") or RigParams()
-    return Calibration(amplitude, amplitude * params.support_stiffness, achieved, target,
+    return Calibration(amplitude, amplitude * spec.rig.support_stiffness, achieved, target,
                        iteration, history, results)

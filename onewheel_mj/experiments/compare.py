@@ -62,6 +62,7 @@ stiction).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time as wallclock
 from dataclasses import dataclass, field
@@ -72,14 +73,15 @@ from onewheel_mj.experiments.batch import (
     Progress,
     StudyFailed,
     check_seeds,
+    for_method,
     statistics,
     worker_pool,
 )
-from onewheel_mj.jsonio import write_json
 from onewheel_mj.metrics import RESULT_KEYS, rms
-from onewheel_mj.model import check_solver as model_check_solver
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams, susp_spring_force
-from onewheel_mj.runner import DEFAULT_ROAD_RMS, RunResult, run
+from onewheel_mj.runner import RunResult, run
+from onewheel_mj.spec import ModelSettings, RunSpec
+from onewheel_mj.spec import check_solver as spec_check_solver
 
 DEFAULT_METHODS = ("A", "B", "C", "D")
 DEFAULT_LEVELS = (0.0, 1.0, 2.0, 5.0, 10.0)  # N, sliding friction on body and on wheel
@@ -88,7 +90,6 @@ DEFAULT_MU = 0.3
 STICK_THRESHOLD = 1e-3  # m/s; see the module docstring for why
 HOLDING_RATIO = 0.9  # stuck in the model's sense: guide friction below 90 % of sliding
 DIFF_KEYS = ("body_disp", "body_acc")
-MODEL_ONLY = ("integrator", "spring", "actuator")  # run() options the ODE backends refuse
 
 
 # --------------------------------------------------------------------------- variants
@@ -203,53 +204,37 @@ def holding_fraction(series: dict, params: RigParams, sliding_force: float,
 
 def check_solver(solver: dict | None) -> dict:
     """Validated MuJoCo solver options as a dict (:func:`onewheel_mj.model.check_solver`)."""
-    return dict(model_check_solver(solver or {}))
+    return dict(spec_check_solver(solver or {}))
 
 
 # --------------------------------------------------------------------------- running
 
 
-def _execute(call: dict) -> RunResult:
-    """One run (module level: the worker processes call it)."""
-    return run(**call)
-
-
-def _run_calls(calls: list[tuple[str, dict]], progress: Progress | None,
+def _run_calls(calls: list[tuple[str, RunSpec]], progress: Progress | None,
                jobs: int) -> list[RunResult]:
-    """Every call, in order, on ``jobs`` forked workers; a progress line per finished run."""
+    """Every spec, in order, on ``jobs`` forked workers; a progress line per finished run."""
     pool = worker_pool(jobs) if jobs > 1 and len(calls) > 1 else None
-    kwargs = [c for _, c in calls]
-    outcomes = map(_execute, kwargs) if pool is None else pool.map(_execute, kwargs)
+    specs = [c for _, c in calls]
+    outcomes = map(run, specs) if pool is None else pool.map(run, specs)
     results = []
-    for i, ((label, call), result) in enumerate(zip(calls, outcomes, strict=True)):
+    for i, ((label, spec), result) in enumerate(zip(calls, outcomes, strict=True)):
         results.append(result)
         if progress:
-            progress(f"{label} seed {call['seed']} ({i + 1}/{len(calls)}): body_acc "
+            progress(f"{label} seed {spec.seed} ({i + 1}/{len(calls)}): body_acc "
                      f"{result.rms['body_acc']:.4f} m/s^2, J {result.rms['J']:.3f}, "
                      f"{result.wall_time:.2f} s")
         if result.diverged:
-            raise StudyFailed(f"{label} seed {call['seed']}: {result.diverged}")
+            raise StudyFailed(f"{label} seed {spec.seed}: {result.diverged}")
     return results
 
 
-def _options_for(method: str, run_kwargs: dict) -> dict | None:
-    """The study-wide controller options that ``method`` takes (as ``run_seeds`` filters)."""
-    from onewheel_mj.controllers import options_for
-
-    options = run_kwargs.get("method_options")
-    return (options_for(method, options) or None) if options else None
-
-
-def _variant_kwargs(variant: Variant, base: dict, solver: dict) -> dict:
-    kw = dict(base, backend=variant.backend)
-    if variant.backend == "mujoco":
-        kw["friction"] = variant.friction
-        if solver:
-            kw["solver"] = solver
-    else:
-        for key in MODEL_ONLY:
-            kw.pop(key, None)
-    return kw
+def variant_spec(variant: Variant, base: RunSpec, solver: dict) -> RunSpec:
+    """``base`` on the variant's backend and friction (the ODEs take no model options)."""
+    if variant.backend != "mujoco":
+        return base.replace(backend=variant.backend, model=ModelSettings())
+    model = dataclasses.replace(base.model, friction=variant.friction,
+                                solver=spec_check_solver(solver))
+    return base.replace(backend="mujoco", model=model)
 
 
 def _summarise(results: list[RunResult], references: list[RunResult] | None, variant: Variant,
@@ -307,13 +292,12 @@ def _paired_ratio(results: list[RunResult], passive: list[RunResult], key: str) 
 
 
 def compare(
+    spec: RunSpec | None = None,
     methods=DEFAULT_METHODS,
     levels=DEFAULT_LEVELS,
     mu: float = DEFAULT_MU,
     preloads=None,
     seeds: int | list[int] = DEFAULT_SEEDS,
-    bandwidth: float = 5.0,
-    road_rms: float = DEFAULT_ROAD_RMS,
     calibrate: bool = False,
     stick_threshold: float = STICK_THRESHOLD,
     solver: dict | None = None,
@@ -321,13 +305,13 @@ def compare(
     jobs: int = 1,
     keep_series: bool = False,
     variants: list[Variant] | None = None,
-    **run_kwargs,
+    options: dict | None = None,
 ) -> dict:
-    """Run the study; return a JSON-ready dict (see :func:`public`) with a text report.
-
-    ``run_kwargs`` go to :func:`onewheel_mj.run` (duration, settle, timestep, integrator,
-    callbacks_impl, params, shape, order, method_options). ``variants`` replaces the rows
-    built from ``levels``, ``mu`` and ``preloads`` (:func:`make_variants`).
+    """Run the study on ``spec`` (excitation, rig, settle/duration, timestep, integrator,
+    callbacks; its backend, friction and controller are set per row); return a JSON-ready
+    dict (see :func:`public`). ``options`` are controller options for the methods that take
+    them. ``variants`` replaces the rows built from ``levels``, ``mu`` and ``preloads``
+    (:func:`make_variants`).
 
     Returns ``{"variants": [entry, ...], "ranking": {...}, "meta": {...}}``, one entry per
     method and variant: ``name, method, backend, friction, road_rms, rms, spread, J,
@@ -337,17 +321,17 @@ def compare(
     series per method and variant are under ``"_series"`` (not JSON; for the plots).
     """
     from onewheel_mj.controllers import METHODS
-    from onewheel_mj.experiments.reproduce import check_bandwidths
 
     started = wallclock.perf_counter()
+    spec = spec or RunSpec()
+    options = options or {}
     methods = list(dict.fromkeys(methods))
     if not methods:
         raise ParameterError("--method needs at least one method")
     for m in methods:
         if m not in METHODS:
             raise ParameterError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
-    (bandwidth,) = check_bandwidths([bandwidth])
-    road_rms = _check_number(road_rms, "road RMS [m]", strict=True)
+    bandwidth, road_rms = spec.excitation.bandwidth, spec.excitation.road_rms
     stick_threshold = _check_number(stick_threshold, "stick threshold [m/s]", strict=True)
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ParameterError(f"jobs must be an integer >= 1, got {jobs!r}")
@@ -362,12 +346,15 @@ def compare(
     names = [v.name for v in rows]
     if len(set(names)) != len(names):
         raise ParameterError(f"variant names must be unique, got {names}")
-    params = run_kwargs.get("params") or RigParams()
-    base = dict(run_kwargs, bandwidth=bandwidth, road_rms=road_rms)
+    params = spec.rig
+    from onewheel_mj.controllers import check_study_options
 
-    calls = [(f"[{m} {v.name}]", dict(_variant_kwargs(v, base, solver), method=m, seed=s,
-                                      method_options=_options_for(m, run_kwargs)))
+    check_study_options(methods, options)
+    row_specs = {v.name: variant_spec(v, spec, solver) for v in rows}
+    calls = [(f"[{m} {v.name}]", for_method(row_specs[v.name], m, options).replace(seed=s))
              for m in methods for v in rows for s in seeds]
+    for _, call in calls[::len(seeds)]:  # every controller is built once before any run
+        call.check()
     flat = iter(_run_calls(calls, progress, jobs))
     results = {m: {v.name: [next(flat) for _ in seeds] for v in rows} for m in methods}
 
@@ -393,7 +380,7 @@ def compare(
 
     calibrations = {}
     if calibrate:
-        calibrations = _calibrated_view(methods, rows, seeds, base, progress, jobs)
+        calibrations = _calibrated_view(methods, rows, seeds, spec, options, progress, jobs)
         for entry in entries:
             entry["calibrated"] = calibrations.get(entry["name"], {}).get(entry["method"])
 
@@ -406,7 +393,7 @@ def compare(
             "mu": mu, "preloads": list(preloads) if preloads is not None else None,
             "solver": solver or None, "calibrated": bool(calibrate),
             "stick_threshold": stick_threshold, "holding_ratio": HOLDING_RATIO,
-            "run_options": {k: v for k, v in run_kwargs.items() if k != "params"},
+            "options": options, "spec": spec.to_dict(),
             "params_changed": _params_changed(params),
             "definitions": {
                 "diff_vs_ode3": "mean over seeds of RMS(x - x_ode3) / RMS(x_ode3) on the same "
@@ -453,25 +440,23 @@ def _params_changed(params: RigParams) -> dict:
             if value(params, n) != value(default, n)}
 
 
-def _calibrated_view(methods, rows, seeds, base, progress, jobs) -> dict:
+def _calibrated_view(methods, rows, seeds, spec: RunSpec, options: dict, progress,
+                     jobs) -> dict:
     """Per MuJoCo variant: recalibrate on A with that friction, rerun every method there."""
     from onewheel_mj.experiments.calibration import calibrate as calibrate_amplitude
 
-    run_base = {k: v for k, v in base.items() if k != "road_rms"}
     out: dict = {}
     for v in rows:
         if v.backend != "mujoco":
             continue
         label = f"[calibrate {v.name}] "
-        kw = dict(run_base, backend="mujoco", friction=v.friction)
-        kw.pop("method_options", None)
-        cal = calibrate_amplitude(seeds, progress=progress, label=label,
-                                  start=base["road_rms"], jobs=jobs,
-                                  method_options=_options_for("A", base), **kw)
+        row = variant_spec(v, spec, {})
+        cal = calibrate_amplitude(for_method(row, "A", options), seeds, progress=progress,
+                                  label=label, jobs=jobs)
         per_method = {"A": cal.passive_results}
         others = [m for m in methods if m != "A"]
-        calls = [(f"{label.strip()} {m}", dict(kw, method=m, seed=s, road_rms=cal.road_rms,
-                                                method_options=_options_for(m, base)))
+        calibrated = row.replace(road_rms=cal.road_rms)
+        calls = [(f"{label.strip()} {m}", for_method(calibrated, m, options).replace(seed=s))
                  for m in others for s in seeds]
         flat = iter(_run_calls(calls, progress, jobs))
         for m in others:
@@ -626,98 +611,3 @@ def limits(level: float = 10.0, mu: float = DEFAULT_MU, seconds: float = 3.0,
 def public(result: dict) -> dict:
     """The JSON part of :func:`compare`'s result (no report text, no series)."""
     return {k: v for k, v in result.items() if not k.startswith("_")}
-
-
-# --------------------------------------------------------------------------- command line
-
-
-def add_subcommand(sub) -> None:
-    """Register ``onewheel compare`` (called from :mod:`onewheel_mj.experiments.cli`)."""
-    from onewheel_mj.cli_args import add_excitation_options, add_study_options
-
-    p = sub.add_parser(
-        "compare", help="contact and Coulomb friction against the ideal ODE",
-        description="Run one excitation and each controller through the 3-DOF and 2-DOF ODEs, "
-                    "the frictionless MuJoCo rig, Coulomb frictionloss and real pole contacts "
-                    "at several friction levels; print RMS values, J, the difference from the "
-                    "3-DOF ODE on the same seed, stick fractions and wall time per variant.")
-    p.add_argument("--method", nargs="+", default=list(DEFAULT_METHODS), metavar="M",
-                   help="controllers (default: A B C D)")
-    add_excitation_options(p)
-    p.add_argument("--road-rms", type=float, default=None, metavar="M",
-                   help=f"process RMS of the road input w = fe/K [m] (default: the calibrated "
-                        f"{DEFAULT_ROAD_RMS * 1e3:g} mm)")
-    p.add_argument("--friction-levels", type=float, nargs="+", default=list(DEFAULT_LEVELS),
-                   metavar="N", help="sliding friction forces on body and wheel [N] "
-                                     "(default: 0 1 2 5 10)")
-    p.add_argument("--mu", type=float, default=DEFAULT_MU,
-                   help=f"contact mode: bushing-pole friction coefficient (default: {DEFAULT_MU})")
-    p.add_argument("--preload", type=float, nargs="+", default=None, metavar="N",
-                   help="contact mode: explicit normal preloads per bushing [N] instead of "
-                        "level / (2 mu)")
-    p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS,
-                   help=f"seeds 0..N-1 per method and variant (default: {DEFAULT_SEEDS})")
-    p.add_argument("--calibrate", action="store_true",
-                   help="also recalibrate the amplitude on A for each MuJoCo variant and rerun "
-                        "every method there (a second view)")
-    p.add_argument("--stick-threshold", type=float, default=STICK_THRESHOLD, metavar="M/S",
-                   help=f"speed below which a mass counts as stuck to its poles (default: "
-                        f"{STICK_THRESHOLD:g} m/s)")
-    p.add_argument("--solver", action="append", metavar="KEY=VALUE",
-                   help="MuJoCo solver option for the rig variants, e.g. impratio=100 or "
-                        "noslip_iterations=10 (repeatable)")
-    p.add_argument("--limits", action="store_true",
-                   help="also measure creep under a steady force below the friction level, per "
-                        "friction model and solver setting")
-    p.add_argument("--timestep", type=float, default=5e-4,
-                   help="MuJoCo physics step [s] (default: 0.0005)")
-    p.add_argument("--integrator", default="implicitfast", choices=("implicitfast", "RK4"),
-                   help="MuJoCo integrator (default: implicitfast)")
-    p.add_argument("--callbacks", default="compiled", choices=("compiled", "python"),
-                   help="MuJoCo callback implementation (default: compiled)")
-    p.add_argument("--set", action="append", metavar="PARAM=VALUE",
-                   help="override a rig parameter, e.g. --set actuator.dead_time=0.012")
-    add_study_options(p, plots="the study's figures")
-    p.set_defaults(func=cmd_compare)
-
-
-def cmd_compare(args) -> int:
-
-    from onewheel_mj.cli_args import check_outputs, key_values, params_from
-    from onewheel_mj.report.compare_tables import format_compare
-
-    if args.seeds < 1:
-        raise ParameterError(f"--seeds must be >= 1, got {args.seeds}")
-    for level in args.friction_levels:
-        _check_number(level, "--friction-levels: a friction level [N]")
-    _check_number(args.mu, "--mu", strict=True)
-    for p in args.preload or []:
-        _check_number(p, "--preload [N]")
-    solver = check_solver(key_values(args.solver, "--solver"))
-    check_outputs(args)
-    kwargs = dict(duration=args.duration, settle=args.settle, timestep=args.timestep,
-                  callbacks_impl=args.callbacks, params=params_from(args), shape=args.shape,
-                  order=args.order)
-    if args.integrator != "implicitfast":
-        kwargs["integrator"] = args.integrator
-    options = key_values(args.option, "--option")
-    if options:
-        kwargs["method_options"] = options
-    result = compare(args.method, args.friction_levels, args.mu, args.preload, args.seeds,
-                     args.bandwidth, DEFAULT_ROAD_RMS if args.road_rms is None else args.road_rms,
-                     args.calibrate, args.stick_threshold, solver, Progress(not args.quiet),
-                     args.jobs, keep_series=bool(args.plots), **kwargs)
-    if args.limits:
-        level = max([*args.friction_levels, 0.0]) or 10.0
-        Progress(not args.quiet)(f"[limits] creep at {level:g} N")
-        result["limits"] = limits(level, args.mu, params=kwargs["params"])
-    print(format_compare(result))
-    if args.json:
-        write_json(args.json, public(result))
-        print(f"\nresults written to {args.json}")
-    if args.plots:
-        from onewheel_mj.report import compare_plots
-
-        written = compare_plots.write_figures(args.plots, result)
-        print(f"{len(written)} figures written to {args.plots}")
-    return 0

@@ -20,12 +20,14 @@ from onewheel_mj.experiments.batch import (
     Progress,
     StudyFailed,
     check_seeds,
+    for_method,
     run_seeds,
     statistics,
 )
 from onewheel_mj.experiments.calibration import calibrate
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.params import ParameterError
+from onewheel_mj.spec import RunSpec
 
 PAPER_METHODS = ("A", "B", "C", "D")
 DEFAULT_SEEDS = 16  # one record's RMS body_acc scatters ~17%: 16 seeds give a ~4% standard error
@@ -45,14 +47,19 @@ def check_bandwidths(bandwidths) -> list[float]:
 
 
 def reproduce(
+    spec: RunSpec | None = None,
     bandwidths=(5.0, 2.5),
     seeds: int | list[int] = DEFAULT_SEEDS,
     methods=PAPER_METHODS,
+    options: dict | None = None,
     progress: Progress | None = None,
     keep_series: bool = False,
-    **run_kwargs,
+    jobs: int = 1,
 ) -> dict:
-    """Run the experiment; return the JSON-ready result.
+    """Run the experiment on the rig of ``spec`` (its controller and bandwidth are set here);
+    return the JSON-ready result.
+
+    ``options`` are controller options for every method that takes them.
 
     Returns
     -------
@@ -65,30 +72,33 @@ def reproduce(
         methods' results are kept. With ``keep_series`` the first seed's RunResult per
         method is under ``"_runs"`` (not JSON; for the plots).
     """
+    spec = spec or RunSpec()
     bandwidths = check_bandwidths(bandwidths)
     seeds = check_seeds(seeds)
     methods = list(methods)
     if "A" not in methods:
         methods = ["A", *methods]
-    from onewheel_mj.controllers import METHODS
+    from onewheel_mj.controllers import METHODS, check_study_options
 
     for m in methods:
         if m not in METHODS:
             raise ParameterError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
-    from onewheel_mj.controllers import check_study_options
-
-    check_study_options(methods, run_kwargs.get("method_options") or {})
+    options = options or {}
+    check_study_options(methods, options)
+    for m in methods:  # every method's controller is built once before any run
+        for_method(spec, m, options).check()
     out: dict = {"calibration": {}, "meta": {
-        "seeds": seeds, "methods": methods,
-        "run_options": {k: v for k, v in run_kwargs.items() if k not in ("params",)},
+        "seeds": seeds, "methods": methods, "options": options, "spec": spec.to_dict(),
     }}
     runs: dict = {}
     diverged: list[str] = []
     for bw in bandwidths:
         key = f"{bw:.1f}"
         label = f"[{bw:g} Hz] "
+        at_bw = spec.replace(bandwidth=bw)
         try:
-            cal = calibrate(seeds, progress=progress, label=label, bandwidth=bw, **run_kwargs)
+            cal = calibrate(for_method(at_bw, "A", options), seeds, progress=progress,
+                            label=label, jobs=jobs)
         except StudyFailed as exc:
             out["calibration"][key] = {"error": str(exc)}
             out[key] = {m: {"error": str(exc)} for m in methods}  # same shape as a success
@@ -97,12 +107,13 @@ def reproduce(
         out["calibration"][key] = cal.as_dict()
         results = {"A": cal.passive_results}
         table: dict = {}
+        calibrated = at_bw.replace(road_rms=cal.road_rms)
         for m in methods:
             if m == "A":
                 continue
             try:
-                results[m] = run_seeds(m, seeds, progress, label, bandwidth=bw,
-                                       road_rms=cal.road_rms, **run_kwargs)
+                results[m] = run_seeds(for_method(calibrated, m, options), seeds, progress,
+                                       label, jobs=jobs)
             except StudyFailed as exc:  # keep the other methods' results
                 table[m] = {"error": str(exc)}
                 diverged.append(str(exc))

@@ -1,115 +1,106 @@
-"""Sensitivity sweeps: how Methods A-D respond to one parameter.
+"""Sensitivity sweeps: how Methods A-D respond to one field of the run spec.
 
-``sweep("actuator.dead_time", [0.035, 0.02, 0.012])`` runs every method on the
-same seeds for each value and reports the ratios to Method A and J. The
-excitation amplitude is calibrated once, at the nominal parameters (it is a
-property of the vibrator, not of the rig), unless ``recalibrate`` asks for a
-fresh calibration at every value.
+``sweep(spec, "actuator.dead_time", [0.035, 0.02, 0.012])`` runs every method on
+the same seeds for each value and reports the ratios to Method A and J. The
+excitation amplitude is calibrated once, at the nominal spec (it is a property
+of the vibrator, not of the rig), unless ``recalibrate`` asks for a fresh
+calibration at every value.
 
-Sweepable names: every rig parameter (``onewheel_mj.params.parameter_names()``,
-e.g. ``actuator.dead_time``, ``actuator.natural_freq``, ``susp_damping``),
-``friction_level`` (Coulomb guide friction [N], MuJoCo backend; contact mode if
-``friction="contact"`` is given) and ``g_d`` (Method D's observer gain magnitude
-[N/m]; its sign is the controller option ``observer_sign``). Every value is
-checked before the first run.
+Any field of :class:`~onewheel_mj.spec.RunSpec` can be swept, by its dotted path
+or a short name (:data:`onewheel_mj.spec.ALIASES`): a rig parameter
+(``actuator.dead_time``, ``rig.susp_damping``), an excitation field
+(``excitation.road_rms``, ``excitation.bandwidth``), a model option
+(``model.timestep``, ``friction_level`` = ``model.friction.level``: Coulomb guide
+friction [N] unless the spec has the contact mode), or a controller option
+(``controller.sky_damping``, ``g_d`` = ``controller.g_d``), which reaches the
+methods that take it and leaves the others as they are. Every value is checked,
+for every method, before the first run.
 """
 
 from __future__ import annotations
 
-import math
-
-from onewheel_mj.controllers import check_study_options, make_controller, options_for
+from onewheel_mj.controllers import check_study_options, options_for
 from onewheel_mj.experiments.batch import (
     Progress,
     StudyFailed,
     check_seeds,
+    for_method,
     run_seeds,
     statistics,
 )
 from onewheel_mj.experiments.calibration import calibrate
-from onewheel_mj.model import ModelOptions
-from onewheel_mj.params import FrictionConfig, ParameterError, RigParams, parameter_names
+from onewheel_mj.params import ParameterError
+from onewheel_mj.spec import RunSpec, resolve
 
-SPECIAL = ("friction_level", "g_d")
-
-
-def sweepable() -> list[str]:
-    return [*parameter_names(), *SPECIAL]
+NOT_SWEPT = ("seed", "controller", "controller.name", "backend")
 
 
-def _configure(param: str, value: float, base: dict, methods: list[str]) -> dict:
-    """run() keyword arguments for one sweep value, per method."""
-    per_method = {}
+def _takes(method: str, option: str) -> bool:
+    return option in options_for(method, {option: None})
+
+
+def _specs_for(base: RunSpec, path: str, value, methods: list[str], options: dict) -> dict:
+    """The spec of each method at one value of ``path``."""
+    out = {}
     for m in methods:
-        kw = dict(base)
-        if param == "friction_level":
-            kw["friction_level"] = value
-            if kw.get("friction", "none") == "none":
-                kw["friction"] = "coulomb"
-        elif param == "g_d":
-            if m == "D":
-                kw["method_options"] = {**kw.get("method_options", {}), "g_d": value}
+        spec = for_method(base, m, options)
+        if path.startswith("controller."):
+            if _takes(m, path.split(".", 1)[1]):
+                spec = spec.replace(**{path: value})
         else:
-            kw["params"] = (kw.get("params") or RigParams()).replace(**{param: value})
-        per_method[m] = kw
-    return per_method
-
-
-def _validate(per_method: dict) -> None:
-    """Build what each run would build (controller, model options) without running it."""
-    for method, kw in per_method.items():
-        params = kw.get("params") or RigParams()
-        make_controller(method, params, **options_for(method, kw.get("method_options") or {}))
-        friction = FrictionConfig.from_level(kw.get("friction", "none"),
-                                             kw.get("friction_level", 0.0), kw.get("mu", 0.3))
-        if kw.get("backend", "mujoco") == "mujoco":
-            ModelOptions(params=params, friction=friction, timestep=kw.get("timestep", 5e-4))
+            spec = spec.replace(**{path: value})
+        out[m] = spec.check()
+    return out
 
 
 def sweep(
+    spec: RunSpec | None,
     param: str,
-    values: list[float],
+    values: list,
     methods=("A", "B", "C", "D"),
-    bandwidth: float = 5.0,
     seeds: int | list[int] = 8,
+    options: dict | None = None,
     recalibrate: bool = False,
     progress: Progress | None = None,
-    **run_kwargs,
+    jobs: int = 1,
 ) -> dict:
-    """Run ``methods`` for each value of ``param``; return a JSON-ready dict and a report."""
-    if param not in sweepable():
-        raise ParameterError(f"unknown sweep parameter {param!r}; choose one of "
-                             f"{', '.join(sweepable())}")
+    """Run ``methods`` for each value of ``param`` on ``spec``; return a JSON-ready dict."""
+    spec = spec or RunSpec()
+    path = resolve(param)
+    if path in NOT_SWEPT:
+        raise ParameterError(f"{param!r} cannot be swept: a study runs every method on the "
+                             f"same seeds and backend")
     if not values:
         raise ParameterError("--values needs at least one value")
-    for v in values:
-        if not (isinstance(v, int | float) and math.isfinite(v)):
-            raise ParameterError(f"sweep value {v!r} is not a finite number")
     seeds = check_seeds(seeds)
     methods = list(methods) if "A" in methods else ["A", *methods]
-    base = dict(run_kwargs, bandwidth=bandwidth)
-    check_study_options(methods, base.get("method_options") or {})
-    if param == "g_d" and "D" not in methods:
-        raise ParameterError("sweeping g_d needs method D among --methods")
-    configs = {value: _configure(param, value, base, methods) for value in values}
-    for value, per_method in configs.items():  # every value is checked before any run
+    options = options or {}
+    check_study_options(methods, options)
+    if path.startswith("controller.") and not any(
+            _takes(m, path.split(".", 1)[1]) for m in methods):
+        raise ParameterError(f"sweeping {param} needs a method that takes option "
+                             f"{path.split('.', 1)[1]!r} among --methods")
+    configs = {}
+    for value in values:  # every value is checked before any run
         try:
-            _validate(per_method)
+            configs[value] = _specs_for(spec, path, value, methods, options)
         except ParameterError as exc:
-            raise ParameterError(f"{param}={value:g}: {exc}") from None
+            raise ParameterError(f"{param}={value}: {exc}") from None
     cal = None
     if not recalibrate:
-        cal = calibrate(seeds, progress=progress, label="[nominal] ", **base)
+        cal = calibrate(for_method(spec, "A", options), seeds, progress=progress,
+                        label="[nominal] ", jobs=jobs)
     rows = []
     for value, per_method in configs.items():
-        label = f"[{param}={value:g}] "
+        label = f"[{param}={value}] "
         try:
             if recalibrate:
-                cal = calibrate(seeds, progress=progress, label=label, **per_method["A"])
+                cal = calibrate(per_method["A"], seeds, progress=progress, label=label,
+                                jobs=jobs)
             stats = {}
             for m in methods:
-                kw = per_method[m]
-                results = run_seeds(m, seeds, progress, label, road_rms=cal.road_rms, **kw)
+                results = run_seeds(per_method[m].replace(road_rms=cal.road_rms), seeds,
+                                    progress, label, jobs=jobs)
                 stats[m] = statistics(results)
         except StudyFailed as exc:  # keep the other values' rows
             rows.append({"value": value, "error": str(exc)})
@@ -124,5 +115,7 @@ def sweep(
                            for m in methods},
         })
     errors = [row["error"] for row in rows if "error" in row]
-    return {"param": param, "bandwidth": bandwidth, "seeds": seeds, "methods": methods,
-            "recalibrate": recalibrate, "rows": rows, **({"errors": errors} if errors else {})}
+    bandwidth = getattr(spec.excitation, "bandwidth", None)
+    return {"param": param, "path": path, "bandwidth": bandwidth,
+            "seeds": seeds, "methods": methods, "recalibrate": recalibrate,
+            "spec": spec.to_dict(), "rows": rows, **({"errors": errors} if errors else {})}

@@ -141,10 +141,15 @@ def format_sweep(result: dict) -> str:
     lines = [head]
     for row in rows:
         if "error" in row:
-            lines.append(f"{row['value']:>22g}  {row['error']}")
+            lines.append(f"{_value(row['value']):>22}  {row['error']}")
             continue
-        line = f"{row['value']:>22g} {row['mean']['A']['body_acc']:>11.4f}"
+        line = f"{_value(row['value']):>22} {row['mean']['A']['body_acc']:>11.4f}"
         line += "".join(f"{row['ratio_to_A'][m]['body_acc']:>10.3f}" for m in methods if m != "A")
         line += "".join(f"{row['mean'][m]['J']:>9.3f}" for m in methods)
         lines.append(line)
     return "\n".join(lines)
+
+
+def _value(value) -> str:
+    """A swept value as text: numbers in ``g`` format, anything else as it is."""
+    return f"{value:g}" if isinstance(value, int | float) else str(value)
