@@ -15,7 +15,7 @@
   Custom callbacks (onewheel_mj.callbacks), guarded by the "onewheel_rig" numeric:
     mjcb_passive: extra suspension stiffness k1' outside +-a (piecewise spring);
     mjcb_act_dyn: second-order valve/pressure dynamics of the cylinder.
-  Reference: ../shared/SPEC.md sections 1, 2, 6, 7.
+  Reference: the paper (rig description; actuator identification, Fig. 2); docs/model.md sections 1-5, 13, 16.
 -->
 <mujoco model="onewheel_rig">
   <compiler angle="radian" autolimits="true"/>
@@ -72,8 +72,8 @@
 
     <!-- Vibrator table m3, on the support spring K. -->
     <body name="table" pos="0 0 0.12" childclass="rig">
-      <joint name="table_z" stiffness="100000"/>  <!-- Reference: SPEC 1, K = 100 kN/m -->
-      <inertial pos="0 0 0" mass="1.28" diaginertia="0.01 0.01 0.01"/>  <!-- Reference: SPEC 1, m3 = 1.28 kg -->
+      <joint name="table_z" stiffness="100000"/>  <!-- Reference: paper, K = 100 kN/m; docs/model.md §1 -->
+      <inertial pos="0 0 0" mass="1.28" diaginertia="0.01 0.01 0.01"/>  <!-- Reference: paper, m3 = 1.28 kg; docs/model.md §1 -->
       <geom name="table_plate" class="visual" type="box" size="0.22 0.12 0.01" material="table"/>
       <site name="table_top" pos="0 0 0.01"/>
       <site name="table_bottom" pos="0 0 -0.01"/>
@@ -82,7 +82,7 @@
     <!-- Wheel m2 on its carriage; tyre air spring k2' down to the table. -->
     <body name="wheel" pos="0 0 0.32" childclass="rig">
       <joint name="wheel_z"/>
-      <inertial pos="0 0 0" mass="13.4" diaginertia="0.1 0.1 0.1"/>  <!-- Reference: SPEC 1, m2 = 13.4 kg -->
+      <inertial pos="0 0 0" mass="13.4" diaginertia="0.1 0.1 0.1"/>  <!-- Reference: paper, m2 = 13.4 kg; docs/model.md §1 -->
       <geom name="tyre" class="visual" type="cylinder" size="0.09 0.04" euler="1.5708 0 0" material="wheel"/>
       <geom name="wheel_carriage" class="visual" type="box" size="0.235 0.03 0.015" pos="0 0 0.1" material="wheel"/>
       <site name="wheel_imu" pos="0 0 0"/>
@@ -104,7 +104,7 @@
     <!-- Car body m1 (sprung mass). -->
     <body name="body" pos="0 0 0.72" childclass="rig">
       <joint name="body_z"/>
-      <inertial pos="0 0 0" mass="46.16" diaginertia="1 1 1"/>  <!-- Reference: SPEC 1, m1 = 46.16 kg -->
+      <inertial pos="0 0 0" mass="46.16" diaginertia="1 1 1"/>  <!-- Reference: paper, m1 = 46.16 kg; docs/model.md §1 -->
       <geom name="body_block" class="visual" type="box" size="0.2 0.15 0.08" material="body"/>
       <geom name="body_carriage" class="visual" type="box" size="0.235 0.03 0.015" material="body"/>
       <site name="body_imu" pos="0 0 0"/>
@@ -132,12 +132,12 @@
 
   <tendon>
     <!-- Suspension: length z1 - z2. Linear part of the piecewise spring and the viscous damper. -->
-    <fixed name="suspension" stiffness="6800" damping="400" springlength="0">  <!-- Reference: SPEC 1, k1 = 6.8 kN/m, c = 400 N s/m -->
+    <fixed name="suspension" stiffness="6800" damping="400" springlength="0">  <!-- Reference: paper, k1 = 6.8 kN/m, c = 400 N s/m; docs/model.md §1 -->
       <joint joint="body_z" coef="1"/>
       <joint joint="wheel_z" coef="-1"/>
     </fixed>
     <!-- Tyre air spring k2': length z2 - z3. -->
-    <fixed name="tyre" stiffness="100000" springlength="0">  <!-- Reference: SPEC 1, k2' = 100 kN/m -->
+    <fixed name="tyre" stiffness="100000" springlength="0">  <!-- Reference: paper, k2' = 100 kN/m; docs/model.md §1 -->
       <joint joint="wheel_z" coef="1"/>
       <joint joint="table_z" coef="-1"/>
     </fixed>
@@ -151,7 +151,7 @@
       nsample is sized for the smallest allowed timestep (0.1 ms) and resized at run time.
     -->
     <general name="cylinder" tendon="suspension" dyntype="user" actdim="2" gaintype="fixed" gainprm="77" biastype="none"
-             ctrlrange="-10 10" delay="0.035" nsample="352"/>  <!-- Reference: SPEC 2, Ka Ga(s) u = 77 y, 35 ms delay; +-10 V our choice -->
+             ctrlrange="-10 10" delay="0.035" nsample="352"/>  <!-- Reference: paper, Fig. 2, Ka Ga(s) u = 77 y, 35 ms delay (docs/model.md eq. (9)-(11)); +-10 V our choice (docs/model.md §14) -->
     <!-- Electric vibrator: force fe [N] on the table. -->
     <motor name="vibrator" joint="table_z" gear="1" ctrllimited="false"/>
   </actuator>

@@ -1,4 +1,4 @@
-"""The vibrator's exciting force fe(t) on the table m3 (SPEC section 4).
+"""The vibrator's exciting force fe(t) on the table m3 (docs/model.md §7).
 
 An :class:`Excitation` is a force sampled on a fine uniform grid (1 ms by
 default) and linearly interpolated in between, so that the MuJoCo rig and the

@@ -1,4 +1,4 @@
-"""The paper's performance index and the RMS table (SPEC section 4)."""
+"""The paper's performance index and the RMS table (docs/model.md §8, eq. (13)-(14))."""
 
 from __future__ import annotations
 

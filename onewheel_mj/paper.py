@@ -1,7 +1,7 @@
 """The published numbers we compare against (never used to compute a result).
 
 Table 2 of the 2004 study, 5 Hz bandwidth, measured on the real rig
-(../shared/SPEC.md section 4). ``force`` is the RMS control force [N];
+(paper, Table 2; docs/model.md §12). ``force`` is the RMS control force [N];
 ``J`` is the paper's 10 x E[...] form (see :mod:`onewheel_mj.metrics`).
 """
 

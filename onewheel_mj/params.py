@@ -1,6 +1,6 @@
 """The rig's physical parameters: one source of truth for the MJCF and the ODE.
 
-Every number defaults to the paper's value (../shared/SPEC.md sections 1-2).
+Every number defaults to the paper's value or our documented choice (docs/model.md §1, §5, §14).
 SI units throughout; the valve voltage is in volts.
 """
 
@@ -40,10 +40,10 @@ class ActuatorParams:
     ``u = force_per_volt * y``, ``y = wn^2 / (s^2 + 2 zeta wn s + wn^2) * v(t - dead_time)``.
     """
 
-    dead_time: float = 0.035  # s; Reference: SPEC 2, exp(-0.035 s)
-    natural_freq: float = 30.0  # rad/s; Reference: SPEC 2, 900 = 30^2
-    damping_ratio: float = 0.5  # -; Reference: SPEC 2, 30 s = 2 * 0.5 * 30 s
-    force_per_volt: float = 77.0  # N/V; Reference: SPEC 2, u = 77.0 y
+    dead_time: float = 0.035  # s; Reference: paper, Fig. 2, exp(-0.035 s); docs/model.md eq. (9)
+    natural_freq: float = 30.0  # rad/s; Reference: paper, Fig. 2, 900 = 30^2; docs/model.md eq. (9)
+    damping_ratio: float = 0.5  # -; Reference: paper, Fig. 2, 2 zeta wn = 30; docs/model.md eq. (9)
+    force_per_volt: float = 77.0  # N/V; Reference: paper, Fig. 2, u = 77 y; docs/model.md eq. (11)
     max_voltage: float = 10.0  # V; valve saturation, symmetric (our documented choice)
 
     def __post_init__(self) -> None:
@@ -62,15 +62,15 @@ class RigParams:
     ``susp_damping`` c, ``tyre_stiffness`` k2', ``support_stiffness`` K.
     """
 
-    body_mass: float = 46.16  # kg; Reference: SPEC 1, m1
-    wheel_mass: float = 13.4  # kg; Reference: SPEC 1, m2
-    table_mass: float = 1.28  # kg; Reference: SPEC 1, m3
-    susp_stiffness: float = 6.8e3  # N/m; Reference: SPEC 1, k1
-    susp_extra_stiffness: float = 20.0e3  # N/m; Reference: SPEC 1, k1'
-    soft_zone: float = 1.4e-3  # m; Reference: SPEC 1, a
-    susp_damping: float = 400.0  # N s/m; Reference: SPEC 1, c
-    tyre_stiffness: float = 100.0e3  # N/m; Reference: SPEC 1, k2'
-    support_stiffness: float = 100.0e3  # N/m; Reference: SPEC 1, K
+    body_mass: float = 46.16  # kg; Reference: paper, m1 (docs/model.md §1)
+    wheel_mass: float = 13.4  # kg; Reference: paper, m2 (docs/model.md §1)
+    table_mass: float = 1.28  # kg; Reference: paper, m3 (docs/model.md §1)
+    susp_stiffness: float = 6.8e3  # N/m; Reference: paper, k1 (docs/model.md §1)
+    susp_extra_stiffness: float = 20.0e3  # N/m; Reference: paper, k1' (docs/model.md §1)
+    soft_zone: float = 1.4e-3  # m; Reference: paper, a (docs/model.md §1)
+    susp_damping: float = 400.0  # N s/m; Reference: paper, c (docs/model.md §1)
+    tyre_stiffness: float = 100.0e3  # N/m; Reference: paper, k2' (docs/model.md §1)
+    support_stiffness: float = 100.0e3  # N/m; Reference: paper, K (docs/model.md §1)
     actuator: ActuatorParams = field(default_factory=ActuatorParams)
 
     def __post_init__(self) -> None:
@@ -115,7 +115,7 @@ class RigParams:
 
 
 def susp_spring_force(params: RigParams, susp_defl):
-    """Piecewise suspension spring force f(d) [N], d = z1 - z2 (SPEC 1); vectorised.
+    """Piecewise suspension spring force f(d) [N], d = z1 - z2 (docs/model.md eq. (2)); vectorised.
 
     Continuous, k1 inside the soft zone |d| <= a and k1 + k1' outside it.
     """
@@ -127,7 +127,7 @@ def susp_spring_force(params: RigParams, susp_defl):
 
 @dataclass(frozen=True)
 class FrictionConfig:
-    """How the masses rub on the guide poles (SPEC 6).
+    """How the masses rub on the guide poles (docs/model.md §13).
 
     ``mode``:
       * ``none``: ideal guides.

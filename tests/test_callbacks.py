@@ -269,7 +269,7 @@ def test_build_model_works_while_callbacks_are_installed(impl):
 
 
 def test_python_callbacks_make_plain_compile_raise():
-    """Documents MuJoCo 4.0 (SPEC 7): compiling with a Python mjcb_passive installed raises."""
+    """MuJoCo 4.0 (docs/model.md §16): compiling with a Python mjcb_passive installed raises."""
     with callbacks.installed("python"), pytest.raises(Exception, match="Python exception"):
         mujoco.MjModel.from_xml_string(FOREIGN_XML.replace("{numerics}", ""))
 

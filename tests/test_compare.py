@@ -1,4 +1,4 @@
-"""``onewheel compare``: contact and Coulomb friction against the ideal ODE (SPEC section 6).
+"""``onewheel compare``: contact and Coulomb friction against the ideal ODE (docs/model.md §13).
 
 Each test states its tolerance and why it is fair in its docstring's first line. The
 numbers quoted as "measured" are from the runs these tests make (seed 0 unless said).

@@ -308,7 +308,7 @@ def test_method_d_records_the_road_estimate_and_the_fuzzy_variable():
 
 
 def test_both_observer_signs_run_and_differ():
-    # The sign of g_d is uncertain in the paper (SPEC 3): both must run, with different results.
+    # g_d's sign is uncertain (docs/model.md §9.4): both must run, with different results.
     plus, minus = (
         onewheel_mj.run(method="D", method_options={"observer_sign": sign}, seed=0,
                         settle=0.0, duration=0.5)

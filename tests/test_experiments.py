@@ -56,7 +56,7 @@ def test_sweep_of_dead_time_moves_the_active_methods_and_not_passive():
     a0, a1 = (r["mean"]["A"]["body_acc"] for r in rows)
     b0, b1 = (r["mean"]["B"]["body_acc"] for r in rows)
     assert a0 == a1  # the valve is shut in A: the dead time cannot matter (bit for bit)
-    assert b1 < b0  # less dead time, better fuzzy control (SPEC 5)
+    assert b1 < b0  # less dead time, better fuzzy control (docs/model.md §15)
     assert "actuator.dead_time" in format_sweep(result)
 
 

@@ -148,7 +148,7 @@ def test_ode_sensors_satisfy_the_spec_equations_in_every_spring_zone(cls):
 
 
 def spec_state_matrix(params: RigParams, reduced: bool) -> np.ndarray:
-    """SPEC 1's linear state matrix (f(d) ~ k1 d) with the valve filter, in the ODE's state order.
+    """docs/model.md §4 linearised (f(d) ~ k1 d), with the valve filter, in the ODE's state order.
 
     3-DOF state [z1, z2, z3, z1', z2', z3', y, y']; 2-DOF [z1, z2, z1', z2', y, y'].
     """
@@ -206,7 +206,7 @@ def test_ode2_table_sensor_is_the_quasi_static_table_of_the_reduced_model():
     z2, z3, w = rec["wheel_disp"], rec["table_disp"], rec["road"]
     expected = (fe + p.tyre_stiffness * z2) / (p.tyre_stiffness + p.support_stiffness)
     assert np.allclose(z3, expected, rtol=1e-12, atol=1e-15)
-    # SPEC 1: z2 - w = (k2'/k2)(z2 - z3)
+    # docs/model.md eq. (8): z2 - w = (k2'/k2)(z2 - z3)
     ratio = p.tyre_stiffness / p.reduced_tyre_stiffness
     assert np.allclose(z2 - w, ratio * (z2 - z3), rtol=1e-9, atol=1e-15)
 

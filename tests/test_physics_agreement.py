@@ -1,4 +1,4 @@
-"""The MuJoCo rig (friction none) against the ideal equations: SPEC section 6's reference check.
+"""The MuJoCo rig (friction none) against the ideal equations: docs/model.md §13's reference check.
 
 Each test states its tolerance and why it is fair in its docstring's first line.
 
@@ -93,7 +93,7 @@ def actuator_step_reference(t: np.ndarray, params: RigParams) -> np.ndarray:
 
 
 def analytic_eigenvalues(params: RigParams) -> np.ndarray:
-    """Eigenvalues of SPEC 1's 3-DOF equations with f(d) ~ k1 d, and of the valve filter."""
+    """Eigenvalues of docs/model.md eq. (3)-(5) with f(d) ~ k1 d, and of the valve filter."""
     p = params
     k1, c, k2p, big_k = p.susp_stiffness, p.susp_damping, p.tyre_stiffness, p.support_stiffness
     mass = np.diag([p.body_mass, p.wheel_mass, p.table_mass])

@@ -4,12 +4,12 @@ Two backends with the :class:`~onewheel_mj.backends.base.Backend` interface of
 :class:`~onewheel_mj.backends.mujoco_rig.MujocoRig`:
 
 * :class:`Ode3Dof` (``name = "ode"``): body m1, wheel m2 and vibrator table m3
-  (SPEC section 1, three equations of motion);
+  (docs/model.md §4.1, the three equations of motion (3)-(5));
 * :class:`Ode2Dof` (``name = "ode2"``): the reduced model, m3's inertia
   neglected, tyre stiffness k2 = k2' K / (k2' + K) against the road input
   w = fe / K.
 
-Both carry the pneumatic actuator exactly as the MuJoCo model does (SPEC 2):
+Both carry the pneumatic actuator exactly as the MuJoCo model does (docs/model.md §5):
 the valve voltage commanded at each 10 ms control instant is held (zero-order
 hold), reaches the valve ``dead_time`` later, and drives
 y'' + 2 zeta wn y' + wn^2 y = wn^2 v; the force is u = force_per_volt * y,
@@ -58,7 +58,7 @@ evaluated at the sample instant: exact for the state, no differencing. For the
 2-DOF model the table sensor S7 reports the quasi-static table position the
 reduced model implies: with m3 -> 0 the table's equation becomes
 -k2' (z2 - z3) + K z3 = fe, so z3 = (fe + k2' z2) / (k2' + K), which is also
-the z3 of SPEC's relation z2 - w = (k2' / k2)(z2 - z3).
+the z3 of the relation z2 - w = (k2' / k2)(z2 - z3), docs/model.md eq. (8).
 """
 
 from __future__ import annotations
@@ -95,8 +95,8 @@ BELOW, INSIDE, ABOVE = -1, 0, 1
 def spring_pieces(params: RigParams) -> dict[int, tuple[float, float]]:
     """The affine pieces ``f(d) = stiffness * d + offset`` of the suspension spring per zone.
 
-    The spring law is :func:`onewheel_mj.params.susp_spring_force` (piecewise linear with
-    kinks at d = +-a, SPEC 1); each piece is sampled from it at two deflections inside its
+    The spring law is :func:`onewheel_mj.params.susp_spring_force`, docs/model.md eq. (2) (piecewise
+    linear with kinks at d = +-a); each piece is sampled from it at two deflections inside its
     zone, and checked against it at a third, so the ODE never carries a second copy of the
     law.
 
@@ -474,7 +474,7 @@ class Ode3Dof(_OdeRig):
     typical_scale = (TYPICAL_DISP,) * 3 + (TYPICAL_VEL,) * 3 + (TYPICAL_FILTER, TYPICAL_FILTER_RATE)
 
     def _make_rhs(self, zone: int) -> Callable[..., list[float]]:
-        """SPEC 1's three equations of motion with the spring piece of ``zone``, and the valve."""
+        """Equations (3)-(5) of docs/model.md with the spring piece of ``zone``, and the valve."""
         p, act = self.params, self.params.actuator
         m1, m2, m3 = p.body_mass, p.wheel_mass, p.table_mass
         c, k2p, K = p.susp_damping, p.tyre_stiffness, p.support_stiffness
@@ -532,7 +532,7 @@ class Ode2Dof(_OdeRig):
     typical_scale = (TYPICAL_DISP,) * 2 + (TYPICAL_VEL,) * 2 + (TYPICAL_FILTER, TYPICAL_FILTER_RATE)
 
     def _make_rhs(self, zone: int) -> Callable[..., list[float]]:
-        """SPEC 1's reduced equations (k2 against w = fe / K) with ``zone``'s spring piece."""
+        """docs/model.md eq. (3), (7) (k2 against w = fe / K) with ``zone``'s spring piece."""
         p, act = self.params, self.params.actuator
         m1, m2 = p.body_mass, p.wheel_mass
         c, k2, K = p.susp_damping, p.reduced_tyre_stiffness, p.support_stiffness

@@ -38,7 +38,7 @@ def _rig_tag(m: mujoco.MjModel) -> np.ndarray | None:
 
 
 def extra_spring_force(k1x: float, a: float, susp_defl: float) -> float:
-    """Force of the extra stiffness k1' along z1 - z2: zero inside +-a (SPEC 1)."""
+    """Force of the extra stiffness k1' along z1 - z2: zero inside +-a (docs/model.md eq. (2))."""
     if susp_defl > a:
         return k1x * (susp_defl - a)
     if susp_defl < -a:

@@ -1,4 +1,4 @@
-"""Baselines beyond the paper (SPEC 3): skyhook damping and an LQR on the reduced model.
+"""Baselines beyond the paper (docs/model.md §10): skyhook damping and LQR on the reduced model.
 
 Both read only the rig's sensors and output a valve voltage [V] through the
 cylinder's force constant (77 N/V); both step one rig or a batch.
@@ -16,7 +16,7 @@ LQR
 
     the road velocity w' being the (unmodelled, white) disturbance. Plant state
     x = [z1 - z2, z1', z2 - w, z2'] from the sensors: S5 - S6, S3,
-    (k2'/k2)(S6 - S7) (the reduced model's tyre deflection, SPEC 1), S4.
+    (k2'/k2)(S6 - S7) (the reduced model's tyre deflection, docs/model.md eq. (8)), S4.
     No observer: w itself is not needed.
 
     The design model's suspension spring is linear. By default its stiffness is
@@ -33,7 +33,7 @@ LQR
     (2.5 Hz) on the same seeds, a stronger baseline that is no longer the paper's J.
 
     With ``actuator_model=True`` (default) the design model also holds the
-    actuator as the controller knows it (SPEC 2: dead time 35 ms, filter
+    actuator as the controller knows it (docs/model.md §5: dead time 35 ms, filter
     900/(s^2 + 30 s + 900), 77 N/V), discretised exactly at 10 ms with the
     zero-order-hold voltage (:func:`~onewheel_mj.controllers.observer.delayed_hold_map`),
     so the state also holds the filter's [p, p'] and the last voltages still in
@@ -132,16 +132,16 @@ class LqrParams:
         equivalent of the piecewise spring at ``design_susp_defl_rms``.
     design_susp_defl_rms : float
         Suspension deflection RMS for the equivalent linearisation [m]; default the
-        paper's passive value (Table 2, SPEC 4).
+        paper's passive value (paper, Table 2, Method A; docs/model.md eq. (24)).
     """
 
-    body_acc_weight: float = LAMBDA_BODY_ACC  # Reference: SPEC 4, lambda1
-    susp_defl_weight: float = LAMBDA_SUSP  # Reference: SPEC 4, lambda2
-    tyre_defl_weight: float = LAMBDA_TYRE  # Reference: SPEC 4, lambda3
-    voltage_weight: float = RHO_VOLTAGE  # Reference: SPEC 4, rho
+    body_acc_weight: float = LAMBDA_BODY_ACC  # Reference: paper; docs/model.md eq. (13), lambda1
+    susp_defl_weight: float = LAMBDA_SUSP  # Reference: paper; docs/model.md eq. (13), lambda2
+    tyre_defl_weight: float = LAMBDA_TYRE  # Reference: paper; docs/model.md eq. (13), lambda3
+    voltage_weight: float = RHO_VOLTAGE  # Reference: paper; docs/model.md eq. (13), rho
     actuator_model: bool = True
     design_susp_stiffness: float | None = None
-    design_susp_defl_rms: float = 1.713e-3  # m; Reference: SPEC 4 Table 2, A, z1 - z2
+    design_susp_defl_rms: float = 1.713e-3  # m; Reference: paper, Table 2, A, z1 - z2
 
     def __post_init__(self) -> None:
         if self.design_susp_stiffness is not None:

@@ -1,4 +1,4 @@
-"""The phase lead-lag compensator Gc(s) of Method C and D (SPEC 3), discretised at 10 ms.
+"""The lead-lag compensator Gc(s) of Methods C, D (docs/model.md §9.2), discretised at 10 ms.
 
     Gc(s) = (1 + s a T1)(1 + s b T2) / ((1 + s T1)(1 + s T2)),
     a = 4.5, T1 = 0.01 s, b = 0.5, T2 = 0.04 s
@@ -32,7 +32,7 @@ DISCRETIZATIONS = {"tustin": "bilinear", "foh": "foh", "zoh": "zoh"}
 
 @dataclass(frozen=True)
 class CompensatorParams:
-    """Lead-lag compensator Gc(s) (SPEC 3).
+    """Lead-lag compensator Gc(s) (docs/model.md §9.2, eq. (18)).
 
     Attributes
     ----------
@@ -48,10 +48,10 @@ class CompensatorParams:
         How Gc(s) becomes a 10 ms difference equation (Tustin: the best match, see module).
     """
 
-    lead_ratio: float = 4.5  # Reference: SPEC 3, a
-    lead_time: float = 0.01  # s; Reference: SPEC 3, T1
-    lag_ratio: float = 0.5  # Reference: SPEC 3, b
-    lag_time: float = 0.04  # s; Reference: SPEC 3, T2
+    lead_ratio: float = 4.5  # Reference: paper, compensator; docs/model.md eq. (18), a
+    lead_time: float = 0.01  # s; Reference: paper, compensator; docs/model.md eq. (18), T1
+    lag_ratio: float = 0.5  # Reference: paper, compensator; docs/model.md eq. (18), b
+    lag_time: float = 0.04  # s; Reference: paper, compensator; docs/model.md eq. (18), T2
     discretization: str = "tustin"
 
     def __post_init__(self) -> None:

@@ -1,4 +1,4 @@
-"""Function-type (Takagi-Sugeno) fuzzy reasoning on one input, the paper's rule base (SPEC 3).
+"""Function-type (Takagi-Sugeno) fuzzy reasoning, the paper's rule base (docs/model.md §9.1).
 
 The fuzzy input is the normalised switching variable
 
@@ -91,7 +91,7 @@ class FuzzyRule:
         return self.constant + self.slope * s + self.abs_slope * np.abs(s)
 
 
-# The paper's three rules with the sets of SPEC 3 (the paper's figure is not legible).
+# The paper's three rules with our sets, docs/model.md eq. (17) (the paper's Fig. 5 is illegible).
 PAPER_RULES: tuple[FuzzyRule, ...] = (
     FuzzyRule("N", breakpoints=(-1.0, 0.0), grades=(1.0, 0.0), abs_slope=0.6),
     FuzzyRule("Z", breakpoints=(-1.0, 0.0, 1.0), grades=(0.0, 1.0, 0.0)),
@@ -101,7 +101,7 @@ PAPER_RULES: tuple[FuzzyRule, ...] = (
 
 @dataclass(frozen=True)
 class FuzzyParams:
-    """The fuzzy controller's input weights and rule base (SPEC 3).
+    """The fuzzy controller's input weights and rule base (docs/model.md §9.1, eq. (15)-(16)).
 
     Attributes
     ----------
@@ -117,10 +117,10 @@ class FuzzyParams:
         The rule base; the membership grades must not all vanish anywhere.
     """
 
-    alpha: float = 1.0  # Reference: SPEC 3
-    beta: float = 35.0  # Reference: SPEC 3
-    gamma: float = -200.0  # Reference: SPEC 3
-    s_max: float = 3.0  # Reference: SPEC 3
+    alpha: float = 1.0  # Reference: paper, fuzzy controller; docs/model.md eq. (15)
+    beta: float = 35.0  # Reference: paper, fuzzy controller; docs/model.md eq. (15)
+    gamma: float = -200.0  # Reference: paper, fuzzy controller; docs/model.md eq. (15)
+    s_max: float = 3.0  # Reference: paper, fuzzy controller; docs/model.md eq. (15)
     rules: tuple[FuzzyRule, ...] = field(default=PAPER_RULES)
 
     def __post_init__(self) -> None:

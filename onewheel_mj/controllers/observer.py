@@ -1,4 +1,4 @@
-"""Minimum-order disturbance observer of the road input w (SPEC 3), exactly discretised.
+"""Minimum-order disturbance observer of the road input w (docs/model.md §9.3), exactly discretised.
 
 Built on the reduced linear model (m3 neglected, f(d) ~ k1 d) with state
 y = [z1', z1, z2', z2] and w treated as constant:
@@ -26,7 +26,7 @@ between two samples:
   y' = [z1'', z1', z2'', z2'] (sensors S1-S4 measure all of it), so the
   interpolation error is O(dt^4); ``"linear"`` uses the straight line between
   samples (O(dt^2)), ``"zoh"`` holds the previous sample (O(dt), a half-sample
-  lag; the "plain zero-order hold" the SPEC warns about).
+  lag; the "plain zero-order hold" that docs/model.md §9.3 warns about).
 * ``observer_force="estimated"`` (default): u(t) is the controller's own model
   of the actuator, u = 77 p with p'' + 2 zeta wn p' + wn^2 p = wn^2 v(t - 0.035),
   fed with the voltages actually applied (``applied()``). v is a zero-order
@@ -69,7 +69,7 @@ _POLY_TERMS = 4  # cubic: value and three derivatives at the interval's start
 
 @dataclass(frozen=True)
 class ObserverParams:
-    """The disturbance observer's design (SPEC 3).
+    """The disturbance observer's design (docs/model.md §9.3, eq. (19)-(20)).
 
     Attributes
     ----------
@@ -78,7 +78,7 @@ class ObserverParams:
         T y is in metres. None: ``[0, 0, observer_pole m2 / k2, 0]``.
         T3 must be > 0 (the observer's pole is -T3 k2 / m2).
     observer_pole : float
-        Rate of the default gain's pole [rad/s] (pole at -observer_pole), SPEC: about 100.
+        Rate of the default gain's pole [rad/s] (pole at -observer_pole), docs/model.md §9.3.
     observer_force : {"estimated", "commanded"}
         Which actuator force drives the observer (see the module docstring).
     observer_interpolation : {"hermite", "linear", "zoh"}
@@ -86,7 +86,7 @@ class ObserverParams:
     """
 
     observer_gain: tuple[float, float, float, float] | None = None
-    observer_pole: float = 100.0  # rad/s; Reference: SPEC 3, "near -100 rad/s"
+    observer_pole: float = 100.0  # rad/s; Reference: docs/model.md §9.3 (our choice)
     observer_force: str = "estimated"
     observer_interpolation: str = "hermite"
 
