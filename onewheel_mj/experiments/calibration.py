@@ -1,4 +1,4 @@
-"""Calibrate the excitation amplitude on Method A (SPEC section 4).
+"""Calibrate the excitation amplitude on Method A (docs/model.md §11).
 
 The paper does not give the exciting force's amplitude. We find the process
 RMS of the road input w = fe/K for which Method A's *mean* RMS body

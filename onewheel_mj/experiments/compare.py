@@ -1,4 +1,4 @@
-"""Contact and Coulomb friction against the ideal ODE (SPEC section 6): ``onewheel compare``.
+"""Contact and Coulomb friction against the ideal ODE (docs/model.md §13): ``onewheel compare``.
 
 One excitation and one controller go through every variant of the rig, on the
 same seeds:
@@ -173,7 +173,7 @@ def stick_fraction(series: dict, threshold: float = STICK_THRESHOLD) -> dict[str
 def guide_friction(series: dict, params: RigParams) -> dict[str, np.ndarray]:
     """Force of the guide poles on the body and on the wheel [N], from the recorded series.
 
-    The residual of the equations of motion of SPEC section 1 with the recorded signals::
+    The residual of the equations of motion (3)-(4) of docs/model.md with the recorded signals::
 
         F_body  = m1 z1'' - u + f(z1 - z2) + c (z1' - z2')
         F_wheel = m2 z2'' + u - f(z1 - z2) - c (z1' - z2') + k2' (z2 - z3)
