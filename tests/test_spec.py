@@ -1,0 +1,140 @@
+"""RunSpec: validation, dotted replace, the versioned dict form, and reruns from a file."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import onewheel_mj
+from onewheel_mj.cli import main
+from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
+from onewheel_mj.spec import (
+    SCHEMA_VERSION,
+    ControllerSpec,
+    ModelSettings,
+    RandomExcitation,
+    RunSpec,
+)
+
+SHORT = RunSpec(settle=0.2, duration=0.5)
+
+
+def test_replace_reaches_every_part_by_dotted_path_and_short_name():
+    spec = RunSpec().replace(**{
+        "controller.name": "D", "controller.g_d": -3500.0, "excitation.bandwidth": 2.5,
+        "rig.actuator.dead_time": 0.015, "susp_damping": 350.0, "seed": 3,
+        "friction_level": 2.0, "model.timestep": 2.5e-4,
+    })
+    assert spec.controller == ControllerSpec("D", {"g_d": -3500.0})
+    assert spec.excitation == RandomExcitation(bandwidth=2.5)
+    assert spec.rig == RigParams().replace(**{"actuator.dead_time": 0.015, "susp_damping": 350.0})
+    assert spec.model.friction == FrictionConfig.from_level("coulomb", 2.0)
+    assert (spec.model.timestep, spec.seed) == (2.5e-4, 3)
+    assert RunSpec() == RunSpec() and hash(spec) == hash(RunSpec.from_dict(spec.to_dict()))
+
+
+def test_replace_applies_all_changes_before_validating():
+    """Backend and model changed together: ode with RK4 alone would be refused."""
+    rk4 = RunSpec().replace(integrator="RK4")
+    assert rk4.replace(backend="ode", model=ModelSettings()).backend == "ode"
+    with pytest.raises(ParameterError, match="model.integrator applies to the MuJoCo backend"):
+        rk4.replace(backend="ode")
+
+
+@pytest.mark.parametrize("changes,needle", [
+    ({"colour": 1}, "unknown spec field 'colour'"),
+    ({"rig.colour": 1}, "unknown spec field 'rig.colour'"),
+    ({"excitation.bandwidth": 60.0}, "Nyquist"),
+    ({"seed": -1}, "seed must be an integer >= 0"),
+    ({"seed": True}, "seed must be an integer >= 0"),
+    ({"duration": 0.005}, "multiple of 10 ms"),
+    ({"backend": "gpu"}, "unknown backend 'gpu'"),
+    ({"model.timestep": 3e-4}, "must divide"),
+    ({"body_mass": -1.0}, "body_mass"),
+    ({"model.callbacks": "fast"}, "callback implementation"),
+])
+def test_bad_values_raise_one_parameter_error_naming_them(changes, needle):
+    with pytest.raises(ParameterError, match=needle):
+        RunSpec().replace(**changes)
+
+
+def test_ode_backends_refuse_friction_and_model_options():
+    with pytest.raises(ParameterError, match="no friction"):
+        RunSpec(backend="ode", model=ModelSettings(friction=FrictionConfig.from_level(
+            "coulomb", 1.0)))
+    with pytest.raises(ParameterError, match="model.callbacks"):
+        RunSpec(backend="ode2", model=ModelSettings(callbacks="python"))
+
+
+def test_dict_form_round_trips_through_json_with_schema_and_version():
+    spec = SHORT.replace(method="skyhook", **{"controller.sky_damping": 100.0,
+                                              "excitation.shape": "butterworth", "order": 6})
+    data = json.loads(json.dumps(spec.to_dict()))
+    assert data["version"] == SCHEMA_VERSION and data["schema"] == "onewheel-mj/run-spec"
+    assert RunSpec.from_dict(data) == spec
+    assert RunSpec.from_dict({"controller": {"name": "B"}}) == RunSpec(
+        controller=ControllerSpec("B"))  # missing fields take their defaults
+
+
+@pytest.mark.parametrize("data,needle", [
+    ({"version": 99}, "version 99"),
+    ({"schema": "other"}, "not a run spec"),
+    ({"sead": 1}, "unknown run spec field 'sead'"),
+    ({"rig": {"mass": 1}}, "unknown field rig.mass"),
+    ({"excitation": {"kind": "pothole"}}, "unknown excitation kind 'pothole'"),
+    ({"controller": {"name": "x", "object": "Mine"}}, "register it"),
+])
+def test_from_dict_names_what_it_cannot_read(data, needle):
+    with pytest.raises(ParameterError, match=needle):
+        RunSpec.from_dict(data)
+
+
+def test_every_result_carries_its_spec_and_reruns_bit_for_bit():
+    spec = SHORT.replace(method="D", seed=4, bandwidth=2.5)
+    first = onewheel_mj.run(spec)
+    again = onewheel_mj.run(RunSpec.from_dict(json.loads(json.dumps(first.spec.to_dict()))))
+    assert first.spec == spec
+    for name, values in first.series.items():
+        assert np.array_equal(values, again.series[name], equal_nan=True), name
+
+
+def test_keyword_shorthand_builds_the_same_spec_and_refuses_what_it_would_ignore():
+    result = onewheel_mj.run(method="C", seed=2, settle=0.2, duration=0.5)
+    assert result.spec == SHORT.replace(method="C", seed=2)
+    with pytest.raises(ParameterError, match="friction_level 5 needs friction"):
+        onewheel_mj.run(friction="none", friction_level=5.0)
+    with pytest.raises(ParameterError, match="mu 0.5 belongs to the contact"):
+        onewheel_mj.run(friction="coulomb", mu=0.5)
+    with pytest.raises(ParameterError, match="not to a controller object"):
+        onewheel_mj.run(onewheel_mj.controllers.base.Passive(), method_options={"x": 1})
+    with pytest.raises(TypeError, match="takes no run fields"):
+        onewheel_mj.run(SHORT, seed=3)
+
+
+def test_cli_run_spec_reruns_a_result_file_bit_for_bit(tmp_path, capsys):
+    first, second = tmp_path / "first.json", tmp_path / "second.json"
+    assert main(["run", "--method", "D", "--seed", "5", "--duration", "0.5", "--settle", "0.2",
+                 "--set", "actuator.dead_time=0.02", "--json", str(first)]) == 0
+    assert main(["run", "--spec", str(first), "--json", str(second)]) == 0
+    a, b = json.loads(first.read_text()), json.loads(second.read_text())
+    assert a["spec"] == b["spec"] and a["spec"]["rig"]["actuator"]["dead_time"] == 0.02
+    keys = ("body_acc", "body_vel", "body_disp", "susp_defl", "tyre_defl", "force", "J")
+    assert [a[k] for k in keys] == [b[k] for k in keys]
+
+
+def test_cli_run_spec_refuses_run_options_beside_it(tmp_path, capsys):
+    path = tmp_path / "spec.json"
+    path.write_text(json.dumps(SHORT.to_dict()))
+    assert main(["run", "--spec", str(path), "--seed", "2"]) == 2
+    assert "--seed cannot be combined with --spec" in capsys.readouterr().err
+
+
+def test_params_and_spec_import_neither_mujoco_nor_scipy():
+    code = ("import sys, onewheel_mj.params, onewheel_mj.spec; "
+            "print(sorted({m.split('.')[0] for m in sys.modules} & {'mujoco', 'scipy', "
+            "'dm_control', 'numba', 'rerun'}))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "[]"
