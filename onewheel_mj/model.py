@@ -96,6 +96,13 @@ class ModelOptions:
                 f"unknown actuator implementation {self.actuator!r}; choose {ACTUATORS}"
             )
 
+    @classmethod
+    def from_spec(cls, spec) -> ModelOptions:
+        """The options that compile the rig of a :class:`~onewheel_mj.spec.RunSpec`."""
+        m = spec.model
+        return cls(params=spec.rig, friction=m.friction, timestep=m.timestep, spring=m.spring,
+                   actuator=m.actuator, integrator=m.integrator, solver=m.solver)
+
 
 def build_spec(options: ModelOptions) -> mujoco.MjSpec:
     """The rig's MjSpec with every number taken from ``options``."""

@@ -112,7 +112,7 @@ def make_backend(spec: RunSpec, excitation: Excitation) -> Backend:
     if spec.backend == "mujoco":
         from onewheel_mj.backends.mujoco_rig import MujocoRig
 
-        return MujocoRig(excitation, spec.model.options_for(spec.rig))
+        return MujocoRig(excitation, ModelOptions.from_spec(spec))
     from onewheel_mj.backends import ode
 
     cls = ode.Ode3Dof if spec.backend == "ode" else ode.Ode2Dof
@@ -223,7 +223,7 @@ def run(
     elif fields:
         raise TypeError(f"run(spec) takes no run fields besides the spec; got "
                         f"{', '.join(sorted(fields))} (use spec.replace(...))")
-    controller = spec.controller.build(spec.rig)
+    controller = build_controller(spec)
     excitation = spec.excitation.build(spec)
     sim = make_backend(spec, excitation)
     start = wallclock.perf_counter()
@@ -240,6 +240,24 @@ def run(
                     impl if mujoco_backend else None)
     options = getattr(sim, "options", None)
     return RunResult(series, summarize(series), saturated, diverged, wall, meta, options, spec)
+
+
+def build_controller(spec: RunSpec) -> Controller:
+    """The controller of ``spec``: a registered method built with its options on the spec's
+    rig, or the object the spec holds."""
+    if isinstance(spec.controller, ControllerSpec):
+        from onewheel_mj.controllers import make_controller
+
+        return make_controller(spec.method, spec.rig, **spec.controller.options_dict)
+    return spec.controller.controller
+
+
+def check(spec: RunSpec) -> RunSpec:
+    """``spec``, after building what its run would build first (the controller), so that a
+    bad method name or option raises :class:`~onewheel_mj.params.ParameterError` before any
+    run of a study starts."""
+    build_controller(spec)
+    return spec
 
 
 def run_meta(spec: RunSpec, method: str, excitation: str, callbacks_impl: str | None) -> dict:

@@ -18,8 +18,10 @@ accepted where they are unambiguous (see :data:`ALIASES`): a rig parameter
 name alone (``actuator.dead_time``, ``susp_damping``), ``road_rms``,
 ``bandwidth``, ``timestep``, ``friction_level``, ``method``.
 
-This module imports neither MuJoCo nor scipy: a spec can be built, checked and
-stored without loading the simulation.
+This module imports neither MuJoCo nor scipy, nor any layer above the excitation: a
+spec is data. What runs it (the controller built from its name, the compiled model) is
+built by :mod:`onewheel_mj.runner` (``build_controller``, ``check``) and
+:meth:`onewheel_mj.model.ModelOptions.from_spec`.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+from onewheel_mj.excitation import RECORD_NYQUIST, SHAPES, Excitation, fade_for, random_road
 from onewheel_mj.params import (
     FRICTION_MODES,
     FrictionConfig,
@@ -49,8 +52,6 @@ BACKENDS = ("mujoco", "ode", "ode2")
 DEFAULT_ROAD_RMS = 1.43e-3
 DEFAULT_SETTLE = 2.0  # s, not recorded
 DEFAULT_DURATION = 10.0  # s, recorded
-RECORD_NYQUIST = 50.0  # Hz, of the 10 ms record
-SHAPES = ("ideal", "butterworth")
 
 MIN_TIMESTEP = 1e-4  # s; the MJCF's history buffer is sized for it
 MAX_TIMESTEP = 1e-3  # s
@@ -160,14 +161,6 @@ class ModelSettings:
         _choice("actuator implementation", self.actuator, ACTUATORS)
         _choice("callback implementation", self.callbacks, CALLBACK_IMPLEMENTATIONS)
 
-    def options_for(self, params: RigParams):
-        """The :class:`onewheel_mj.model.ModelOptions` that compiles this rig (loads MuJoCo)."""
-        from onewheel_mj.model import ModelOptions
-
-        return ModelOptions(params=params, friction=self.friction, timestep=self.timestep,
-                            spring=self.spring, actuator=self.actuator,
-                            integrator=self.integrator, solver=self.solver)
-
 
 # --------------------------------------------------------------------------- excitations
 
@@ -200,10 +193,8 @@ class RandomExcitation:
                 and self.order >= 1):
             raise ParameterError(f"Butterworth order must be an integer >= 1, got {self.order!r}")
 
-    def build(self, spec: RunSpec):
+    def build(self, spec: RunSpec) -> Excitation:
         """The :class:`~onewheel_mj.excitation.Excitation` of ``spec``'s run."""
-        from onewheel_mj.excitation import fade_for, random_road
-
         return random_road(spec.settle + spec.duration + CONTROL_DT, self.bandwidth,
                            self.road_rms, spec.seed, spec.rig.support_stiffness,
                            shape=self.shape, order=self.order, fade=fade_for(spec.settle))
@@ -222,7 +213,7 @@ class CustomExcitation:
     kind: ClassVar[str] = "custom"
     excitation: Any = None
 
-    def build(self, spec: RunSpec):
+    def build(self, spec: RunSpec) -> Excitation:
         return self.excitation
 
     def describe(self) -> dict:
@@ -291,12 +282,6 @@ class ControllerSpec:
     def with_option(self, key: str, value: object) -> ControllerSpec:
         return ControllerSpec(self.name, {**self.options_dict, key: value})
 
-    def build(self, params: RigParams):
-        """The controller object (raises ParameterError for an unknown name or option)."""
-        from onewheel_mj.controllers import make_controller
-
-        return make_controller(self.name, params, **self.options_dict)
-
     def describe(self) -> dict:
         return {"name": self.name, "options": self.options_dict}
 
@@ -311,9 +296,6 @@ class ObjectController:
     @property
     def name(self) -> str:
         return str(getattr(self.controller, "name", type(self.controller).__name__))
-
-    def build(self, params: RigParams):
-        return self.controller
 
     def describe(self) -> dict:
         return {"name": self.name, "object": type(self.controller).__qualname__}
@@ -433,12 +415,6 @@ class RunSpec:
         """True if :meth:`to_dict` holds everything (no Python objects inside)."""
         return (isinstance(self.controller, ControllerSpec)
                 and not isinstance(self.excitation, CustomExcitation))
-
-    def check(self) -> RunSpec:
-        """Build what the run would build (the controller) without running it; raises
-        :class:`~onewheel_mj.params.ParameterError` naming a bad name or option."""
-        self.controller.build(self.rig)
-        return self
 
     # -- changes ---------------------------------------------------------------------------
 

@@ -141,7 +141,7 @@ def _check_struct(
 
 
 def _probe(model_offsets, data_offsets) -> list[str]:
-    from onewheel_mj.callbacks import suspended
+    from onewheel_mj.mjcb import suspended
 
     problems: list[str] = []
     if np.dtype(mujoco.MJTNUM_DTYPE) != np.float64:
@@ -180,7 +180,7 @@ def _library_problems(path: str) -> list[str]:
     ``mjcb_time`` (only the profiler's timers read it) through the binding and
     look for it in the library's global.
     """
-    from onewheel_mj.callbacks import _lock as install_lock
+    from onewheel_mj.mjcb import lock as install_lock
 
     try:
         lib = _open_libmujoco(path)
@@ -415,7 +415,8 @@ def _self_test(c_passive, c_act_dyn) -> list[str]:
     Exercises the offsets, the resolution of mj_readCtrl and the arithmetic
     (deflection outside the soft zone, valve voltage beyond its range).
     """
-    from onewheel_mj.callbacks import python_impl, suspended
+    from onewheel_mj.callbacks import python_impl
+    from onewheel_mj.mjcb import suspended
     from onewheel_mj.model import build_model
 
     m = build_model()

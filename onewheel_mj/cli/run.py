@@ -81,8 +81,10 @@ def run_spec(args: argparse.Namespace):
 
 def cmd_run(args) -> int:
     import onewheel_mj
+    from onewheel_mj.model import ModelOptions
+    from onewheel_mj.runner import check
 
-    spec = run_spec(args).check()
+    spec = check(run_spec(args))
     for flag, path in (("--save", args.save), ("--json", args.json)):
         if path:
             writable_file(path, flag)
@@ -93,7 +95,7 @@ def cmd_run(args) -> int:
         if args.rerun_save:
             rerun_log.check_output_path(args.rerun_save)
         # The geometry drawn in Rerun; the ODE backends are drawn on the same rig.
-        model_options = spec.model.options_for(spec.rig)
+        model_options = ModelOptions.from_spec(spec)
     on_record = None
     if args.rerun_live:
         recorder = rerun_log.RerunRecorder(model_options, save_path=args.rerun_save,

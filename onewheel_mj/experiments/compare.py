@@ -79,7 +79,7 @@ from onewheel_mj.experiments.batch import (
 )
 from onewheel_mj.metrics import RESULT_KEYS, rms
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams, susp_spring_force
-from onewheel_mj.runner import RunResult, run
+from onewheel_mj.runner import RunResult, check, run
 from onewheel_mj.spec import ModelSettings, RunSpec
 from onewheel_mj.spec import check_solver as spec_check_solver
 
@@ -354,7 +354,7 @@ def compare(
     calls = [(f"[{m} {v.name}]", for_method(row_specs[v.name], m, options).replace(seed=s))
              for m in methods for v in rows for s in seeds]
     for _, call in calls[::len(seeds)]:  # every controller is built once before any run
-        call.check()
+        check(call)
     flat = iter(_run_calls(calls, progress, jobs))
     results = {m: {v.name: [next(flat) for _ in seeds] for v in rows} for m in methods}
 

@@ -27,6 +27,7 @@ from onewheel_mj.experiments.batch import (
 from onewheel_mj.experiments.calibration import calibrate
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.params import ParameterError
+from onewheel_mj.runner import check
 from onewheel_mj.spec import RunSpec
 
 PAPER_METHODS = ("A", "B", "C", "D")
@@ -86,7 +87,7 @@ def reproduce(
     options = options or {}
     check_study_options(methods, options)
     for m in methods:  # every method's controller is built once before any run
-        for_method(spec, m, options).check()
+        check(for_method(spec, m, options))
     out: dict = {"calibration": {}, "meta": {
         "seeds": seeds, "methods": methods, "options": options, "spec": spec.to_dict(),
     }}

@@ -30,6 +30,7 @@ from onewheel_mj.experiments.batch import (
 )
 from onewheel_mj.experiments.calibration import calibrate
 from onewheel_mj.params import ParameterError
+from onewheel_mj.runner import check
 from onewheel_mj.spec import RunSpec, resolve
 
 NOT_SWEPT = ("seed", "controller", "controller.name", "backend")
@@ -49,7 +50,7 @@ def _specs_for(base: RunSpec, path: str, value, methods: list[str], options: dic
                 spec = spec.replace(**{path: value})
         else:
             spec = spec.replace(**{path: value})
-        out[m] = spec.check()
+        out[m] = check(spec)
     return out
 
 
