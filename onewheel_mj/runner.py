@@ -24,7 +24,7 @@ from onewheel_mj import callbacks
 from onewheel_mj.backends.base import Backend, SimulationDiverged
 from onewheel_mj.controllers.base import Controller
 from onewheel_mj.excitation import Excitation
-from onewheel_mj.jsonio import write_json
+from onewheel_mj.jsonio import atomic_file, write_json
 from onewheel_mj.metrics import RESULT_KEYS, summarize
 from onewheel_mj.model import ModelOptions
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
@@ -88,7 +88,8 @@ class RunResult:
         path = Path(path)
         if path.suffix != ".npz":
             path = path.with_name(path.name + ".npz")
-        np.savez(path, **self.series)
+        with atomic_file(path) as tmp, open(tmp, "wb") as f:
+            np.savez(f, **self.series)
         return path
 
     def summary(self) -> dict:

@@ -108,3 +108,27 @@ def test_cli_run_that_diverges_exits_3_and_still_writes_what_it_recorded(
     assert len(np.load(npz)["t"]) == 50
     assert json.loads(js.read_text())["diverged"].startswith("simulation diverged at t = 0.700")
     assert "kept 50 recorded samples" in capsys.readouterr().err
+
+
+def test_outputs_are_written_atomically_and_a_failed_write_leaves_the_old_file(
+        tmp_path, monkeypatch):
+    """A write that dies half way (here: a full disk after 5 bytes) leaves the old file."""
+    import errno
+    import pathlib
+
+    from onewheel_mj.jsonio import write_json
+
+    target = tmp_path / "out.json"
+    write_json(target, {"a": 1})
+    real_write = pathlib.Path.write_text
+
+    def full_disk(self, text, *args, **kwargs):
+        real_write(self, text[:5], *args, **kwargs)
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(pathlib.Path, "write_text", full_disk)
+    with pytest.raises(OSError, match="No space"):
+        write_json(target, {"a": 2, "b": [1, 2, 3]})
+    monkeypatch.undo()
+    assert json.loads(target.read_text()) == {"a": 1}
+    assert [p.name for p in tmp_path.iterdir()] == ["out.json"]  # no temporary left
