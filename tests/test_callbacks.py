@@ -438,3 +438,18 @@ def test_building_a_model_with_compiled_callbacks_installed_leaves_them_in_place
         build_model()
         if actual == "compiled":  # no suspension needed: C callbacks do not stop a compile
             assert (mujoco.get_mjcb_passive(), mujoco.get_mjcb_act_dyn()) == pair
+
+
+def test_compiled_callbacks_cache_in_the_user_cache_not_in_the_package():
+    """A cache written beside an installed package outlives `pip uninstall` and turns
+    onewheel_mj into a namespace package that hides the next install (issue: the README's
+    two commands broke the CLI)."""
+    from pathlib import Path
+
+    from onewheel_mj.callbacks import compiled
+
+    compiled.callbacks()
+    package_cache = Path(compiled.__file__).parent / "__pycache__"
+    assert not list(package_cache.glob("compiled._make_pyfuncs*.nb*"))
+    user_cache = Path(compiled.cache_dir())
+    assert list(user_cache.glob("*/compiled._make_pyfuncs*.nbi"))

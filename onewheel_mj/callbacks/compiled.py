@@ -23,8 +23,12 @@ Both callbacks act only on models whose first numeric holds
 :data:`~onewheel_mj.model.RIG_MAGIC` (and ``act_dyn`` only on the tagged
 cylinder); every other model is left untouched.
 
-Compilation is cached on disk (numba ``cache=True``, in ``__pycache__`` or,
-if that is read-only, numba's user cache directory). The constants the C code
+Compilation is cached on disk (numba ``cache=True``) in the user's cache
+directory, ``$XDG_CACHE_HOME/onewheel-mj/numba`` (``~/.cache/onewheel-mj/numba``),
+or in ``NUMBA_CACHE_DIR`` when that is set; never inside the installed package
+(a cache left in site-packages outlives ``pip uninstall`` and turns
+``onewheel_mj`` into a namespace package that hides a later install; read-only
+installs cannot take one either). The constants the C code
 bakes in (offsets, tag indices, magic) are closure variables, which are part
 of numba's cache key, so a change of layout in :mod:`onewheel_mj.model` cannot
 load stale machine code.
@@ -46,7 +50,8 @@ import mujoco
 import numpy as np
 from llvmlite import ir
 from numba import cfunc, types
-from numba.core import cgutils
+from numba.core import caching, cgutils
+from numba.core import config as numba_config
 from numba.extending import intrinsic
 
 from onewheel_mj.model import (
@@ -87,6 +92,39 @@ _READ_CTRL_SYMBOL = "onewheel_mj_readCtrl"
 
 _lock = threading.Lock()
 _KEEP_ALIVE: list = []  # every compiled pair, for the life of the process
+
+
+def cache_dir() -> str:
+    """Where numba caches this module's compiled callbacks (see the module docstring)."""
+    if numba_config.CACHE_DIR:
+        return str(numba_config.CACHE_DIR)
+    root = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(root, "onewheel-mj", "numba")
+
+
+class _UserCacheLocator(caching.UserProvidedCacheLocator):
+    """numba's cache locator for this module's functions only: the user's cache directory
+    instead of ``__pycache__`` beside the installed file."""
+
+    def __init__(self, py_func, py_file) -> None:
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        self._cache_path = os.path.join(cache_dir(), self.get_suitable_cache_subpath(py_file))
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if os.path.abspath(py_file) != os.path.abspath(__file__):
+            return None  # other code's numba functions keep numba's own rules
+        locator = cls(py_func, py_file)
+        try:
+            locator.ensure_cache_path()
+        except OSError:
+            return None  # numba falls back to its next locator
+        return locator
+
+
+if _UserCacheLocator not in caching.CacheImpl._locator_classes:
+    caching.CacheImpl._locator_classes.insert(0, _UserCacheLocator)
 
 
 # --------------------------------------------------------------------------- layout check
