@@ -13,6 +13,7 @@ The controller sees only :class:`SensorReading`; the runner also records
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from typing import Protocol
 
@@ -46,30 +47,96 @@ class SensorReading:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
-class SimulationDiverged(RuntimeError):
-    """The simulation blew up; ``time`` and ``quantity`` say when and what."""
+@dataclass(frozen=True)
+class Divergence:
+    """Why a simulation stopped being valid: at ``time`` [s], ``quantity`` had ``value``.
 
-    def __init__(self, time: float, quantity: str, value: float, reason: str = "") -> None:
-        self.time, self.quantity, self.value = time, quantity, value
-        why = f" ({reason})" if reason else ""
-        super().__init__(
-            f"simulation diverged at t = {time:.3f} s: {quantity} = {value:.3g}{why}"
-        )
+    A value, not an exception: the runner returns it in ``RunResult.divergence``,
+    the dm-control task's Physics keeps it in ``physics.divergence``, and a study
+    that stops carries it in ``StudyFailed.divergence``.
+    """
+
+    time: float
+    quantity: str
+    value: float
+    reason: str = ""
+
+    @property
+    def message(self) -> str:
+        """One line: ``simulation diverged at t = ... s: quantity = value (reason)``."""
+        why = f" ({self.reason})" if self.reason else ""
+        return (f"simulation diverged at t = {self.time:.3f} s: {self.quantity} = "
+                f"{self.value:.3g}{why}")
+
+    def __str__(self) -> str:
+        return self.message
+
+    def to_dict(self) -> dict:
+        """JSON-ready fields; a non-finite value as the string ``"nan"``, ``"inf"`` or
+        ``"-inf"`` (valid JSON, and :meth:`from_dict` gives back the same float)."""
+        value = float(self.value)
+        return {"time": float(self.time), "quantity": self.quantity,
+                "value": value if math.isfinite(value) else str(value), "reason": self.reason}
+
+    @classmethod
+    def from_dict(cls, fields_: dict) -> Divergence:
+        """The record :meth:`to_dict` wrote (a null value, as other writers may give, is NaN)."""
+        value = fields_["value"]
+        return cls(float(fields_["time"]), str(fields_["quantity"]),
+                   math.nan if value is None else float(value), str(fields_.get("reason", "")))
+
+
+class SimulationDiverged(RuntimeError):
+    """A backend's simulation blew up; ``divergence`` is the record (its message is the text).
+
+    Backends raise it from ``advance``; :func:`onewheel_mj.runner.simulate` turns it back
+    into the record. ``SimulationDiverged(time, quantity, value, reason)`` (the ODE's form)
+    builds the record from its fields.
+    """
+
+    def __init__(self, divergence: Divergence | float, quantity: str | None = None,
+                 value: float | None = None, reason: str = "") -> None:
+        if not isinstance(divergence, Divergence):
+            divergence = Divergence(float(divergence), str(quantity), float(value), reason)
+        self.divergence = divergence
+        super().__init__(divergence.message)
+
+    def __reduce__(self):
+        return type(self), (self.divergence,)
+
+    @property
+    def time(self) -> float:
+        return self.divergence.time
+
+    @property
+    def quantity(self) -> str:
+        return self.divergence.quantity
+
+    @property
+    def value(self) -> float:
+        return self.divergence.value
 
 
 # A rig displacement beyond this is not physical (the springs are mm-scale): call it divergence.
 DIVERGENCE_LIMIT = 1.0  # m
 
 
-def check_finite(time: float, values: dict[str, float]) -> None:
-    """Raise :class:`SimulationDiverged` for a non-finite or absurd displacement."""
+def find_divergence(time: float, values: dict[str, float]) -> Divergence | None:
+    """The first non-finite value or absurd displacement (``*_disp`` beyond
+    :data:`DIVERGENCE_LIMIT`) in ``values``, or None."""
     for name, value in values.items():
         if not np.isfinite(value):
-            raise SimulationDiverged(time, name, float(value), "not finite")
+            return Divergence(time, name, float(value), "not finite")
         if name.endswith("_disp") and abs(value) > DIVERGENCE_LIMIT:
-            raise SimulationDiverged(
-                time, name, float(value), f"beyond +-{DIVERGENCE_LIMIT} m"
-            )
+            return Divergence(time, name, float(value), f"beyond +-{DIVERGENCE_LIMIT} m")
+    return None
+
+
+def check_finite(time: float, values: dict[str, float]) -> None:
+    """Raise :class:`SimulationDiverged` for what :func:`find_divergence` finds."""
+    divergence = find_divergence(time, values)
+    if divergence is not None:
+        raise SimulationDiverged(divergence)
 
 
 class Backend(Protocol):
