@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from onewheel_mj import callbacks
-from onewheel_mj.backends.base import Backend, SimulationDiverged
+from onewheel_mj.backends.base import Backend, Divergence, SimulationDiverged
 from onewheel_mj.controllers.base import Controller
 from onewheel_mj.excitation import Excitation, fade_for, random_road
 from onewheel_mj.jsonio import write_json
@@ -57,8 +57,10 @@ class RunResult:
         RMS of body_acc, body_vel, body_disp, susp_defl, tyre_defl, force, and J.
     saturated : int
         Samples where the commanded valve voltage exceeded the valve's range.
+    divergence : Divergence or None
+        Why the run stopped early, if it did (the series hold what was recorded).
     diverged : str or None
-        The divergence message if the run stopped early (the series hold what was recorded).
+        Read-only: the divergence's message, or None.
     wall_time : float
         Seconds of wall-clock time the run took.
     meta : dict
@@ -68,10 +70,20 @@ class RunResult:
     series: dict[str, np.ndarray]
     rms: dict[str, float]
     saturated: int = 0
-    diverged: str | None = None
+    divergence: Divergence | None = None
     wall_time: float = 0.0
     meta: dict = field(default_factory=dict)
     model_options: ModelOptions | None = None
+
+    def __post_init__(self) -> None:
+        if self.divergence is not None and not isinstance(self.divergence, Divergence):
+            raise TypeError(f"RunResult.divergence is a Divergence record or None, got "
+                            f"{self.divergence!r}")
+
+    @property
+    def diverged(self) -> str | None:
+        """The divergence message if the run stopped early, or None."""
+        return None if self.divergence is None else self.divergence.message
 
     def save_npz(self, path: str | Path) -> Path:
         """Write the series as named arrays (numpy .npz); returns the path written
@@ -83,10 +95,12 @@ class RunResult:
         return path
 
     def summary(self) -> dict:
-        """JSON-ready dict: the RMS keys and J, plus run facts."""
+        """JSON-ready dict: the RMS keys and J, plus run facts (``diverged``, the message,
+        and ``divergence``, the record's fields, both None for a complete run)."""
         out = {key: self.rms[key] for key in RESULT_KEYS}
-        out.update(saturated=self.saturated, diverged=self.diverged, wall_time=self.wall_time,
-                   meta=self.meta)
+        divergence = None if self.divergence is None else self.divergence.to_dict()
+        out.update(saturated=self.saturated, diverged=self.diverged, divergence=divergence,
+                   wall_time=self.wall_time, meta=self.meta)
         return out
 
     def save_json(self, path: str | Path) -> None:
@@ -134,11 +148,11 @@ def simulate(
     n_record: int,
     progress=None,
     on_record=None,
-) -> tuple[dict[str, np.ndarray], int, str | None]:
+) -> tuple[dict[str, np.ndarray], int, Divergence | None]:
     """Drive ``backend`` with ``controller`` for ``n_settle + n_record`` samples.
 
     Returns the recorded series, the number of saturated samples in the record
-    and the divergence message (None if the run completed). On divergence the
+    and the :class:`Divergence` (None if the run completed). On divergence the
     series are cut to what was recorded.
 
     ``progress(k, n)`` is called after every sample; ``on_record(j, series)``
@@ -149,14 +163,14 @@ def simulate(
     rec = {name: np.full(n_record, np.nan) for name in names}
     backend.reset()
     controller.reset()
-    saturated, n_done, diverged = 0, 0, None
+    saturated, n_done, divergence = 0, 0, None
     applied = getattr(controller, "applied", None)
     for k in range(n_settle + n_record):
         reading = backend.read()
         command = float(controller.step(reading))
         if not np.isfinite(command):
-            diverged = str(SimulationDiverged(reading.time, "valve_voltage", command,
-                                              "controller output not finite"))
+            divergence = Divergence(reading.time, "valve_voltage", command,
+                                    "controller output not finite")
             break
         voltage = min(max(command, -max_voltage), max_voltage)
         if applied is not None:
@@ -186,11 +200,11 @@ def simulate(
         try:
             backend.advance(voltage)
         except SimulationDiverged as exc:
-            diverged = str(exc)
+            divergence = exc.divergence
             break
-    if diverged is not None:
+    if divergence is not None:
         rec = {name: values[:n_done] for name, values in rec.items()}
-    return rec, int(saturated), diverged
+    return rec, int(saturated), divergence
 
 
 def samples(seconds: float, what: str) -> int:

@@ -11,13 +11,31 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+from onewheel_mj.backends.base import Divergence
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.params import ParameterError
 from onewheel_mj.runner import RunResult, run
 
 
 class StudyFailed(RuntimeError):
-    """A run of a study diverged, or a calibration did not converge; the message says which."""
+    """A run of a study diverged, or a calibration did not converge; the message says which.
+
+    For a diverged run, ``divergence`` is the run's record and ``seed`` its seed (both
+    None when no single run is to blame, e.g. a calibration that did not converge).
+    """
+
+    def __init__(self, message: str, *, divergence: Divergence | None = None,
+                 seed: int | None = None) -> None:
+        super().__init__(message)
+        self.divergence = divergence
+        self.seed = seed
+
+    def __reduce__(self):  # keyword-only fields survive pickling (e.g. from a worker)
+        return _study_failed, (str(self), self.divergence, self.seed)
+
+
+def _study_failed(message: str, divergence: Divergence | None, seed: int | None) -> StudyFailed:
+    return StudyFailed(message, divergence=divergence, seed=seed)
 
 
 class Progress:
@@ -95,7 +113,8 @@ def run_seeds(method, seeds: list[int], progress: Progress | None = None, label:
                      f"({i + 1}/{len(seeds)}) body_acc {result.rms['body_acc']:.4f} m/s^2, "
                      f"{result.wall_time:.2f} s")
         if result.diverged:
-            raise StudyFailed(f"{label}method {method}, seed {seed}: {result.diverged}")
+            raise StudyFailed(f"{label}method {method}, seed {seed}: {result.diverged}",
+                              divergence=result.divergence, seed=seed)
     return results
 
 
