@@ -12,12 +12,11 @@ agent sets the valve voltage every 10 ms and should keep the body quiet: the
 paper's performance index weighs body acceleration, suspension and tyre
 deflection and valve effort.
 
-Each task is the MuJoCo rig of :mod:`onewheel_mj.model`, stepped exactly like
-:class:`onewheel_mj.backends.mujoco_rig.MujocoRig` (the same shared functions
-:func:`~onewheel_mj.backends.mujoco_rig.reset_rig` and
-:func:`~onewheel_mj.backends.mujoco_rig.advance_rig`), so that a controller
-run through a task gives bit-identical numbers to the same run through
-:func:`onewheel_mj.run` (see :func:`onewheel_mj.tasks.run_policy`)::
+Each task is the MuJoCo rig of :mod:`onewheel_mj.model`, simulated by the
+runner's own :class:`onewheel_mj.backends.mujoco_rig.MujocoRig` (``physics.rig``,
+bound to the Physics' model and data), so that a controller run through a task
+gives bit-identical numbers to the same run through :func:`onewheel_mj.run`
+(see :func:`onewheel_mj.tasks.run_policy`)::
 
     from onewheel_mj import tasks
     env = tasks.load("random_5hz", task_kwargs={"random": 0})
@@ -121,8 +120,11 @@ Episode End
   steps (discount 1.0).
 * Termination (discount 0.0) if the simulation diverges: a non-finite state or
   a displacement beyond +-1 m (``backends.base.DIVERGENCE_LIMIT``).
-  ``physics.diverged`` holds the message. MuJoCo warnings raise
-  ``dm_control.rl.control.PhysicsError`` as in every dm-control environment.
+  ``physics.divergence`` holds the record (``backends.base.Divergence``: time,
+  quantity, value, reason) and ``physics.diverged`` its message. A MuJoCo
+  warning is recorded too and raises ``dm_control.rl.control.PhysicsError``, as
+  in every dm-control environment; inside ``physics.suppress_physics_errors()``
+  (as :func:`onewheel_mj.tasks.run_policy` steps) it terminates the episode.
 
 Seeding
 -------
@@ -196,11 +198,11 @@ and the instantaneous index ``cost``), for a logger to call after each
 
 Physics stepping
 ----------------
-``Physics.step(n)`` takes n physics steps, setting the vibrator's force to fe
-at each step's midpoint (the exact step average of the piecewise-linear
-excitation), then calls ``mj_forward`` so that the sensors describe the new
-instant. It ignores dm-control's ``legacy_step`` flag: the rig always steps
-as :class:`~onewheel_mj.backends.mujoco_rig.MujocoRig` does.
+``Physics.step(n)`` is ``physics.rig.step(n)``: n physics steps, setting the
+vibrator's force to fe at each step's midpoint (the exact step average of the
+piecewise-linear excitation), then ``mj_forward`` so that the sensors describe
+the new instant. It ignores dm-control's ``legacy_step`` flag: the rig always
+steps as :class:`~onewheel_mj.backends.mujoco_rig.MujocoRig` does.
 """
 
 from __future__ import annotations
@@ -219,8 +221,8 @@ from dm_control.utils import containers, rewards
 from dm_env import specs
 
 from onewheel_mj import callbacks, metrics
-from onewheel_mj.backends.base import SENSOR_FIELDS, SimulationDiverged, check_finite
-from onewheel_mj.backends.mujoco_rig import SENSOR_MAP, advance_rig, reset_rig
+from onewheel_mj.backends.base import SENSOR_FIELDS, Divergence
+from onewheel_mj.backends.mujoco_rig import MujocoRig
 from onewheel_mj.excitation import (
     DEFAULT_FADE_IN,
     Excitation,
@@ -230,7 +232,7 @@ from onewheel_mj.excitation import (
     road_bump,
     zero_force,
 )
-from onewheel_mj.model import CONTROL_DT, ModelOptions, build_model, check_tag, is_rig
+from onewheel_mj.model import CONTROL_DT, ModelOptions, build_model
 from onewheel_mj.paper import TABLE2_5HZ
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
 from onewheel_mj.runner import DEFAULT_DURATION, DEFAULT_ROAD_RMS, DEFAULT_SETTLE, samples
@@ -306,18 +308,20 @@ class SineSweep:
 
 
 class Physics(mujoco.Physics):
-    """The rig's dm-control Physics: named accessors and the rig's own stepping.
+    """The rig's dm-control Physics: named accessors over the rig's own simulation.
 
     Build it with :meth:`from_options` (it compiles the rig, keeps the
     ``onewheel_rig`` tag written after compile, and acquires the callbacks).
-    All accessors return floats in SI units (valve voltage in volts) at the
-    current sample instant.
+    ``rig`` is the :class:`~onewheel_mj.backends.mujoco_rig.MujocoRig` bound to
+    this Physics' ``model.ptr``/``data.ptr``: it keeps the time, reads the
+    sensors, holds the valve, steps and finds divergence, exactly as for the
+    runner. All accessors return floats in SI units (valve voltage in volts) at
+    the current sample instant.
     """
 
-    _options: ModelOptions | None = None
-    _excitation: Excitation | None = None
+    rig: MujocoRig | None = None
     _release = None
-    divergence: SimulationDiverged | None = None  # why the simulation stopped being valid
+    divergence: Divergence | None = None  # why the simulation stopped being valid
 
     @classmethod
     def from_options(
@@ -344,15 +348,10 @@ class Physics(mujoco.Physics):
 
     def _attach(self, options: ModelOptions, requested: str, hold: callbacks.Hold,
                 excitation: Excitation | None = None) -> None:
-        if not is_rig(self.model.ptr):
-            raise ParameterError("the Physics' model carries no onewheel_rig tag")
-        self._options = options
+        excitation = excitation or zero_force(CONTROL_DT, options.params.support_stiffness)
+        self.rig = MujocoRig(excitation, options, self.model.ptr, self.data.ptr)
         self._requested_impl = requested
         self.callbacks_impl = hold.impl
-        self.substeps = int(round(CONTROL_DT / self.timestep()))
-        self._vibrator = self.model.name2id("vibrator", "actuator")
-        self._max_voltage = options.params.actuator.max_voltage
-        self._excitation = excitation or zero_force(CONTROL_DT, options.params.support_stiffness)
         self.divergence = None
         # Release the callbacks when this Physics is freed or collected, whichever comes first.
         self._release = weakref.finalize(self, hold.release)
@@ -368,6 +367,7 @@ class Physics(mujoco.Physics):
         """Release the callbacks and free the MuJoCo structures (idempotent)."""
         if self._release is not None:
             self._release()
+        self.rig = None
         super().free()
 
     def copy(self, share_model: bool = False) -> Physics:
@@ -375,7 +375,7 @@ class Physics(mujoco.Physics):
         hold = callbacks.shared_installation.acquire(self._requested_impl)
         try:
             new = type(self)(self.data._make_copy(share_model=share_model))
-            new._attach(self._options, self._requested_impl, hold, self._excitation)
+            new._attach(self.options, self._requested_impl, hold, self.excitation)
         except BaseException:
             hold.release()
             raise
@@ -383,120 +383,106 @@ class Physics(mujoco.Physics):
         new.forward()  # construction ran a forward pass with the actuators disabled
         return new
 
-    @property
-    def _ready(self) -> bool:
-        return self._excitation is not None
-
     def reset(self, keyframe_id: int | None = None) -> None:
-        """Back to rest at time 0 with fe(0) applied, exactly like ``MujocoRig.reset``."""
-        if not self._ready:
+        """Back to rest at time 0 with fe(0) applied, as the runner's rig."""
+        if self.rig is None:
             super().reset(keyframe_id)
             return
         self.divergence = None
-        if keyframe_id is None:
-            reset_rig(self.model.ptr, self.data.ptr, self._excitation, self._vibrator)
-        else:
-            super().reset(keyframe_id)
-            self.named.data.ctrl["vibrator"] = self.exciting_force()
-            self.forward()
+        self.rig.reset(keyframe_id)
 
     def after_reset(self) -> None:
         """A forward pass *with* the actuators (dm-control disables them here; our
         controls, valve at rest and fe(0), are meaningful). It changes no state."""
-        if self._ready:
+        if self.rig is not None:
             self.forward()
         else:
             super().after_reset()
 
     def step(self, nstep: int = 1) -> None:
-        """``nstep`` physics steps with fe at each step's midpoint, then ``mj_forward``."""
-        callbacks.require_installed()  # without them the valve and the extra spring vanish
-        check_tag(self.model.ptr)
+        """``nstep`` physics steps of the rig (:meth:`MujocoRig.step`); the first divergence
+        is kept in :attr:`divergence` (a MuJoCo warning also raises dm-control's
+        ``PhysicsError``, outside ``suppress_physics_errors()``)."""
         with self.check_invalid_state():
-            advance_rig(self.model.ptr, self.data.ptr, self._excitation, self.step_index(),
-                        int(nstep), self._vibrator)
-        try:
-            check_finite(self.sample_time(), {
-                "body_disp": self.body_disp(), "wheel_disp": self.wheel_disp(),
-                "table_disp": self.table_disp(),
-            })
-        except SimulationDiverged as exc:
-            self.divergence = exc
+            divergence = self.rig.step(int(nstep))
+            if self.divergence is None:
+                self.divergence = divergence
 
     @property
     def diverged(self) -> str | None:
         """The divergence message (as the runner's ``RunResult.diverged``), or None."""
-        return None if self.divergence is None else str(self.divergence)
+        return None if self.divergence is None else self.divergence.message
 
     # -- configuration -------------------------------------------------------------------
 
     @property
     def options(self) -> ModelOptions:
-        return self._options
+        return self.rig.options
 
     @property
     def params(self) -> RigParams:
-        return self._options.params
+        return self.rig.options.params
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per 10 ms control step."""
+        return self.rig.substeps
 
     @property
     def excitation(self) -> Excitation:
-        return self._excitation
+        return self.rig.excitation
 
     def set_excitation(self, excitation: Excitation) -> None:
         """Use ``excitation`` from now on (call :meth:`reset` to start it from t = 0)."""
-        self._excitation = excitation
+        self.rig.excitation = excitation
 
     # -- time ------------------------------------------------------------------------------
 
     def step_index(self) -> int:
-        """Physics steps since reset (``d.time`` rounded to whole steps)."""
-        return int(round(self.data.time / self.timestep()))
+        """Physics steps since reset."""
+        return self.rig.step_index
 
     def sample_time(self) -> float:
-        """Simulated time [s] counted in whole physics steps, as ``MujocoRig.time``."""
-        return self.step_index() * self.timestep()
+        """Simulated time [s] counted in whole physics steps, as the runner's."""
+        return self.rig.time
 
     def sample_index(self) -> int:
         """Control samples (10 ms) since reset."""
-        return self.step_index() // self.substeps
+        return self.rig.sample_index
 
     # -- sensors S1-S7 -----------------------------------------------------------------------
 
-    def _sensor(self, field: str) -> float:
-        name, component = SENSOR_MAP[field]
-        return float(self.named.data.sensordata[name][component])
-
     def body_acc(self) -> float:
         """S1, body acceleration z1'' [m/s^2]."""
-        return self._sensor("body_acc")
+        return self.rig.sensor("body_acc")
 
     def wheel_acc(self) -> float:
         """S2, wheel acceleration z2'' [m/s^2]."""
-        return self._sensor("wheel_acc")
+        return self.rig.sensor("wheel_acc")
 
     def body_vel(self) -> float:
         """S3, body velocity z1' [m/s]."""
-        return self._sensor("body_vel")
+        return self.rig.sensor("body_vel")
 
     def wheel_vel(self) -> float:
         """S4, wheel velocity z2' [m/s]."""
-        return self._sensor("wheel_vel")
+        return self.rig.sensor("wheel_vel")
 
     def body_disp(self) -> float:
         """S5, body displacement z1 [m]."""
-        return self._sensor("body_disp")
+        return self.rig.sensor("body_disp")
 
     def wheel_disp(self) -> float:
         """S6, wheel displacement z2 [m]."""
-        return self._sensor("wheel_disp")
+        return self.rig.sensor("wheel_disp")
 
     def table_disp(self) -> float:
         """S7, vibrator table displacement z3 [m]."""
-        return self._sensor("table_disp")
+        return self.rig.sensor("table_disp")
 
     def sensors(self) -> collections.OrderedDict[str, float]:
         """S1-S7 by name, in :data:`OBSERVATION_KEYS` order."""
-        return collections.OrderedDict((key, getattr(self, key)()) for key in OBSERVATION_KEYS)
+        return collections.OrderedDict((key, self.rig.sensor(key)) for key in OBSERVATION_KEYS)
 
     # -- derived and true quantities -----------------------------------------------------------
 
@@ -506,7 +492,7 @@ class Physics(mujoco.Physics):
 
     def road(self) -> float:
         """True road input w = fe / K at the sample instant [m]."""
-        return float(self._excitation.road(self.sample_time()))
+        return self.rig.road()
 
     def tyre_defl(self) -> float:
         """Tyre deflection z2 - w [m] (reduced-model definition, as the runner)."""
@@ -514,20 +500,19 @@ class Physics(mujoco.Physics):
 
     def exciting_force(self) -> float:
         """Vibrator force fe at the sample instant [N]."""
-        return float(self._excitation.force(self.sample_time()))
+        return self.rig.exciting_force()
 
     def valve_voltage(self) -> float:
         """Valve voltage held on the cylinder [V] (the last action, saturated)."""
-        return float(self.named.data.ctrl["cylinder"])
+        return self.rig.valve_voltage()
 
     def set_valve_voltage(self, volts: float) -> None:
         """Hold ``volts`` on the valve, saturated to +-max_voltage (no-op rounding)."""
-        v = min(max(float(volts), -self._max_voltage), self._max_voltage)
-        self.named.data.ctrl["cylinder"] = v
+        self.rig.set_valve_voltage(volts)
 
     def cylinder_force(self) -> float:
         """Force u of the pneumatic cylinder now applied [N] (+u on the body)."""
-        return float(self.named.data.actuator_force["cylinder"])
+        return self.rig.cylinder_force()
 
     def cost_terms(self) -> collections.OrderedDict[str, float]:
         """The weighted terms of the paper's index at this instant (no factor 10)."""

@@ -12,8 +12,8 @@ A controller (:mod:`onewheel_mj.controllers`: ``reset()``, ``step(SensorReading)
 
 :func:`run_policy` runs one episode and records it with the runner's own loop
 (:func:`onewheel_mj.runner.simulate`), driving the environment through
-:class:`TaskBackend` (``env.reset()``/``env.step()``, observation ->
-SensorReading): the same series, settling split, saturation count, RMS values
+:class:`TaskBackend` (``env.reset()``/``env.step()``, readings from the
+Physics' rig core, the runner's own): the same series, settling split, saturation count, RMS values
 and J as :func:`onewheel_mj.run`, bit-identical for the same controller,
 excitation seed and split (tests/test_tasks.py).
 """
@@ -25,7 +25,7 @@ import time as wallclock
 import numpy as np
 from dm_control.rl import control
 
-from onewheel_mj.backends.base import SENSOR_FIELDS, SensorReading
+from onewheel_mj.backends.base import SENSOR_FIELDS, SensorReading, SimulationDiverged
 from onewheel_mj.controllers import make_controller
 from onewheel_mj.controllers.base import Controller
 from onewheel_mj.metrics import summarize
@@ -100,11 +100,11 @@ class ControllerPolicy:
 class TaskBackend:
     """A task's environment as a runner :class:`~onewheel_mj.backends.base.Backend`.
 
-    ``reset()`` is ``env.reset()``, ``advance(v)`` is ``env.step([v])``,
-    ``read()`` turns the latest observation into a SensorReading and
-    ``truth()`` takes the true road input and cylinder force from the Physics.
-    ``advance`` raises the Physics' ``SimulationDiverged`` when the episode
-    ended by divergence, as :class:`~onewheel_mj.backends.mujoco_rig.MujocoRig`.
+    The environment moves (``reset()`` is ``env.reset()``, ``advance(v)`` is
+    ``env.step([v])``, so the task's action, reward and termination run); the
+    Physics' rig core (:class:`~onewheel_mj.backends.mujoco_rig.MujocoRig`) gives
+    the time, the reading and the truth, as it does for the runner. ``advance``
+    raises ``SimulationDiverged`` carrying the Physics' divergence record.
     """
 
     name = "mujoco"
@@ -116,17 +116,16 @@ class TaskBackend:
 
     @property
     def time(self) -> float:
-        return self.env.physics.sample_time()
+        return self.env.physics.rig.time
 
     def reset(self) -> None:
         self.time_step = self.env.reset()
 
     def read(self) -> SensorReading:
-        return reading_from_observation(self.time_step.observation, self.time)
+        return self.env.physics.rig.read()
 
     def truth(self) -> dict[str, float]:
-        physics = self.env.physics
-        return {"road": physics.road(), "force": physics.cylinder_force()}
+        return self.env.physics.rig.truth()
 
     def advance(self, valve_voltage: float) -> None:
         if self.time_step is None or self.time_step.last():
@@ -134,7 +133,7 @@ class TaskBackend:
         self.time_step = self.env.step(np.array([valve_voltage], dtype=np.float64))
         divergence = self.env.physics.divergence
         if divergence is not None:
-            raise divergence
+            raise SimulationDiverged(divergence)
 
 
 def run_policy(
@@ -164,7 +163,7 @@ def run_policy(
 
     Returns:
       An :class:`onewheel_mj.RunResult` (series under the runner's names,
-      their RMS values and J, saturated samples, divergence message, meta).
+      their RMS values and J, saturated samples, divergence record, meta).
     """
     physics, task = env.physics, env.task
     ctrl = _controller(controller, env, method_options or {})
@@ -174,10 +173,13 @@ def run_policy(
         raise ValueError(f"settle ({settle} s) leaves nothing to record in a "
                          f"{task.time_limit} s episode")
     start = wallclock.perf_counter()
-    series, saturated, diverged = simulate(
-        TaskBackend(env), ctrl, physics.params.actuator.max_voltage, n_settle,
-        task.n_steps - n_settle, progress, on_record,
-    )
+    # A MuJoCo warning ends the episode as a divergence (as it ends the runner's run)
+    # instead of raising dm-control's PhysicsError.
+    with physics.suppress_physics_errors():
+        series, saturated, divergence = simulate(
+            TaskBackend(env), ctrl, physics.params.actuator.max_voltage, n_settle,
+            task.n_steps - n_settle, progress, on_record,
+        )
     wall = wallclock.perf_counter() - start
     options = physics.options
     friction = options.friction
@@ -196,4 +198,4 @@ def run_policy(
         "timestep": options.timestep,
         "callbacks": physics.callbacks_impl,
     }
-    return RunResult(series, summarize(series), saturated, diverged, wall, meta, options)
+    return RunResult(series, summarize(series), saturated, divergence, wall, meta, options)

@@ -1,4 +1,10 @@
-"""The MuJoCo rig as a :class:`~onewheel_mj.backends.base.Backend`.
+"""The MuJoCo rig: one class that simulates it, for the runner and the dm-control task.
+
+:class:`MujocoRig` works on one ``MjModel``/``MjData`` pair. The runner uses
+it as its :class:`~onewheel_mj.backends.base.Backend` (it builds the model
+and its own data); the dm-control task's Physics (``onewheel_mj.tasks``)
+binds one to its own ``model.ptr``/``data.ptr`` and delegates time, sensors,
+valve, guards and divergence to it, so that both simulate identically.
 
 Each control step holds the valve voltage on the cylinder's ``ctrl`` (the
 native history buffer delays it by the dead time) and takes
@@ -8,12 +14,8 @@ the piecewise-linear excitation. Sensors are read after ``mj_forward`` at
 the sample instant, so they describe the state at that instant (after
 ``mj_step`` alone, ``sensordata`` describes the start of the last step).
 
-The reset and the stepping of one control step live in the module-level
-:func:`reset_rig` and :func:`advance_rig`, shared with the dm-control task's
-Physics (``onewheel_mj.tasks``) so that both simulate identically.
-
 The rig's callbacks must be installed (``onewheel_mj.callbacks.installed``)
-while the backend steps, unless the model was built with ``spring="native"``
+while the rig steps, unless the model was built with ``spring="native"``
 and ``actuator="bare"``.
 """
 
@@ -22,10 +24,17 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from onewheel_mj.backends.base import SensorReading, SimulationDiverged, check_finite
+from onewheel_mj.backends.base import (
+    SENSOR_FIELDS,
+    Divergence,
+    SensorReading,
+    SimulationDiverged,
+    find_divergence,
+)
 from onewheel_mj.callbacks import require_installed
 from onewheel_mj.excitation import Excitation
-from onewheel_mj.model import CONTROL_DT, ModelOptions, build_model, check_tag
+from onewheel_mj.model import CONTROL_DT, ModelOptions, build_model, check_tag, is_rig
+from onewheel_mj.params import ParameterError
 
 SENSOR_MAP = {  # reading field -> (sensor name, component)
     "body_acc": ("S1_body_acc", 2),
@@ -37,54 +46,25 @@ SENSOR_MAP = {  # reading field -> (sensor name, component)
     "table_disp": ("S7_table_disp", 0),
 }
 
-
-def reset_rig(
-    model: mujoco.MjModel, data: mujoco.MjData, excitation: Excitation, vibrator_id: int
-) -> None:
-    """Back to rest at time 0, vibrator force fe(0), derived quantities up to date.
-
-    Shared by :class:`MujocoRig` and the dm-control task's Physics
-    (:mod:`onewheel_mj.tasks.onewheel`), so that both start identically.
-    """
-    mujoco.mj_resetData(model, data)
-    data.ctrl[vibrator_id] = float(excitation.force(0.0))
-    mujoco.mj_forward(model, data)
-
-
-def advance_rig(
-    model: mujoco.MjModel,
-    data: mujoco.MjData,
-    excitation: Excitation,
-    step_index: int,
-    nstep: int,
-    vibrator_id: int,
-) -> None:
-    """``nstep`` physics steps from physics step number ``step_index``, then ``mj_forward``.
-
-    Before each step the vibrator's ``ctrl`` is set to fe at the step's midpoint;
-    every other control (the valve voltage) is held as it is in ``data.ctrl``.
-    The closing ``mj_forward`` makes the sensors describe the new instant.
-    Shared by :class:`MujocoRig` and the dm-control task's Physics.
-    """
-    h = model.opt.timestep
-    forces = excitation.force_at_midpoints(step_index * h, h, nstep)
-    for force in forces:
-        data.ctrl[vibrator_id] = force
-        mujoco.mj_step(model, data)
-    mujoco.mj_forward(model, data)
+# Warnings after which MuJoCo resets the state (mj_checkPos/Vel/Acc, bad controls).
+STATE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
+                  mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
 
 
 class MujocoRig:
-    """The rig simulated by MuJoCo.
+    """The rig simulated by MuJoCo on one model/data pair.
 
     Parameters
     ----------
     excitation : Excitation
-        Vibrator force fe(t).
+        Vibrator force fe(t) (the attribute may be replaced; :meth:`reset` restarts it).
     options : ModelOptions
         Parameters, friction mode, timestep and callback variants.
     model : mujoco.MjModel, optional
-        A model already built from ``options`` (to share one between runs).
+        A model built from ``options`` by ``build_model`` (to share one between runs).
+    data : mujoco.MjData, optional
+        The model's data to work on, state kept (the dm-control Physics' own);
+        by default a new one, reset to rest.
     """
 
     name = "mujoco"
@@ -95,13 +75,18 @@ class MujocoRig:
         excitation: Excitation,
         options: ModelOptions | None = None,
         model: mujoco.MjModel | None = None,
+        data: mujoco.MjData | None = None,
     ) -> None:
         self.options = options or ModelOptions()
         self.model = model if model is not None else build_model(self.options)
-        self.data = mujoco.MjData(self.model)
+        if not is_rig(self.model):
+            raise ParameterError("the model carries no onewheel_rig tag: build it with "
+                                 "onewheel_mj.model.build_model")
+        self.data = data if data is not None else mujoco.MjData(self.model)
         self.excitation = excitation
-        self.substeps = int(round(CONTROL_DT / self.model.opt.timestep))
         m = self.model
+        self.substeps = int(round(CONTROL_DT / m.opt.timestep))
+        self.max_voltage = self.options.params.actuator.max_voltage
         self._cyl = m.actuator("cylinder").id
         self._vib = m.actuator("vibrator").id
         self._sensor_index = {
@@ -114,46 +99,119 @@ class MujocoRig:
         }
         self._needs_callbacks = not (self.options.spring == "native"
                                      and self.options.actuator == "bare")
-        self._step_index = 0
-        self.reset()
+        if data is None:
+            self.reset()
+
+    # -- time ------------------------------------------------------------------------------
+
+    @property
+    def step_index(self) -> int:
+        """Physics steps since reset: ``d.time`` rounded to whole steps (the state's own
+        clock, so that a copied or restored ``MjData`` keeps its count)."""
+        return round(self.data.time / self.model.opt.timestep)
 
     @property
     def time(self) -> float:
         """Simulated time [s], counted in whole steps (d.time accumulates rounding)."""
-        return self._step_index * self.model.opt.timestep
+        return self.step_index * self.model.opt.timestep
 
-    def reset(self) -> None:
-        reset_rig(self.model, self.data, self.excitation, self._vib)
-        self._step_index = 0
+    @property
+    def sample_index(self) -> int:
+        """Control samples (10 ms) since reset."""
+        return self.step_index // self.substeps
 
-    def read(self) -> SensorReading:
-        s = self.data.sensordata
-        idx = self._sensor_index
-        return SensorReading(self.time, **{field: float(s[i]) for field, i in idx.items()})
+    # -- state ---------------------------------------------------------------------------------
 
-    def truth(self) -> dict[str, float]:
-        return {
-            "road": float(self.excitation.road(self.time)),
-            "force": float(self.data.actuator_force[self._cyl]),
-        }
-
-    def advance(self, valve_voltage: float) -> None:
-        d = self.data
-        if self._needs_callbacks:
-            require_installed()
-            check_tag(self.model)
-        d.ctrl[self._cyl] = valve_voltage
-        advance_rig(self.model, d, self.excitation, self._step_index, self.substeps, self._vib)
-        self._step_index += self.substeps
-        for warning in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
-                        mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL):
-            if d.warning[warning].number:
-                # MuJoCo resets the state after such a warning: report it, don't hide it.
-                raise SimulationDiverged(self.time, "MuJoCo state", float("nan"),
-                                         f"MuJoCo warning {warning.name}")
-        check_finite(self.time, {name: d.qpos[adr] for name, adr in self._qpos_adr.items()})
+    def reset(self, keyframe: int | None = None) -> None:
+        """Back to rest (or to ``keyframe``), vibrator force fe at that instant, valve at 0,
+        derived quantities up to date."""
+        m, d = self.model, self.data
+        if keyframe is None:
+            mujoco.mj_resetData(m, d)
+        elif 0 <= keyframe < m.nkey:
+            mujoco.mj_resetDataKeyframe(m, d, keyframe)
+        else:
+            raise ValueError(f"keyframe must be in [0, {m.nkey - 1}], got {keyframe!r}")
+        d.ctrl[self._vib] = float(self.excitation.force(self.time))
+        mujoco.mj_forward(m, d)
 
     def state(self) -> dict[str, np.ndarray]:
         """A copy of the full MuJoCo state (for replay and tests)."""
         return {"qpos": self.data.qpos.copy(), "qvel": self.data.qvel.copy(),
                 "act": self.data.act.copy()}
+
+    # -- sensors and truth ---------------------------------------------------------------------
+
+    def sensor(self, field: str) -> float:
+        """One of the sensors S1-S7 by its :class:`SensorReading` field name."""
+        return float(self.data.sensordata[self._sensor_index[field]])
+
+    def read(self) -> SensorReading:
+        return SensorReading(self.time, **{field: self.sensor(field) for field in SENSOR_FIELDS})
+
+    def road(self) -> float:
+        """True road input w = fe / K at the sample instant [m]."""
+        return float(self.excitation.road(self.time))
+
+    def exciting_force(self) -> float:
+        """Vibrator force fe at the sample instant [N]."""
+        return float(self.excitation.force(self.time))
+
+    def cylinder_force(self) -> float:
+        """Force u of the pneumatic cylinder now applied [N] (+u on the body)."""
+        return float(self.data.actuator_force[self._cyl])
+
+    def truth(self) -> dict[str, float]:
+        return {"road": self.road(), "force": self.cylinder_force()}
+
+    # -- valve and stepping ------------------------------------------------------------------
+
+    def valve_voltage(self) -> float:
+        """Valve voltage held on the cylinder [V]."""
+        return float(self.data.ctrl[self._cyl])
+
+    def set_valve_voltage(self, volts: float) -> float:
+        """Hold ``volts`` on the valve, saturated to +-max_voltage; returns what is held."""
+        v = min(max(float(volts), -self.max_voltage), self.max_voltage)
+        self.data.ctrl[self._cyl] = v
+        return v
+
+    def step(self, nstep: int | None = None) -> Divergence | None:
+        """``nstep`` physics steps (default: one control step), then ``mj_forward``.
+
+        Before each step the vibrator's ``ctrl`` is set to fe at the step's midpoint;
+        the valve voltage is held as it is. The closing ``mj_forward`` makes the sensors
+        describe the new instant. Returns why the state is no longer valid (a MuJoCo
+        warning since reset, a non-finite or absurd displacement), or None.
+        """
+        if self._needs_callbacks:  # without them the valve and the extra spring vanish
+            require_installed()
+            check_tag(self.model)
+        m, d = self.model, self.data
+        nstep = self.substeps if nstep is None else int(nstep)
+        h = m.opt.timestep
+        end = self.step_index + nstep
+        for force in self.excitation.force_at_midpoints((end - nstep) * h, h, nstep):
+            d.ctrl[self._vib] = force
+            mujoco.mj_step(m, d)
+        mujoco.mj_forward(m, d)
+        return self.invalid_state(end * h)
+
+    def invalid_state(self, time: float | None = None) -> Divergence | None:
+        """Why the state is not valid at ``time`` (default: now), or None."""
+        time = self.time if time is None else time
+        d = self.data
+        for warning in STATE_WARNINGS:
+            if d.warning[warning].number:
+                # MuJoCo resets the state after such a warning: report it, don't hide it.
+                return Divergence(time, "MuJoCo state", float("nan"),
+                                  f"MuJoCo warning {warning.name}")
+        return find_divergence(time, {name: d.qpos[adr] for name, adr in self._qpos_adr.items()})
+
+    def advance(self, valve_voltage: float) -> None:
+        """Hold ``valve_voltage`` (saturated) for one control step; raise
+        :class:`~onewheel_mj.backends.base.SimulationDiverged` if the state became invalid."""
+        self.set_valve_voltage(valve_voltage)
+        divergence = self.step()
+        if divergence is not None:
+            raise SimulationDiverged(divergence)
