@@ -431,8 +431,7 @@ def test_task_run_matches_the_runner_bit_for_bit_at_the_default_split(controller
 @pytest.mark.parametrize("method", ["B", "C", "D", "skyhook", "lqr"])
 def test_paper_and_baseline_controllers_give_the_runner_numbers(method):
     """2.5 Hz, 0.5 s settle + 2 s record, fixed seed: bit-identical RMS and series."""
-    if method not in METHODS:
-        pytest.skip(f"method {method} not registered yet")
+    assert method in METHODS, f"method {method} is not registered"  # fail, never skip
     env = tasks.load("random_2p5hz", task_kwargs={"seed": 5, "time_limit": 2.5,
                                                    "settle": 0.5})
     try:
