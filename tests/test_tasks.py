@@ -378,6 +378,25 @@ def test_physics_copy_continues_identically(closing):
         twin.free()
 
 
+def test_the_task_physics_and_the_runner_step_through_one_rig_core(closing, monkeypatch):
+    """Exact identity: the Physics' rig is a MujocoRig on the Physics' own model and data,
+    and env.step and the runner's run both step through MujocoRig.step."""
+    from onewheel_mj.backends.mujoco_rig import MujocoRig
+
+    env = closing("bump", seed=0, time_limit=0.2)
+    rig = env.physics.rig
+    assert type(rig) is MujocoRig
+    assert rig.model is env.physics.model.ptr and rig.data is env.physics.data.ptr
+    stepped, step = [], MujocoRig.step
+    monkeypatch.setattr(MujocoRig, "step", lambda self, n=None: (stepped.append(self),
+                                                                 step(self, n))[1])
+    env.reset()
+    env.step(np.zeros(1))
+    assert stepped == [rig]
+    onewheel_mj.run(excitation=env.physics.excitation, duration=0.03, settle=0.0)
+    assert len(stepped) == 4 and all(type(r) is MujocoRig and r is not rig for r in stepped[1:])
+
+
 # ------------------------------------------------------------------ the runner's numbers
 
 
