@@ -12,10 +12,11 @@ A controller (:mod:`onewheel_mj.controllers`: ``reset()``, ``step(SensorReading)
 
 :func:`run_policy` runs one episode and records it with the runner's own loop
 (:func:`onewheel_mj.runner.simulate`), driving the environment through
-:class:`TaskBackend` (``env.reset()``/``env.step()``, readings from the
-Physics' rig core, the runner's own): the same series, settling split, saturation count, RMS values
-and J as :func:`onewheel_mj.run`, bit-identical for the same controller,
-excitation seed and split (tests/test_tasks.py).
+:class:`TaskBackend` (``env.reset()``/``env.step()``; readings from the
+Physics' rig, the runner's own ``MujocoRig``): the same series, settling split,
+saturation count, RMS values, J and divergence as :func:`onewheel_mj.run`,
+bit-identical for the same controller, excitation seed and split
+(tests/test_tasks.py, tests/test_divergence.py).
 """
 
 from __future__ import annotations
