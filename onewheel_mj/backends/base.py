@@ -9,6 +9,8 @@ driven one controller sample (10 ms) at a time:
 
 The controller sees only :class:`SensorReading`; the runner also records
 :meth:`Backend.truth` (road input, actuator force) for the performance index.
+When the simulation stops being valid, ``advance`` raises :class:`SimulationDiverged`
+carrying a :class:`Divergence` record, which the runner keeps as a value.
 """
 
 from __future__ import annotations
@@ -79,11 +81,11 @@ class Divergence:
                 "value": value if math.isfinite(value) else str(value), "reason": self.reason}
 
     @classmethod
-    def from_dict(cls, fields_: dict) -> Divergence:
+    def from_dict(cls, record: dict) -> Divergence:
         """The record :meth:`to_dict` wrote (a null value, as other writers may give, is NaN)."""
-        value = fields_["value"]
-        return cls(float(fields_["time"]), str(fields_["quantity"]),
-                   math.nan if value is None else float(value), str(fields_.get("reason", "")))
+        value = record["value"]
+        return cls(float(record["time"]), str(record["quantity"]),
+                   math.nan if value is None else float(value), str(record.get("reason", "")))
 
 
 class SimulationDiverged(RuntimeError):
@@ -158,4 +160,6 @@ class Backend(Protocol):
         """Quantities the rig's sensors do not give: ``road`` w [m], ``force`` u [N] applied."""
 
     def advance(self, valve_voltage: float) -> None:
-        """Hold ``valve_voltage`` [V] (already saturated) for one control step."""
+        """Hold ``valve_voltage`` [V] (already saturated) for one control step; raise
+        :class:`SimulationDiverged`, carrying the :class:`Divergence`, if the state became
+        invalid."""
