@@ -69,7 +69,7 @@ def test_the_runner_returns_the_record_and_writes_its_fields_to_json(tmp_path):
     d = result.divergence
     assert isinstance(d, Divergence)
     assert (d.quantity, d.reason) == ("valve_voltage", "controller output not finite")
-    assert d.time == pytest.approx(0.7, abs=1e-12) and math.isnan(d.value)
+    assert d.time == pytest.approx(0.7, abs=1e-12) and math.isnan(d.value)  # 1400 x 0.5 ms
     assert result.diverged == d.message  # the old attribute, now read-only
     with pytest.raises(AttributeError):
         result.diverged = "something else"

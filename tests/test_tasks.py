@@ -315,6 +315,9 @@ def test_divergence_terminates_the_episode_with_discount_zero(closing):
     time_step = env.step(np.zeros(1))
     assert time_step.last() and time_step.discount == 0.0
     assert "t = 0.010 s" in env.physics.diverged and "beyond" in env.physics.diverged
+    record = env.physics.divergence  # the record behind the message, fields intact
+    assert record.message == env.physics.diverged and record.reason == "beyond +-1.0 m"
+    assert record.quantity.endswith("_disp") and abs(record.value) > 1.0
     assert env.step(np.zeros(1)).first()  # and the next step starts a fresh episode
     assert env.physics.diverged is None
 
