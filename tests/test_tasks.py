@@ -315,6 +315,9 @@ def test_divergence_terminates_the_episode_with_discount_zero(closing):
     time_step = env.step(np.zeros(1))
     assert time_step.last() and time_step.discount == 0.0
     assert "t = 0.010 s" in env.physics.diverged and "beyond" in env.physics.diverged
+    record = env.physics.divergence  # the record behind the message, fields intact
+    assert record.message == env.physics.diverged and record.reason == "beyond +-1.0 m"
+    assert record.quantity.endswith("_disp") and abs(record.value) > 1.0
     assert env.step(np.zeros(1)).first()  # and the next step starts a fresh episode
     assert env.physics.diverged is None
 
@@ -378,6 +381,25 @@ def test_physics_copy_continues_identically(closing):
         twin.free()
 
 
+def test_the_task_physics_and_the_runner_step_through_one_rig_core(closing, monkeypatch):
+    """Exact identity: the Physics' rig is a MujocoRig on the Physics' own model and data,
+    and env.step and the runner's run both step through MujocoRig.step."""
+    from onewheel_mj.backends.mujoco_rig import MujocoRig
+
+    env = closing("bump", seed=0, time_limit=0.2)
+    rig = env.physics.rig
+    assert type(rig) is MujocoRig
+    assert rig.model is env.physics.model.ptr and rig.data is env.physics.data.ptr
+    stepped, step = [], MujocoRig.step
+    monkeypatch.setattr(MujocoRig, "step", lambda self, n=None: (stepped.append(self),
+                                                                 step(self, n))[1])
+    env.reset()
+    env.step(np.zeros(1))
+    assert stepped == [rig]
+    onewheel_mj.run(excitation=env.physics.excitation, duration=0.03, settle=0.0)
+    assert len(stepped) == 4 and all(type(r) is MujocoRig and r is not rig for r in stepped[1:])
+
+
 # ------------------------------------------------------------------ the runner's numbers
 
 
@@ -431,8 +453,7 @@ def test_task_run_matches_the_runner_bit_for_bit_at_the_default_split(controller
 @pytest.mark.parametrize("method", ["B", "C", "D", "skyhook", "lqr"])
 def test_paper_and_baseline_controllers_give_the_runner_numbers(method):
     """2.5 Hz, 0.5 s settle + 2 s record, fixed seed: bit-identical RMS and series."""
-    if method not in METHODS:
-        pytest.skip(f"method {method} not registered yet")
+    assert method in METHODS, f"method {method} is not registered"  # fail, never skip
     env = tasks.load("random_2p5hz", task_kwargs={"seed": 5, "time_limit": 2.5,
                                                    "settle": 0.5})
     try:
