@@ -31,7 +31,15 @@ from onewheel_mj.controllers import make_controller
 from onewheel_mj.controllers.base import Controller
 from onewheel_mj.metrics import summarize
 from onewheel_mj.model import CONTROL_DT
-from onewheel_mj.runner import RunResult, samples, simulate
+from onewheel_mj.runner import RunResult, run_meta, samples, simulate
+from onewheel_mj.spec import (
+    ControllerSpec,
+    CustomExcitation,
+    ModelSettings,
+    RandomExcitation,
+    RunSpec,
+    as_controller,
+)
 
 
 def reading_from_observation(observation, time: float) -> SensorReading:
@@ -182,21 +190,40 @@ def run_policy(
             task.n_steps - n_settle, progress, on_record,
         )
     wall = wallclock.perf_counter() - start
+    spec = episode_spec(env, controller, settle, method_options or {})
+    meta = run_meta(spec, getattr(ctrl, "name", str(controller)), physics.excitation.description,
+                    physics.callbacks_impl)
+    meta["task"] = type(task.excitation).__name__
+    return RunResult(series, summarize(series), saturated, divergence, wall, meta,
+                     physics.options, spec)
+
+
+def episode_spec(env: control.Environment, controller: Controller | str, settle: float,
+                 method_options: dict | None = None) -> RunSpec:
+    """The :class:`~onewheel_mj.spec.RunSpec` of the current episode recorded after
+    ``settle``: ``onewheel_mj.run(spec)`` gives the same numbers as ``run_policy``.
+
+    A random road is written as the runner's random excitation (the same force for the
+    same seed); the bump and the sine sweep as the episode's excitation object, which runs
+    but cannot be rebuilt from a file.
+    """
+    from onewheel_mj.tasks.onewheel import RandomRoad
+
+    from onewheel_mj.excitation import fade_for
+
+    physics, task = env.physics, env.task
     options = physics.options
-    friction = options.friction
-    meta = {
-        "method": getattr(ctrl, "name", str(controller)),
-        "backend": "mujoco",
-        "task": type(task.excitation).__name__,
-        "friction": {"mode": friction.mode, "sliding_force": friction.sliding_force,
-                     "mu": friction.mu if friction.mode == "contact" else None},
-        "excitation": physics.excitation.description,
-        "bandwidth": getattr(task.excitation, "bandwidth", None),
-        "seed": task.episode_seed,
-        "road_rms": getattr(task.excitation, "road_rms", None),
-        "settle": settle,
-        "duration": task.time_limit - settle,
-        "timestep": options.timestep,
-        "callbacks": physics.callbacks_impl,
-    }
-    return RunResult(series, summarize(series), saturated, divergence, wall, meta, options)
+    road = task.excitation
+    if isinstance(road, RandomRoad) and road.fade == fade_for(settle):
+        excitation = RandomExcitation(road.bandwidth, road.road_rms, road.shape, road.order)
+    else:
+        excitation = CustomExcitation(physics.excitation)
+    ctrl = (ControllerSpec(controller, method_options or {}) if isinstance(controller, str)
+            else as_controller(controller))
+    model = ModelSettings(friction=options.friction, timestep=options.timestep,
+                          integrator=options.integrator, solver=options.solver,
+                          spring=options.spring, actuator=options.actuator,
+                          callbacks=physics._requested_impl)
+    return RunSpec(backend="mujoco", rig=options.params, model=model, excitation=excitation,
+                   controller=ctrl, settle=settle, duration=task.time_limit - settle,
+                   seed=task.episode_seed)

@@ -539,3 +539,21 @@ def test_dm_env_step_types_over_an_episode(closing):
     env = closing("sine_sweep", time_limit=0.05)
     types = [ts.step_type for ts in trajectory(env, lambda ts: np.zeros(1), num_episodes=1)]
     assert types == [dm_env.StepType.FIRST, *[dm_env.StepType.MID] * 4, dm_env.StepType.LAST]
+
+
+@pytest.mark.parametrize("task_name,rebuildable", [("random_2p5hz", True), ("bump", False)])
+def test_a_task_result_carries_the_spec_that_reruns_it_through_the_runner(task_name,
+                                                                         rebuildable):
+    """Bit-identical: the episode's spec, run by onewheel_mj.run, is the same simulation. A
+    random road is written as the runner's random excitation; a bump as the object."""
+    env = tasks.load(task_name, task_kwargs={"random": 4, "time_limit": 2.0, "settle": 0.5})
+    try:
+        result = tasks.run_policy(env, "D")
+    finally:
+        env.close()
+    assert result.spec.rebuildable is rebuildable and result.spec.seed == env.task.episode_seed
+    assert result.meta["task"] and result.meta["seed"] == env.task.episode_seed
+    _assert_same_run(result, onewheel_mj.run(result.spec))
+    if rebuildable:
+        _assert_same_run(result, onewheel_mj.run(
+            onewheel_mj.RunSpec.from_dict(result.spec.to_dict())))
