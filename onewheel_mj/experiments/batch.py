@@ -1,5 +1,5 @@
-"""Many runs of one spec over seeds, with progress output and statistics: the one seed loop
-of every study (``reproduce``, ``sweep``, ``compare``, the calibration)."""
+"""Many runs of one spec over seeds, with progress output: the one seed loop of every study
+(``reproduce``, ``sweep``, ``compare``, the calibration). Statistics: :mod:`.stats`."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+from onewheel_mj.experiments.stats import mean_sd
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.params import ParameterError
 from onewheel_mj.runner import RunResult, run
@@ -100,9 +101,12 @@ def run_seeds(spec: RunSpec, seeds: list[int], progress: Progress | None = None,
     return results
 
 
+def per_seed(results: list[RunResult], keys=RESULT_KEYS) -> dict[str, np.ndarray]:
+    """Each RMS key (and J) over the runs, in run order: the input of :mod:`.stats`."""
+    return {key: np.array([r.rms[key] for r in results]) for key in keys}
+
+
 def statistics(results: list[RunResult]) -> tuple[dict[str, float], dict[str, float]]:
-    """Mean and sample standard deviation over runs of each RMS key and J."""
-    table = {key: np.array([r.rms[key] for r in results]) for key in RESULT_KEYS}
-    mean = {key: float(np.mean(v)) for key, v in table.items()}
-    sd = {key: float(np.std(v, ddof=1)) if len(v) > 1 else 0.0 for key, v in table.items()}
-    return mean, sd
+    """Mean and sample standard deviation over runs of each RMS key and J
+    (:func:`.stats.mean_sd`)."""
+    return mean_sd(per_seed(results))

@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
+from onewheel_mj.experiments import stats
 from onewheel_mj.experiments.batch import (
     Progress,
     StudyFailed,
     check_seeds,
     for_method,
+    per_seed,
     run_seeds,
     statistics,
 )
@@ -131,20 +131,13 @@ def reproduce(
 def _method_entry(results: list, passive: list) -> dict:
     """Mean, spread, standard error, ratios to A and the paired body_acc ratio of one method."""
     mean, spread = statistics(results)
-    mean_a = statistics(passive)[0]
-    n = len(results)
     entry = dict(mean)
     entry["spread"] = spread
-    entry["stderr"] = {k: v / math.sqrt(n) for k, v in spread.items()}
-    entry["ratio_to_A"] = {k: (mean[k] / mean_a[k] if mean_a[k] else None) for k in RESULT_KEYS}
-    # Paired over seeds: each seed's ratio to A on the same excitation. Much less noisy than
-    # the ratio of means, whose numerator and denominator both scatter ~17%.
-    paired = np.array([r.rms["body_acc"] / a.rms["body_acc"]
-                       for r, a in zip(results, passive, strict=True)])
-    entry["paired_body_acc_ratio"] = {
-        "mean": float(paired.mean()),
-        "stderr": float(paired.std(ddof=1) / math.sqrt(n)) if n > 1 else 0.0,
-    }
+    entry["stderr"] = stats.standard_errors(spread, len(results))
+    entry["ratio_to_A"] = stats.ratio_of_means(mean, statistics(passive)[0], RESULT_KEYS)
+    # Paired over seeds: each seed's ratio to A on the same excitation (see .stats).
+    entry["paired_body_acc_ratio"] = stats.paired_ratio(per_seed(results)["body_acc"],
+                                                        per_seed(passive)["body_acc"])
     entry["saturated"] = int(sum(r.saturated for r in results))
     return entry
 

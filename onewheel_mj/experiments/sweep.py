@@ -20,6 +20,7 @@ for every method, before the first run.
 from __future__ import annotations
 
 from onewheel_mj.controllers import check_study_options, options_for
+from onewheel_mj.experiments import stats
 from onewheel_mj.experiments.batch import (
     Progress,
     StudyFailed,
@@ -97,21 +98,21 @@ def sweep(
             if recalibrate:
                 cal = calibrate(per_method["A"], seeds, progress=progress, label=label,
                                 jobs=jobs)
-            stats = {}
+            summary = {}
             for m in methods:
                 results = run_seeds(per_method[m].replace(road_rms=cal.road_rms), seeds,
                                     progress, label, jobs=jobs)
-                stats[m] = statistics(results)
+                summary[m] = statistics(results)
         except StudyFailed as exc:  # keep the other values' rows
             rows.append({"value": value, "error": str(exc)})
             continue
-        mean = {m: stats[m][0] for m in methods}
+        mean = {m: summary[m][0] for m in methods}
         rows.append({
             "value": value,
             "road_rms": cal.road_rms,
             "mean": mean,
-            "spread": {m: stats[m][1] for m in methods},
-            "ratio_to_A": {m: {k: mean[m][k] / mean["A"][k] for k in ("body_acc", "J")}
+            "spread": {m: summary[m][1] for m in methods},
+            "ratio_to_A": {m: stats.ratio_of_means(mean[m], mean["A"], ("body_acc", "J"))
                            for m in methods},
         })
     errors = [row["error"] for row in rows if "error" in row]

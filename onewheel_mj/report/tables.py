@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from onewheel_mj.experiments import stats
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.paper import LABELS, UNITS, paper_table
 
@@ -53,11 +54,6 @@ def format_comparison(
     return "\n".join(lines)
 
 
-def ordering(values: dict[str, float]) -> str:
-    """Methods sorted by value, largest first: 'B > C > A > D'."""
-    return " > ".join(sorted(values, key=values.get, reverse=True))
-
-
 def format_findings(
     methods: list[str], mean: dict[str, dict[str, float]], paper: dict[str, dict[str, float]],
     paired: dict[str, dict[str, float]] | None = None, threshold: float = 0.2,
@@ -65,28 +61,28 @@ def format_findings(
     """Where our numbers disagree with the paper's, in words and numbers.
 
     ``paired[m]`` holds the mean and standard error over seeds of each seed's body_acc
-    ratio to A; a method "beats" passive only if that mean is below 1 by two standard errors.
+    ratio to A; a method "beats" passive only if that mean is below 1 by
+    :data:`~onewheel_mj.experiments.stats.SIGNIFICANCE` standard errors
+    (:func:`~onewheel_mj.experiments.stats.verdict`).
     """
     shared = [m for m in methods if m in paper]
     ours_acc = {m: mean[m]["body_acc"] for m in shared}
     paper_acc = {m: paper[m]["body_acc"] for m in shared}
     lines = ["findings (ours against the paper):",
-             f"  body_acc ordering: ours {ordering(ours_acc)}; paper {ordering(paper_acc)}"]
+             f"  body_acc ordering: ours {stats.ordering(ours_acc)}; "
+             f"paper {stats.ordering(paper_acc)}"]
     for m in shared:
         if m == "A":
             continue
         theirs = paper[m]["body_acc"] / paper["A"]["body_acc"] - 1
         if paired and m in paired:
             ours, se = paired[m]["mean"] - 1, paired[m]["stderr"]
-            verdict = ("beats" if ours < -2 * se else
-                       "is worse than" if ours > 2 * se else "is not distinguishable from")
-            lines.append(f"  {m} {verdict} passive: body_acc {ours:+.1%} +-{se:.1%} "
-                         f"(paired seeds, 1 SE); paper {theirs:+.1%}")
+            lines.append(f"  {m} {stats.phrase(paired[m])} passive: body_acc {ours:+.1%} "
+                         f"+-{se:.1%} (paired seeds, 1 SE); paper {theirs:+.1%}")
         else:
-            ours = mean[m]["body_acc"] / mean["A"]["body_acc"] - 1
-            verdict = "beats" if ours < 0 else "does not beat"
-            lines.append(f"  {m} {verdict} passive: body_acc {ours:+.1%} against A "
-                         f"(paper {theirs:+.1%})")
+            ratio = mean[m]["body_acc"] / mean["A"]["body_acc"]
+            lines.append(f"  {m} {stats.phrase_of_means(ratio)} passive: body_acc "
+                         f"{ratio - 1:+.1%} against A (paper {theirs:+.1%})")
     off = []
     for key in RESULT_KEYS:
         if key in ("force", "body_acc") or not paper["A"][key]:
