@@ -151,3 +151,28 @@ def test_worker_processes_give_the_same_results_bit_for_bit():
     for a, b in zip(one, two, strict=True):
         for name, values in a.series.items():
             assert np.array_equal(values, b.series[name], equal_nan=True), name
+
+
+def test_a_diverging_run_in_compare_stops_the_study_naming_variant_method_and_seed(nan_method):
+    """Through the one seed loop (batch.run_specs): StudyFailed says where it diverged."""
+    from onewheel_mj.experiments.batch import StudyFailed
+    from onewheel_mj.experiments.compare import compare, make_variants
+
+    rows = [v for v in make_variants([0]) if v.name == "mujoco none"]
+    with pytest.raises(StudyFailed, match=r"\[mujoco none\] method nan, seed 1: .*t = 1.500 s"):
+        compare(SHORT, ["A", nan_method], variants=rows, seeds=[1])
+
+
+def test_studies_import_nothing_from_the_layers_above_them():
+    """Exact: no module under experiments/ imports report or cli (studies -> outputs -> cli)."""
+    import ast
+    from pathlib import Path
+
+    import onewheel_mj.experiments as experiments
+
+    above = ("onewheel_mj.report", "onewheel_mj.cli")
+    for path in Path(experiments.__file__).parent.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            assert not any(n.startswith(above) for n in names), (path.name, names)

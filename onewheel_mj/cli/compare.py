@@ -72,7 +72,7 @@ def add_subcommand(sub) -> None:
 def cmd_compare(args) -> int:
     from onewheel_mj.experiments.batch import Progress
     from onewheel_mj.experiments.compare import (
-        _check_number,
+        check_number,
         check_solver,
         compare,
         limits,
@@ -83,10 +83,10 @@ def cmd_compare(args) -> int:
     if args.seeds < 1:
         raise ParameterError(f"--seeds must be >= 1, got {args.seeds}")
     for level in args.friction_levels:
-        _check_number(level, "--friction-levels: a friction level [N]")
-    _check_number(args.contact_mu, "--mu", strict=True)
+        check_number(level, "--friction-levels: a friction level [N]")
+    check_number(args.contact_mu, "--mu", strict=True)
     for p in args.preload or []:
-        _check_number(p, "--preload [N]")
+        check_number(p, "--preload [N]")
     solver = check_solver(key_values(args.solver, "--solver"))
     check_outputs(args)
     # The rows set backend, friction and solver; the base spec carries the rest.

@@ -78,26 +78,33 @@ def for_method(spec: RunSpec, method: str, options: dict | None = None) -> RunSp
 
 def run_seeds(spec: RunSpec, seeds: list[int], progress: Progress | None = None,
               label: str = "", jobs: int = 1) -> list[RunResult]:
-    """``run(spec.replace(seed=s))`` for each seed, in seed order.
+    """``run(spec.replace(seed=s))`` for each seed, in seed order (:func:`run_specs`)."""
+    return run_specs([spec.replace(seed=seed) for seed in seeds], progress, label, jobs)
 
+
+def run_specs(specs: list[RunSpec], progress: Progress | None = None,
+              label: str | list[str] = "", jobs: int = 1) -> list[RunResult]:
+    """``run(spec)`` for each spec, in order, with a progress line per finished run.
+
+    ``label`` prefixes the progress lines and errors: one for all specs, or one per spec.
     With ``jobs > 1`` the runs go to that many forked worker processes; each run
     is deterministic, so the results are the same bit for bit as with one job.
-    Raises :class:`StudyFailed` naming the seed if a run diverged.
+    Raises :class:`StudyFailed` naming the label, method and seed if a run diverged.
     """
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ParameterError(f"jobs must be an integer >= 1, got {jobs!r}")
-    specs = [spec.replace(seed=seed) for seed in seeds]
+    labels = [label] * len(specs) if isinstance(label, str) else list(label)
     pool = worker_pool(jobs) if jobs > 1 and len(specs) > 1 else None
     outcomes = map(run, specs) if pool is None else pool.map(run, specs)
     results = []
-    for i, (seed, result) in enumerate(zip(seeds, outcomes, strict=True)):
+    for i, (spec, label, result) in enumerate(zip(specs, labels, outcomes, strict=True)):
         results.append(result)
         if progress:
-            progress(f"{label}method {result.meta['method']}: seed {seed} "
-                     f"({i + 1}/{len(seeds)}) body_acc {result.rms['body_acc']:.4f} m/s^2, "
+            progress(f"{label}method {result.meta['method']}: seed {spec.seed} "
+                     f"({i + 1}/{len(specs)}) body_acc {result.rms['body_acc']:.4f} m/s^2, "
                      f"{result.wall_time:.2f} s")
         if result.diverged:
-            raise StudyFailed(f"{label}method {spec.method}, seed {seed}: {result.diverged}")
+            raise StudyFailed(f"{label}method {spec.method}, seed {spec.seed}: {result.diverged}")
     return results
 
 

@@ -1,0 +1,263 @@
+"""The friction study itself: :func:`compare` runs every method through every variant on the
+same seeds (one :func:`~onewheel_mj.experiments.batch.run_specs` call) and summarises them;
+``calibrate=True`` adds the calibrated view. See :mod:`onewheel_mj.experiments.compare`."""
+
+from __future__ import annotations
+
+import time as wallclock
+
+from onewheel_mj.experiments import stats
+from onewheel_mj.experiments.batch import (
+    Progress,
+    check_seeds,
+    for_method,
+    per_seed,
+    run_specs,
+    statistics,
+)
+from onewheel_mj.experiments.compare.measures import (
+    HOLDING_RATIO,
+    STICK_THRESHOLD,
+    contact_vs_coulomb,
+    summarise,
+)
+from onewheel_mj.experiments.compare.ranking import FRICTIONLESS, ranking
+from onewheel_mj.experiments.compare.variants import (
+    DEFAULT_LEVELS,
+    DEFAULT_MU,
+    Variant,
+    check_number,
+    check_solver,
+    make_variants,
+    variant_spec,
+)
+from onewheel_mj.metrics import RESULT_KEYS
+from onewheel_mj.params import ParameterError, RigParams
+from onewheel_mj.runner import RunResult
+from onewheel_mj.spec import RunSpec
+
+DEFAULT_METHODS = ("A", "B", "C", "D")
+DEFAULT_SEEDS = 4
+RATIO_KEYS = ("body_acc", "J")
+
+
+def compare(
+    spec: RunSpec | None = None,
+    methods=DEFAULT_METHODS,
+    levels=DEFAULT_LEVELS,
+    mu: float = DEFAULT_MU,
+    preloads=None,
+    seeds: int | list[int] = DEFAULT_SEEDS,
+    calibrate: bool = False,
+    stick_threshold: float = STICK_THRESHOLD,
+    solver: dict | None = None,
+    progress: Progress | None = None,
+    jobs: int = 1,
+    keep_series: bool = False,
+    variants: list[Variant] | None = None,
+    options: dict | None = None,
+) -> dict:
+    """Run the study on ``spec`` (excitation, rig, settle/duration, timestep, integrator,
+    callbacks; its backend, friction and controller are set per row); return a JSON-ready
+    dict (see :func:`public`). ``options`` are controller options for the methods that take
+    them. ``variants`` replaces the rows built from ``levels``, ``mu`` and ``preloads``
+    (:func:`make_variants`).
+
+    Returns ``{"variants": [entry, ...], "ranking": {...}, "meta": {...}}``, one entry per
+    method and variant: ``name, method, backend, friction, road_rms, rms, spread, J,
+    ratio_to_A, diff_vs_ode3, diff_vs_ode3_max, diff_vs_coulomb (contact rows with a Coulomb
+    row at the same force), stick_fraction, holding_fraction, friction_peak, wall_time,
+    saturated, calibrated``. With ``keep_series`` the first seed's
+    series per method and variant are under ``"_series"`` (not JSON; for the plots).
+    """
+    started = wallclock.perf_counter()
+    spec = spec or RunSpec()
+    options = options or {}
+    methods = _check_methods(methods)
+    stick_threshold = check_number(stick_threshold, "stick threshold [m/s]", strict=True)
+    seeds = check_seeds(seeds)
+    solver = check_solver(solver)
+    if solver and calibrate:
+        raise ParameterError("--calibrate runs through the standard rig; it cannot be combined "
+                             "with solver options")
+    rows = _check_rows(variants if variants is not None else make_variants(levels, mu, preloads))
+    from onewheel_mj.controllers import check_study_options
+
+    check_study_options(methods, options)
+    results = _run_rows(spec, methods, rows, seeds, solver, options, progress, jobs)
+    entries = _entries(results, methods, rows, spec, stick_threshold)
+    if calibrate:
+        calibrations = calibrated_view(methods, rows, seeds, spec, options, progress, jobs)
+        for entry in entries:
+            entry["calibrated"] = calibrations.get(entry["name"], {}).get(entry["method"])
+    out = {"variants": entries, "ranking": ranking(entries, methods, rows),
+           "meta": _meta(spec, methods, rows, seeds, mu, preloads, solver, calibrate,
+                         stick_threshold, options)}
+    out["meta"]["wall_time_total"] = wallclock.perf_counter() - started
+    if keep_series:
+        out["_series"] = {m: {v.name: results[m][v.name][0].series for v in rows}
+                          for m in methods}
+        out["_variants"] = rows
+        out["_params"] = spec.rig
+    return out
+
+
+def public(result: dict) -> dict:
+    """The JSON part of :func:`compare`'s result (no report text, no series)."""
+    return {k: v for k, v in result.items() if not k.startswith("_")}
+
+
+def _check_methods(methods) -> list[str]:
+    from onewheel_mj.controllers import METHODS
+
+    methods = list(dict.fromkeys(methods))
+    if not methods:
+        raise ParameterError("--method needs at least one method")
+    for m in methods:
+        if m not in METHODS:
+            raise ParameterError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
+    return methods
+
+
+def _check_rows(rows: list[Variant]) -> list[Variant]:
+    if not rows:
+        raise ParameterError("no variants to compare")
+    names = [v.name for v in rows]
+    if len(set(names)) != len(names):
+        raise ParameterError(f"variant names must be unique, got {names}")
+    return rows
+
+
+def _run_rows(spec: RunSpec, methods: list[str], rows: list[Variant], seeds: list[int],
+              solver: dict, options: dict, progress, jobs: int) -> dict:
+    """Every method on every variant and seed, through the one seed loop:
+    ``{method: {variant name: [RunResult per seed]}}``."""
+    row_specs = {v.name: variant_spec(v, spec, solver) for v in rows}
+    cells = [(m, v) for m in methods for v in rows]
+    specs = [for_method(row_specs[v.name], m, options).replace(seed=s)
+             for m, v in cells for s in seeds]
+    for call in specs[::len(seeds)]:  # every controller is built once before any run
+        call.check()
+    labels = [f"[{v.name}] " for _, v in cells for _ in seeds]
+    flat = iter(run_specs(specs, progress, labels, jobs))
+    return {m: {v.name: [next(flat) for _ in seeds] for v in rows} for m in methods}
+
+
+def _ratio_to_a(results: list[RunResult], passive: list[RunResult]) -> dict:
+    """The paired per-seed ratio to Method A's runs of body_acc and J."""
+    ours, theirs = per_seed(results, RATIO_KEYS), per_seed(passive, RATIO_KEYS)
+    return {k: stats.paired_ratio(ours[k], theirs[k]) for k in RATIO_KEYS}
+
+
+def _entries(results: dict, methods: list[str], rows: list[Variant], spec: RunSpec,
+             stick_threshold: float) -> list[dict]:
+    """One entry per method and variant (the ``calibrated`` view is filled in later)."""
+    reference = "ode3" if any(v.name == "ode3" for v in rows) else None
+    coulomb_at = {v.level: v.name for v in rows if v.mode == "coulomb"}
+    entries = []
+    for m in methods:
+        refs = results[m][reference] if reference else None
+        for v in rows:
+            entry = {"name": v.name, "method": m, "backend": v.backend,
+                     "friction": v.describe(), "road_rms": spec.excitation.road_rms}
+            entry.update(summarise(results[m][v.name], refs, v, spec.rig, stick_threshold))
+            twin = coulomb_at.get(v.level) if v.mode == "contact" else None
+            entry["diff_vs_coulomb"] = (
+                contact_vs_coulomb(results[m][v.name], results[m][twin],
+                                   results[m].get(FRICTIONLESS))
+                if twin else None)
+            entry["ratio_to_A"] = (_ratio_to_a(results[m][v.name], results["A"][v.name])
+                                   if "A" in methods else None)
+            entry["calibrated"] = None
+            entries.append(entry)
+    return entries
+
+
+def definitions(stick_threshold: float) -> dict[str, str]:
+    """The study's measures in words (``meta["definitions"]``)."""
+    return {
+        "diff_vs_ode3": "mean over seeds of RMS(x - x_ode3) / RMS(x_ode3) on the same "
+                        "seed, x = z1 (body_disp) and z1'' (body_acc)",
+        "stick_fraction": f"fraction of 10 ms samples with |z1'| (body), |z2'| (wheel) "
+                          f"below {stick_threshold:g} m/s (velocity relative to the "
+                          f"fixed poles)",
+        "holding_fraction": f"fraction of samples with the recovered guide friction "
+                            f"below {HOLDING_RATIO:g} x the sliding force",
+        "J": "the paper's table form: 10 E[z1''^2 + 0.1 (z1-z2)^2 + 0.1 (z2-w)^2 + "
+             "3e-4 v^2], v the valve voltage [V]",
+        "wall_time": "seconds per run, simulation only (mean over seeds)",
+        "ratio_to_A": "paired over seeds: mean and standard error of each seed's "
+                      "ratio to Method A on the same variant",
+        "diff_vs_coulomb": "contact rows: mean over seeds of RMS(contact - coulomb) / "
+                           "RMS(coulomb) at the same sliding force; of_effect_*: over "
+                           "RMS(coulomb - none) instead; rms_body_acc_ratio: "
+                           "contact / coulomb",
+    }
+
+
+def _meta(spec: RunSpec, methods, rows, seeds, mu, preloads, solver, calibrate,
+          stick_threshold, options) -> dict:
+    return {
+        "methods": methods, "seeds": seeds, "bandwidth": spec.excitation.bandwidth,
+        "road_rms": spec.excitation.road_rms,
+        "levels": sorted({v.level for v in rows if v.mode != "none"}),
+        "mu": mu, "preloads": list(preloads) if preloads is not None else None,
+        "solver": solver or None, "calibrated": bool(calibrate),
+        "stick_threshold": stick_threshold, "holding_ratio": HOLDING_RATIO,
+        "options": options, "spec": spec.to_dict(),
+        "params_changed": _params_changed(spec.rig),
+        "definitions": definitions(stick_threshold),
+        "wall_time_total": None,
+    }
+
+
+def _params_changed(params: RigParams) -> dict:
+    from onewheel_mj.params import parameter_names
+
+    default = RigParams()
+
+    def value(p: RigParams, name: str):
+        obj = p
+        for part in name.split("."):
+            obj = getattr(obj, part)
+        return obj
+
+    return {n: value(params, n) for n in parameter_names()
+            if value(params, n) != value(default, n)}
+
+
+def calibrated_view(methods: list[str], rows: list[Variant], seeds: list[int], spec: RunSpec,
+                    options: dict, progress, jobs: int) -> dict:
+    """Per MuJoCo variant: recalibrate on A with that friction, rerun every method there.
+    ``{variant name: {method: entry}}``."""
+    from onewheel_mj.experiments.calibration import calibrate as calibrate_amplitude
+
+    out: dict = {}
+    for v in rows:
+        if v.backend != "mujoco":
+            continue
+        label = f"[calibrate {v.name}] "
+        row = variant_spec(v, spec, {})
+        cal = calibrate_amplitude(for_method(row, "A", options), seeds, progress=progress,
+                                  label=label, jobs=jobs)
+        per_method = {"A": cal.passive_results}
+        others = [m for m in methods if m != "A"]
+        calibrated = row.replace(road_rms=cal.road_rms)
+        specs = [for_method(calibrated, m, options).replace(seed=s)
+                 for m in others for s in seeds]
+        flat = iter(run_specs(specs, progress, label, jobs))
+        for m in others:
+            per_method[m] = [next(flat) for _ in seeds]
+        out[v.name] = {}
+        for m in methods:
+            mean, _ = statistics(per_method[m])
+            out[v.name][m] = {
+                "road_rms": cal.road_rms, "force_rms": cal.force_rms,
+                "calibration_iterations": cal.iterations,
+                "passive_body_acc": cal.body_acc,
+                "rms": {k: mean[k] for k in RESULT_KEYS if k != "J"}, "J": mean["J"],
+                "body_acc_per_seed": [r.rms["body_acc"] for r in per_method[m]],
+                "ratio_to_A": (_ratio_to_a(per_method[m], per_method["A"])
+                               if "A" in methods else None),
+            }
+    return out
