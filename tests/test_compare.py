@@ -227,7 +227,16 @@ def test_compare_json_has_one_entry_per_method_and_variant_with_the_keys(tmp_pat
                                    "preload": pytest.approx(2.0 / 0.6), "bushings_per_mass": 2}
     assert set(data["meta"]) >= {"methods", "seeds", "road_rms", "stick_threshold",
                                  "definitions", "wall_time_total"}
-    assert data["ranking"]["fixed"]["frictionless"] in ("A > B", "B > A", "A ~ B", "B ~ A")
+    # The ranking follows the entries' own per-seed numbers. One seed has no standard error,
+    # so any difference separates the two methods with '>' (stats.rank, tested in test_stats).
+    frictionless = {e["method"]: e["body_acc_per_seed"][0] for e in data["variants"]
+                    if e["name"] == "mujoco none"}
+    high, low = sorted(frictionless, key=frictionless.get, reverse=True)
+    ranking = data["ranking"]["fixed"]
+    assert ranking["frictionless"] == ranking["order"]["mujoco none"] == f"{high} > {low}"
+    assert set(ranking["order"]) == set(names)
+    assert set(ranking["first_reorder"]) == set(ranking["first_reversal"]) == {"coulomb",
+                                                                              "contact"}
 
 
 def test_explicit_preloads_replace_the_matching_contact_rows():
