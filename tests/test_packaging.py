@@ -35,8 +35,9 @@ def test_wheel_ships_the_mjcf_and_tasks_under_onewheel_mj_only(wheel):
 
 def test_wheel_ships_every_subpackage_of_the_checkout(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
-    for init in (ROOT / "onewheel_mj").glob("*/__init__.py"):
-        assert f"onewheel_mj/{init.parent.name}/__init__.py" in names, init.parent.name
+    for module in (ROOT / "onewheel_mj").rglob("*.py"):  # every module, at any depth
+        relative = module.relative_to(ROOT).as_posix()
+        assert relative in names, relative
 
 
 def test_installed_wheel_loads_its_model_outside_the_checkout(wheel, tmp_path):
