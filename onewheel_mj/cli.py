@@ -34,10 +34,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
+    from onewheel_mj.controllers import METHODS, methods_help
+
     p = sub.add_parser("run", help="one run of the rig", description="One run of the rig: "
-                       "excitation, backend and controller; prints the RMS table.")
+                       "excitation, backend and controller; prints the RMS table.",
+                       epilog="methods (--method) and their --option keys:\n" + methods_help(),
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--method", default="A",
-                   help="A (passive), B, C, D (the paper's), skyhook, lqr, const (default: A)")
+                   help=f"one of {', '.join(METHODS)}, listed below (default: A)")
     p.add_argument("--voltage", type=float, default=None,
                    help="const method: valve voltage [V] (default: 1)")
     p.add_argument("--t-on", type=float, default=None,

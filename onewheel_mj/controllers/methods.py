@@ -1,41 +1,39 @@
-"""The paper's Methods B, C, D and the baselines, registered in ``controllers.METHODS``.
+"""The paper's Methods B, C, D and the baselines, registered in :mod:`.registry`.
 
 =========  ===========================================================  ==================
-name       controller                                                   options
+name       controller                                                   options class
 =========  ===========================================================  ==================
-B          fuzzy reasoning on s, no compensator                          fuzzy fields
-C          fuzzy reasoning on the lead-lag compensated s                 + compensator fields
-D          C plus disturbance-observer feedback v = u_f + g_d what / 77  + observer fields,
-                                                                         ``g_d``, ``observer_sign``
-skyhook    v = -c_sky z1' / 77                                           ``sky_damping``
-lqr        v = -K x, LQR on the reduced model with the paper's J         LQR fields
+A          passive, v = 0                                               none
+B          fuzzy reasoning on s, no compensator                         FuzzyOptions
+C          fuzzy reasoning on the lead-lag compensated s                CompensatedOptions
+D          C plus disturbance-observer feedback v = u_f + g_d what / 77 ObserverOptions
+const      open loop, a constant voltage from t_on on                   ConstOptions
+skyhook    v = -c_sky z1' / 77                                          SkyhookOptions
+lqr        v = -K x, LQR on the reduced model with the paper's J        LqrOptions
 =========  ===========================================================  ==================
 
 Options are keyword arguments (``method_options`` of :func:`onewheel_mj.run`): either a
 whole parameter object (``fuzzy=FuzzyParams(...)``, ``compensator=...``, ``observer=...``,
 ``skyhook=...``, ``lqr=...``) or its fields by name (``beta=30``, ``lead_ratio=4``,
-``observer_force="commanded"``, ``sky_damping=800``...). An unknown option is an error
-that names it. Text values from a command line are accepted for tuple fields
-(``observer_gain="0,0,0.03,0"``) and booleans (``actuator_model=false``). Each factory's
-signature lists its options, so ``controllers.options_for`` can pick a method's own
-options out of study-wide ones.
+``observer_force="commanded"``, ``sky_damping=800``...), plus D's ``g_d`` and
+``observer_sign``. :func:`~onewheel_mj.controllers.registry.parse_options` routes them
+into the options classes below; an unknown option is an error listing the valid ones.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import inspect
 import math
-from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from onewheel_mj.backends.base import SensorReading
-from onewheel_mj.controllers import METHODS
+from onewheel_mj.controllers.base import ConstantVoltage, Passive
 from onewheel_mj.controllers.baselines import Lqr, LqrParams, Skyhook, SkyhookParams
 from onewheel_mj.controllers.compensator import CompensatorParams, discretize_compensator
 from onewheel_mj.controllers.fuzzy import FuzzyParams, FuzzyReasoner
 from onewheel_mj.controllers.observer import DisturbanceObserver, ObserverParams, output_like
+from onewheel_mj.controllers.registry import register
 from onewheel_mj.model import CONTROL_DT
 from onewheel_mj.params import ParameterError, RigParams
 
@@ -77,12 +75,7 @@ class FuzzyController:
         observer_sign: int = DEFAULT_OBSERVER_SIGN,
         dt: float = CONTROL_DT,
     ) -> None:
-        if not (isinstance(g_d, int | float) and math.isfinite(g_d) and g_d >= 0):
-            raise ParameterError(
-                f"g_d must be a finite gain >= 0 N/m (its sign is observer_sign), got {g_d!r}"
-            )
-        if observer_sign not in (1, -1):
-            raise ParameterError(f"observer_sign must be +1 or -1, got {observer_sign!r}")
+        _check_observer_feedback(g_d, observer_sign)
         self.rig, self.name = rig, name
         self.reasoner = FuzzyReasoner(fuzzy)
         self.compensator = None if compensator is None else discretize_compensator(compensator, dt)
@@ -121,103 +114,94 @@ class FuzzyController:
             self.observer.applied(voltage)
 
 
-def _coerce(cls: type, name: str, value: object) -> object:
-    """Text from a command line -> the field's type (tuples of numbers, booleans)."""
-    if not isinstance(value, str):
-        return value
-    annotation = {f.name: str(f.type) for f in dataclasses.fields(cls)}[name]
-    if "tuple" in annotation:
-        try:
-            return tuple(float(part) for part in value.split(","))
-        except ValueError:
-            raise ParameterError(
-                f"{cls.__name__}.{name} must be comma-separated numbers, got {value!r}"
-            ) from None
-    if annotation == "bool":
-        lowered = value.strip().lower()
-        if lowered in ("true", "1", "yes", "on"):
-            return True
-        if lowered in ("false", "0", "no", "off"):
-            return False
-        raise ParameterError(f"{cls.__name__}.{name} must be true or false, got {value!r}")
-    return value
+@dataclass(frozen=True)
+class ConstOptions:
+    """Open-loop valve voltage: ``voltage`` [V] from ``t_on`` [s] on."""
+
+    voltage: float = 1.0
+    t_on: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("voltage", "t_on"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and not isinstance(value, bool)
+                    and math.isfinite(value)):
+                raise ParameterError(
+                    f"method const: {name} must be a finite number, got {value!r}"
+                )
 
 
-def _split_options(
-    method: str, options: dict, groups: dict[str, type]
-) -> dict[str, object | None]:
-    """Route flat field options (and whole parameter objects) to their dataclass groups."""
-    options = dict(options)
-    built: dict[str, object | None] = {}
-    for group, cls in groups.items():
-        whole = options.pop(group, None)
-        fields = {f.name for f in dataclasses.fields(cls)}
-        flat = {k: _coerce(cls, k, options.pop(k)) for k in list(options) if k in fields}
-        if whole is not None and not isinstance(whole, cls):
-            raise ParameterError(
-                f"method {method}: option {group!r} must be a {cls.__name__}, got "
-                f"{type(whole).__name__}"
-            )
-        base = whole if whole is not None else cls()
-        built[group] = dataclasses.replace(base, **flat) if flat else base
-    built["_rest"] = options
-    return built
+def _check_observer_feedback(g_d: object, observer_sign: object) -> None:
+    if not (isinstance(g_d, int | float) and math.isfinite(g_d) and g_d >= 0):
+        raise ParameterError(
+            f"g_d must be a finite gain >= 0 N/m (its sign is observer_sign), got {g_d!r}"
+        )
+    if observer_sign not in (1, -1):
+        raise ParameterError(f"observer_sign must be +1 or -1, got {observer_sign!r}")
 
 
-def _reject_rest(method: str, rest: dict, allowed: tuple[str, ...] = ()) -> dict:
-    unknown = sorted(k for k in rest if k not in allowed)
-    if unknown:
-        raise ParameterError(f"method {method}: unknown option {unknown[0]!r}")
-    return rest
+@dataclass(frozen=True)
+class FuzzyOptions:
+    """Method B: the fuzzy controller's weights and rules (``fuzzy`` or its fields)."""
+
+    fuzzy: FuzzyParams = field(default_factory=FuzzyParams)
 
 
-def _with_signature(
-    factory: Callable, groups: dict[str, type], extra: tuple[str, ...] = ()
-) -> Callable:
-    """Give ``factory(params, **options)`` a signature naming every option it accepts."""
-    names = [*groups, *(f.name for cls in groups.values() for f in dataclasses.fields(cls)),
-             *extra]
-    keyword = [inspect.Parameter(n, inspect.Parameter.KEYWORD_ONLY, default=None) for n in names]
-    params = inspect.Parameter("params", inspect.Parameter.POSITIONAL_OR_KEYWORD)
-    factory.__signature__ = inspect.Signature([params, *keyword])
-    return factory
+@dataclass(frozen=True)
+class CompensatedOptions:
+    """Method C: B's options and the lead-lag compensator (``compensator`` or its fields)."""
+
+    fuzzy: FuzzyParams = field(default_factory=FuzzyParams)
+    compensator: CompensatorParams = field(default_factory=CompensatorParams)
 
 
-def _fuzzy_method(
-    name: str, with_compensator: bool, with_observer: bool
-) -> Callable[..., FuzzyController]:
-    groups: dict[str, type] = {"fuzzy": FuzzyParams}
-    if with_compensator:
-        groups["compensator"] = CompensatorParams
-    if with_observer:
-        groups["observer"] = ObserverParams
-    extra = ("g_d", "observer_sign") if with_observer else ()
+@dataclass(frozen=True)
+class ObserverOptions:
+    """Method D: C's options, the observer (``observer`` or its fields) and its feedback
+    ``g_d`` [N/m] (a magnitude) with ``observer_sign`` (+1 or -1)."""
 
-    def factory(params: RigParams, **options) -> FuzzyController:
-        built = _split_options(name, options, groups)
-        rest = _reject_rest(name, built.pop("_rest"), extra)
-        return FuzzyController(params, name, **built, **rest)
+    fuzzy: FuzzyParams = field(default_factory=FuzzyParams)
+    compensator: CompensatorParams = field(default_factory=CompensatorParams)
+    observer: ObserverParams = field(default_factory=ObserverParams)
+    g_d: float = OBSERVER_FEEDBACK_GAIN
+    observer_sign: int = DEFAULT_OBSERVER_SIGN
 
-    factory.__doc__ = f"Method {name} (see :mod:`onewheel_mj.controllers.methods`)."
-    return _with_signature(factory, groups, extra)
+    def __post_init__(self) -> None:
+        _check_observer_feedback(self.g_d, self.observer_sign)
 
 
-def _skyhook(params: RigParams, **options) -> Skyhook:
-    built = _split_options("skyhook", options, {"skyhook": SkyhookParams})
-    _reject_rest("skyhook", built["_rest"])
-    return Skyhook(params, built["skyhook"])
+@dataclass(frozen=True)
+class SkyhookOptions:
+    """Skyhook: ``skyhook`` (a SkyhookParams) or ``sky_damping``."""
+
+    skyhook: SkyhookParams = field(default_factory=SkyhookParams)
 
 
-def _lqr(params: RigParams, **options) -> Lqr:
-    built = _split_options("lqr", options, {"lqr": LqrParams})
-    _reject_rest("lqr", built["_rest"])
-    return Lqr(params, built["lqr"])
+@dataclass(frozen=True)
+class LqrOptions:
+    """LQR: ``lqr`` (an LqrParams) or its fields."""
+
+    lqr: LqrParams = field(default_factory=LqrParams)
 
 
-METHODS.update(
-    B=_fuzzy_method("B", with_compensator=False, with_observer=False),
-    C=_fuzzy_method("C", with_compensator=True, with_observer=False),
-    D=_fuzzy_method("D", with_compensator=True, with_observer=True),
-    skyhook=_with_signature(_skyhook, {"skyhook": SkyhookParams}),
-    lqr=_with_signature(_lqr, {"lqr": LqrParams}),
-)
+# The paper's order, then the open-loop check and the baselines.
+register("A", lambda params, _: Passive(), summary="passive: the valve stays shut, v = 0",
+         color="k", label="A passive")
+register("B", lambda params, o: FuzzyController(params, "B", o.fuzzy), options=FuzzyOptions,
+         summary="fuzzy reasoning on s = alpha z1'' + beta z1' + gamma z1",
+         color="tab:blue", label="B fuzzy")
+register("C", lambda params, o: FuzzyController(params, "C", o.fuzzy, o.compensator),
+         options=CompensatedOptions, summary="B on the lead-lag compensated s",
+         color="tab:orange", label="C fuzzy + comp.")
+register("D", lambda params, o: FuzzyController(params, "D", o.fuzzy, o.compensator, o.observer,
+                                                o.g_d, o.observer_sign),
+         options=ObserverOptions,
+         summary="C plus disturbance-observer feedback v = u_f + sign g_d what / 77",
+         color="tab:green", label="D + observer")
+register("const", lambda params, o: ConstantVoltage(o.voltage, o.t_on), options=ConstOptions,
+         summary="open loop: a constant valve voltage from t_on on", label="const")
+register("skyhook", lambda params, o: Skyhook(params, o.skyhook), options=SkyhookOptions,
+         summary="v = -c_sky z1' / 77", color="tab:purple", label="skyhook")
+register("lqr", lambda params, o: Lqr(params, o.lqr), options=LqrOptions,
+         summary="v = -K x, LQR on the reduced model with the paper's J",
+         color="tab:red", label="LQR")

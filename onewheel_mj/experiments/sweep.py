@@ -18,7 +18,12 @@ from __future__ import annotations
 
 import math
 
-from onewheel_mj.controllers import check_study_options, make_controller, options_for
+from onewheel_mj.controllers import (
+    check_study_options,
+    make_controller,
+    option_names,
+    options_for,
+)
 from onewheel_mj.experiments.batch import (
     Progress,
     StudyFailed,
@@ -47,7 +52,7 @@ def _configure(param: str, value: float, base: dict, methods: list[str]) -> dict
             if kw.get("friction", "none") == "none":
                 kw["friction"] = "coulomb"
         elif param == "g_d":
-            if m == "D":
+            if "g_d" in option_names(m):
                 kw["method_options"] = {**kw.get("method_options", {}), "g_d": value}
         else:
             kw["params"] = (kw.get("params") or RigParams()).replace(**{param: value})
@@ -89,7 +94,7 @@ def sweep(
     methods = list(methods) if "A" in methods else ["A", *methods]
     base = dict(run_kwargs, bandwidth=bandwidth)
     check_study_options(methods, base.get("method_options") or {})
-    if param == "g_d" and "D" not in methods:
+    if param == "g_d" and not any("g_d" in options_for(m, {"g_d": None}) for m in methods):
         raise ParameterError("sweeping g_d needs method D among --methods")
     configs = {value: _configure(param, value, base, methods) for value in values}
     for value, per_method in configs.items():  # every value is checked before any run

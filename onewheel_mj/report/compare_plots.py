@@ -31,10 +31,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy import signal  # noqa: E402
 
+from onewheel_mj.controllers.registry import method_style  # noqa: E402
 from onewheel_mj.experiments.compare import guide_friction  # noqa: E402
 from onewheel_mj.paper import TABLE2_5HZ  # noqa: E402
 from onewheel_mj.params import susp_spring_force  # noqa: E402
-from onewheel_mj.report.plots import METHOD_STYLE  # noqa: E402
 
 ODE_STYLE = dict(color="k", lw=2.6, alpha=0.35)
 NONE_STYLE = dict(color="tab:gray", lw=1.0, ls="--")
@@ -174,7 +174,8 @@ def fig_j_vs_friction(result: dict, path: Path) -> Path:
         return [v.level for v in rows], [value(by[(v.name, m)]) for v in rows]
 
     for m in methods:
-        color, label = METHOD_STYLE.get(m, (None, m))
+        style = method_style(m)
+        color, label = style.color, style.label
         for mode, (marker, ls) in marks.items():
             x, y = curve(mode, m, lambda e: e["J"])
             axes[0].plot(x, y, marker=marker, ls=ls, color=color, label=f"{label}, {mode}")

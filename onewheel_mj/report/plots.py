@@ -21,11 +21,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy import signal  # noqa: E402
 
+from onewheel_mj.controllers.registry import method_style  # noqa: E402
 from onewheel_mj.params import RigParams, susp_spring_force  # noqa: E402
-
-METHOD_STYLE = {"A": ("k", "A passive"), "B": ("tab:blue", "B fuzzy"),
-                "C": ("tab:orange", "C fuzzy + comp."), "D": ("tab:green", "D + observer"),
-                "skyhook": ("tab:purple", "skyhook"), "lqr": ("tab:red", "LQR")}
 
 
 def _save(fig, path: Path) -> Path:
@@ -149,7 +146,8 @@ def fig_psd(runs: dict, bandwidth: float, path: Path, number: int) -> Path:
     for method, result in runs.items():
         acc = result.series["body_acc"]
         f, pxx = signal.welch(acc, fs=100.0, nperseg=min(256, len(acc)))
-        color, label = METHOD_STYLE.get(method, (None, method))
+        style = method_style(method)
+        color, label = style.color, style.label
         ax.semilogy(f, pxx, color=color, label=f"{label} (RMS {result.rms['body_acc']:.3f})")
     ax.set(xlabel="frequency [Hz]", ylabel="PSD of body acceleration [(m/s^2)^2/Hz]",
            title=f"Fig. {number}: body acceleration PSD, {bandwidth:g} Hz excitation, "

@@ -1,0 +1,361 @@
+"""The controller registry: every method by name, with its options and its plot style.
+
+One :class:`MethodInfo` per method in :data:`METHODS` (the paper's order: A, B, C, D,
+then ``const``, ``skyhook``, ``lqr``). Everything that needs to know the methods reads
+it: :func:`make_controller` (``onewheel_mj.run(method=...)``, the tasks, the studies),
+the valid ``--option`` keys and their error messages, the CLI's method help
+(:func:`methods_help`) and the plots' colours and labels (:func:`method_style`).
+
+Options
+    A method's options are a frozen dataclass with defaults and validation (its
+    ``__post_init__``). They arrive as keyword arguments (``method_options`` of
+    :func:`onewheel_mj.run`, ``--option KEY=VALUE``) and are checked against it
+    by :func:`parse_options`:
+
+    * a field is an option by its name (``g_d=3000``);
+    * a field whose type is itself a dataclass is a *group*: it takes a whole object
+      (``fuzzy=FuzzyParams(...)``) and each of its fields by name (``beta=30``); the
+      fields given by name are applied on top of the whole object or the defaults;
+    * text from a command line becomes a tuple (``observer_gain="0,0,0.03,0"``) or a
+      boolean (``actuator_model=false``) where the field's annotation says so;
+    * ``None`` for a group means its defaults (so ``{key: None}`` asks "is it valid");
+    * any other key is an error naming the valid ones:
+      ``method D: unknown option 'foo'; valid: fuzzy, alpha, ...``.
+
+Registering your own controller (one call; it is then runnable by name everywhere)::
+
+    from dataclasses import dataclass
+    from onewheel_mj.controllers import register
+    from onewheel_mj.params import ParameterError
+
+    @dataclass(frozen=True)
+    class GainOptions:
+        gain: float = 0.01  # V s/m
+
+        def __post_init__(self):
+            if not self.gain >= 0:
+                raise ParameterError(f"gain must be >= 0, got {self.gain!r}")
+
+    class VelocityFeedback:
+        name = "mine"
+        road_estimate = fuzzy_variable = float("nan")
+
+        def __init__(self, gain):
+            self.gain = gain
+
+        def reset(self):
+            pass
+
+        def step(self, reading):
+            return -self.gain * reading.body_vel
+
+    @register("mine", options=GainOptions, summary="v = -gain z1'",
+              color="tab:brown", label="velocity feedback")
+    def _build(params, options):
+        return VelocityFeedback(options.gain)
+
+    onewheel_mj.run(method="mine", method_options={"gain": 0.02})
+
+The builder takes ``(params: RigParams, options)``, ``options`` being an instance of
+the options class (``None`` when the method has none). A plain factory
+``factory(params, name=default, ...)`` may also be stored directly,
+``METHODS["mine"] = factory``: its keyword parameters become its options.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from onewheel_mj.controllers.base import Controller
+from onewheel_mj.params import ParameterError, RigParams
+
+Builder = Callable[[RigParams, Any], Controller]
+
+
+@dataclass(frozen=True)
+class PlotStyle:
+    """How the plots draw a method: a matplotlib colour (None: the next in the cycle)."""
+
+    color: str | None
+    label: str
+
+
+@dataclass(frozen=True)
+class MethodInfo:
+    """One registered method.
+
+    Attributes
+    ----------
+    name : str
+        The name used by ``run(method=...)``, ``--method`` and the studies.
+    summary : str
+        One line for the CLI help.
+    options : type or None
+        The options dataclass (frozen, defaults for every field), or None: no options.
+    build : callable
+        ``build(params: RigParams, options) -> Controller``.
+    style : PlotStyle
+        Colour and label in the plots.
+    """
+
+    name: str
+    summary: str
+    options: type | None
+    build: Builder
+    style: PlotStyle
+
+    def __post_init__(self) -> None:
+        if self.options is not None:
+            if not (dataclasses.is_dataclass(self.options) and isinstance(self.options, type)):
+                raise TypeError(f"method {self.name}: options must be a dataclass type, "
+                                f"got {self.options!r}")
+            names = option_names_of(self.options)
+            repeated = sorted({n for n in names if names.count(n) > 1})
+            if repeated:
+                raise TypeError(f"method {self.name}: option {repeated[0]!r} is in two groups")
+
+    @classmethod
+    def from_factory(cls, name: str, factory: Callable[..., Controller]) -> MethodInfo:
+        """A method from ``factory(params, opt=default, ...)``: its keywords are the options."""
+        parameters = list(inspect.signature(factory).parameters.values())[1:]
+        if any(p.kind in (p.VAR_KEYWORD, p.VAR_POSITIONAL) for p in parameters):
+            raise TypeError(f"method {name}: a factory with *args/**kwargs does not say its "
+                            f"options; register it with an options dataclass")
+        if not parameters:
+            return cls(name, "", None, lambda params, _options: factory(params),
+                       PlotStyle(None, name))
+        fields = [(p.name, object, dataclasses.field(default=p.default))
+                  if p.default is not p.empty else (p.name, object) for p in parameters]
+        options = dataclasses.make_dataclass(f"{name}_options", fields, frozen=True)
+
+        def build(params: RigParams, values) -> Controller:
+            return factory(params, **{f.name: getattr(values, f.name)
+                                      for f in dataclasses.fields(values)})
+
+        return cls(name, "", options, build, PlotStyle(None, name))
+
+
+class MethodRegistry(dict):
+    """``name -> MethodInfo`` in registration order; a plain factory stored by ``[]`` is
+    wrapped with :meth:`MethodInfo.from_factory`."""
+
+    def __setitem__(self, name: str, value: MethodInfo | Callable[..., Controller]) -> None:
+        if not isinstance(value, MethodInfo):
+            value = MethodInfo.from_factory(name, value)
+        super().__setitem__(name, value)
+
+    def update(self, *args, **kwargs) -> None:
+        for name, value in dict(*args, **kwargs).items():
+            self[name] = value
+
+
+METHODS: MethodRegistry = MethodRegistry()
+
+
+def register(
+    name: str,
+    build: Builder | None = None,
+    *,
+    options: type | None = None,
+    summary: str = "",
+    color: str | None = None,
+    label: str | None = None,
+    replace: bool = False,
+):
+    """Register method ``name``; usable as ``register(name, build, ...)`` or as a decorator.
+
+    ``build(params, options) -> Controller``; ``options`` is the options dataclass (or
+    None); ``color``/``label`` style its curves in the plots (defaults: next colour, the
+    name). Registering a name twice is an error unless ``replace=True``.
+    """
+
+    def add(builder: Builder) -> Builder:
+        if name in METHODS and not replace:
+            raise ValueError(f"method {name!r} is already registered (replace=True to replace)")
+        METHODS[name] = MethodInfo(name, summary, options, builder,
+                                   PlotStyle(color, label if label is not None else name))
+        return builder
+
+    return add if build is None else add(build)
+
+
+def method_info(method: str) -> MethodInfo:
+    """The registered method ``method``; a :class:`ParameterError` naming the choices if none."""
+    info = METHODS.get(method)
+    if info is None:
+        raise ParameterError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    return info
+
+
+# --------------------------------------------------------------------------- options
+
+
+def _groups(cls: type) -> dict[str, type]:
+    """The fields of ``cls`` that are themselves dataclasses (their fields are options too)."""
+    hints = _field_types(cls)
+    return {f.name: hints[f.name] for f in dataclasses.fields(cls)
+            if isinstance(hints[f.name], type) and dataclasses.is_dataclass(hints[f.name])}
+
+
+def _field_types(cls: type) -> dict[str, Any]:
+    """Field name -> resolved type where it resolves (annotations may be strings)."""
+    try:
+        import typing
+
+        return typing.get_type_hints(cls)
+    except Exception:  # an annotation that does not resolve: treat it as a plain option
+        return {f.name: f.type for f in dataclasses.fields(cls)}
+
+
+def option_names_of(cls: type) -> list[str]:
+    """Every option name of an options class: each field, a group followed by its fields."""
+    groups = _groups(cls)
+    names = []
+    for f in dataclasses.fields(cls):
+        names.append(f.name)
+        if f.name in groups:
+            names += [g.name for g in dataclasses.fields(groups[f.name])]
+    return names
+
+
+def option_names(method: str) -> tuple[str, ...]:
+    """The option keys ``method`` accepts (empty when it has none)."""
+    info = method_info(method)
+    return () if info.options is None else tuple(option_names_of(info.options))
+
+
+def option_defaults(method: str) -> dict:
+    """``{option: default}`` for every option of ``method`` (groups as whole default objects)."""
+    info = method_info(method)
+    if info.options is None:
+        return {}
+    defaults = info.options()
+    groups = _groups(info.options)
+    out = {}
+    for f in dataclasses.fields(defaults):
+        value = getattr(defaults, f.name)
+        out[f.name] = value
+        if f.name in groups:
+            out.update({g.name: getattr(value, g.name) for g in dataclasses.fields(value)})
+    return out
+
+
+def coerce_text(cls: type, name: str, value: object) -> object:
+    """Text from a command line -> the field's type (tuples of numbers, booleans)."""
+    if not isinstance(value, str):
+        return value
+    annotation = {f.name: str(f.type) for f in dataclasses.fields(cls)}[name]
+    if "tuple" in annotation:
+        try:
+            return tuple(float(part) for part in value.split(","))
+        except ValueError:
+            raise ParameterError(
+                f"{cls.__name__}.{name} must be comma-separated numbers, got {value!r}"
+            ) from None
+    if annotation == "bool":
+        lowered = value.strip().lower()
+        if lowered in ("true", "1", "yes", "on"):
+            return True
+        if lowered in ("false", "0", "no", "off"):
+            return False
+        raise ParameterError(f"{cls.__name__}.{name} must be true or false, got {value!r}")
+    return value
+
+
+def _unknown(method: str, key: str) -> ParameterError:
+    valid = ", ".join(option_names(method)) or "none (it takes no options)"
+    return ParameterError(f"method {method}: unknown option {key!r}; valid: {valid}")
+
+
+def parse_options(method: str, options: dict | None = None):
+    """``options`` (keyword values) as an instance of ``method``'s options class, validated.
+
+    Returns None for a method without options (any option is then an error).
+    """
+    info = method_info(method)
+    options = dict(options or {})
+    if info.options is None:
+        if options:
+            raise _unknown(method, sorted(options)[0])
+        return None
+    cls = info.options
+    groups = _groups(cls)
+    own = {f.name for f in dataclasses.fields(cls)}
+    owner = {g.name: group for group, gcls in groups.items() for g in dataclasses.fields(gcls)}
+    unknown = sorted(k for k in options if k not in own and k not in owner)
+    if unknown:
+        raise _unknown(method, unknown[0])
+    values = {}
+    for name in own:
+        if name in groups:
+            continue
+        if name in options:
+            values[name] = coerce_text(cls, name, options[name])
+    for group, gcls in groups.items():
+        whole = options.get(group)
+        if whole is not None and not isinstance(whole, gcls):
+            raise ParameterError(f"method {method}: option {group!r} must be a {gcls.__name__}, "
+                                 f"got {type(whole).__name__}")
+        flat = {k: coerce_text(gcls, k, v) for k, v in options.items() if owner.get(k) == group}
+        if whole is None and not flat:
+            continue  # the options class's own default
+        base = whole if whole is not None else _default_of(cls, group)
+        values[group] = dataclasses.replace(base, **flat) if flat else base
+    try:
+        return cls(**values)
+    except TypeError as exc:  # a required option is missing
+        raise ParameterError(f"method {method}: {exc}") from None
+
+
+def _default_of(cls: type, name: str):
+    field = next(f for f in dataclasses.fields(cls) if f.name == name)
+    if field.default_factory is not dataclasses.MISSING:
+        return field.default_factory()
+    return field.default
+
+
+# --------------------------------------------------------------------------- public helpers
+
+
+def make_controller(method: str, params: RigParams | None = None, **options) -> Controller:
+    """The controller for ``method`` (see ``METHODS``) on a rig with ``params``."""
+    info = method_info(method)
+    return info.build(params or RigParams(), parse_options(method, options))
+
+
+def options_for(method: str, options: dict) -> dict:
+    """The subset of ``options`` that ``method`` accepts (for study-wide options)."""
+    if method not in METHODS:
+        return {}
+    names = set(option_names(method))
+    return {k: v for k, v in options.items() if k in names}
+
+
+def check_study_options(methods: list[str], options: dict) -> None:
+    """Raise if an option applies to none of ``methods`` (a misspelling would be ignored)."""
+    for key in options:
+        if not any(key in options_for(m, {key: None}) for m in methods):
+            raise ParameterError(
+                f"option {key!r} applies to none of the methods {', '.join(methods)}"
+            )
+
+
+def methods_help() -> str:
+    """One line per method: name, summary and option keys (for ``--help``)."""
+    width = max(len(name) for name in METHODS)
+    lines = []
+    for name, info in METHODS.items():
+        names = option_names(name)
+        keys = f" [options: {', '.join(names)}]" if names else ""
+        lines.append(f"  {name:<{width}}  {info.summary or info.style.label}{keys}")
+    return "\n".join(lines)
+
+
+def method_style(method: str) -> PlotStyle:
+    """Colour and label of ``method`` in the plots (an unregistered name: next colour, itself)."""
+    info = METHODS.get(method)
+    return info.style if info is not None else PlotStyle(None, method)
