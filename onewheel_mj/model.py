@@ -3,7 +3,8 @@
 ``models/onewheel_rig.xml`` (installed as ``onewheel_mj/models``) holds the
 rig's structure; :func:`build_spec` rewrites every physical number from
 :class:`~onewheel_mj.params.RigParams` through MjSpec, so the MJCF used at run
-time always carries the dataclass's numbers, and configures the friction mode.
+time always carries the dataclass's numbers; the friction mode edits the spec itself
+(:meth:`onewheel_mj.friction.FrictionConfig.configure_spec`).
 
 Variants (keyword arguments of :func:`build_model`):
 
@@ -25,8 +26,9 @@ from importlib import resources
 import mujoco
 import numpy as np
 
+from onewheel_mj.friction import FrictionConfig
 from onewheel_mj.mjcb import python_installed, suspended
-from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
+from onewheel_mj.params import ParameterError, RigParams
 
 RIG_TAG = "onewheel_rig"
 RIG_MAGIC = 20040517.0
@@ -39,8 +41,6 @@ TAG_SIZE = 11
 MIN_TIMESTEP = 1e-4  # s; the XML's history buffer is sized for it
 MAX_TIMESTEP = 1e-3  # s
 CONTROL_DT = 0.01  # s; the paper's 10 ms sampling
-BUSHING_MASS = 0.05  # kg per bushing (taken out of the body/wheel mass in contact mode)
-BUSHING_STIFFNESS = 1000.0  # N/m, horizontal preload spring of a bushing
 SPRINGS = ("callback", "native")
 # implicitfast (default): semi-implicit Euler with implicit damping, first order; its
 # difference from the ODE halves with the step (0.74 % of RMS z1 at 0.5 ms, passive).
@@ -58,10 +58,6 @@ SOLVER_OPTIONS = {
 }
 SOLVER_ENUMS = {"cone": ("mjtCone", "mjCONE_", ("elliptic", "pyramidal")),
                 "solver": ("mjtSolver", "mjSOL_", ("newton", "cg", "pgs"))}
-BUSHINGS = {
-    "body": ("body_bushing_left", "body_bushing_right"),
-    "wheel": ("wheel_bushing_left", "wheel_bushing_right"),
-}
 
 
 def model_path() -> str:
@@ -157,15 +153,8 @@ def build_spec(options: ModelOptions) -> mujoco.MjSpec:
             value = getattr(getattr(mujoco, enum), prefix + value.upper())
         setattr(spec.option, key, value)
 
-    contact = options.friction.mode == "contact"
-    bushing_total = 2 * BUSHING_MASS if contact else 0.0
-    spec.body("body").mass = p.body_mass - bushing_total
-    spec.body("wheel").mass = p.wheel_mass - bushing_total
+    # Body and wheel masses are set by the friction mode (contact mode's bushings ride on them).
     spec.body("table").mass = p.table_mass
-    if contact and min(p.body_mass, p.wheel_mass) <= bushing_total:
-        raise ParameterError(
-            f"contact mode needs body and wheel masses above the bushings' {bushing_total} kg"
-        )
 
     # MuJoCo 4 stiffness/damping are polynomial coefficients [a, b, c]: linear term only.
     spec.joint("table_z").stiffness = _linear(p.support_stiffness)
@@ -195,38 +184,12 @@ def build_spec(options: ModelOptions) -> mujoco.MjSpec:
         cyl.dyntype = mujoco.mjtDyn.mjDYN_NONE
         cyl.actdim = 0
 
-    _configure_friction(spec, options.friction)
+    options.friction.configure_spec(spec, p)
     return spec
 
 
 def _linear(coefficient: float) -> np.ndarray:
     return np.array([coefficient, 0.0, 0.0])
-
-
-def _configure_friction(spec: mujoco.MjSpec, friction: FrictionConfig) -> None:
-    mode = friction.mode
-    if mode == "coulomb":
-        spec.joint("body_z").frictionloss = friction.body_force
-        spec.joint("wheel_z").frictionloss = friction.wheel_force
-    if mode == "contact":
-        for mass, names in BUSHINGS.items():
-            for name in names:
-                side = -1.0 if name.endswith("left") else 1.0
-                joint = spec.joint(f"{name}_x")
-                joint.stiffness = _linear(BUSHING_STIFFNESS)
-                # The spring's rest point lies beyond the pole, so at contact it presses
-                # with `preload` newtons towards the pole.
-                joint.springref = side * friction.preload / BUSHING_STIFFNESS
-                spec.body(name).mass = BUSHING_MASS
-            for pair in spec.pairs:
-                if pair.name.startswith(mass):
-                    pair.friction = np.array([friction.mu, friction.mu, 0.005, 1e-4, 1e-4])
-        return
-    for names in BUSHINGS.values():
-        for name in names:
-            spec.delete(spec.body(name))
-    for pair in list(spec.pairs):
-        spec.delete(pair)
 
 
 def build_model(options: ModelOptions | None = None, **kwargs) -> mujoco.MjModel:

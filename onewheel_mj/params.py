@@ -12,8 +12,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-FRICTION_MODES = ("none", "coulomb", "contact")
-
 
 class ParameterError(ValueError):
     """A parameter has an invalid value; the message names it."""
@@ -125,54 +123,6 @@ def susp_spring_force(params: RigParams, susp_defl):
     return k1 * d + extra
 
 
-@dataclass(frozen=True)
-class FrictionConfig:
-    """How the masses rub on the guide poles (SPEC 6).
-
-    ``mode``:
-      * ``none``: ideal guides.
-      * ``coulomb``: joint ``frictionloss`` on the body and wheel slide joints, a
-        Coulomb force in newtons (``body_force``, ``wheel_force``).
-      * ``contact``: bushing geoms on body and wheel pressed against the pole geoms
-        by a normal ``preload`` (N per bushing, two bushings per mass) with friction
-        coefficient ``mu``: real MuJoCo contacts. The resulting sliding friction per
-        mass is ``2 * mu * preload``.
-    """
-
-    mode: str = "none"
-    body_force: float = 0.0  # N, Coulomb friction of the body on its guides (coulomb mode)
-    wheel_force: float = 0.0  # N, Coulomb friction of the wheel on its guides (coulomb mode)
-    mu: float = 0.3  # contact mode: bushing-pole friction coefficient
-    preload: float = 0.0  # N, contact mode: normal force per bushing
-
-    def __post_init__(self) -> None:
-        if self.mode not in FRICTION_MODES:
-            raise ParameterError(
-                f"unknown friction mode {self.mode!r}; choose one of {', '.join(FRICTION_MODES)}"
-            )
-        for name in ("body_force", "wheel_force", "preload"):
-            _check_nonnegative("FrictionConfig", name, getattr(self, name))
-        _check_positive("FrictionConfig", "mu", self.mu)
-
-    @classmethod
-    def from_level(cls, mode: str, level: float = 0.0, mu: float = 0.3) -> FrictionConfig:
-        """The same sliding friction force ``level`` [N] on body and wheel, in either mode."""
-        if mode == "contact":
-            _check_nonnegative("FrictionConfig", "level", level)
-            _check_positive("FrictionConfig", "mu", mu)
-            return cls(mode=mode, mu=mu, preload=level / (2.0 * mu))
-        return cls(mode=mode, body_force=level, wheel_force=level)
-
-    @property
-    def sliding_force(self) -> float:
-        """Nominal sliding friction force on each of body and wheel [N]."""
-        if self.mode == "coulomb":
-            return max(self.body_force, self.wheel_force)
-        if self.mode == "contact":
-            return 2.0 * self.mu * self.preload
-        return 0.0
-
-
 def _field_names(cls: type) -> list[str]:
     return [f.name for f in dataclasses.fields(cls)]
 
@@ -181,3 +131,13 @@ def parameter_names() -> list[str]:
     """All names accepted by :meth:`RigParams.replace` (``actuator.*`` for the actuator)."""
     names = [n for n in _field_names(RigParams) if n != "actuator"]
     return names + [f"actuator.{n}" for n in _field_names(ActuatorParams)]
+
+
+def __getattr__(name: str):
+    # FrictionConfig and FRICTION_MODES live in onewheel_mj.friction (which imports this
+    # module); they are still importable from here, loaded on first use (no import cycle).
+    if name in ("FrictionConfig", "FRICTION_MODES"):
+        from onewheel_mj import friction
+
+        return getattr(friction, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -114,10 +114,10 @@ def make_backend(
                 f"{', '.join(sorted(model_kwargs))} apply to the MuJoCo backend only, "
                 f"not to {backend!r}"
             )
-        if friction.mode != "none":
+        if not friction.supports(backend):
             raise ParameterError(
                 f"the ODE backends are the ideal equations (no friction); friction "
-                f"{friction.mode!r} needs --backend mujoco"
+                f"{friction.mode!r} needs --backend {' or '.join(friction.backends)}"
             )
         from onewheel_mj.backends import ode
 
@@ -278,8 +278,7 @@ def run(
     meta = {
         "method": getattr(controller, "name", str(method)),
         "backend": backend,
-        "friction": {"mode": friction.mode, "sliding_force": friction.sliding_force,
-                     "mu": friction.mu if friction.mode == "contact" else None},
+        "friction": friction.summary(),
         "excitation": excitation.description,
         "bandwidth": bandwidth,
         "seed": seed,

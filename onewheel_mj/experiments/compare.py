@@ -112,13 +112,7 @@ class Variant:
         return self.friction.sliding_force
 
     def describe(self) -> dict:
-        f = self.friction
-        out = {"mode": f.mode, "level": self.level}
-        if f.mode == "coulomb":
-            out.update(body_force=f.body_force, wheel_force=f.wheel_force)
-        if f.mode == "contact":
-            out.update(mu=f.mu, preload=f.preload, bushings_per_mass=2)
-        return out
+        return self.friction.describe()
 
 
 def _check_number(value, what: str, minimum: float = 0.0, strict: bool = False) -> float:

@@ -1,0 +1,257 @@
+"""Guide friction modes (SPEC 6): one class per mode, registered by name in ``FRICTION_MODES``.
+
+============  ============================================  =====================  ===========
+mode          what rubs                                     parameters             backends
+============  ============================================  =====================  ===========
+``none``      nothing: ideal guides                         -                      all
+``coulomb``   joint ``frictionloss`` on the body and        ``body_force``,        mujoco
+              wheel slide joints (a Coulomb force [N])      ``wheel_force``
+``contact``   two bushing geoms per mass pressed against    ``mu``, ``preload``    mujoco
+              the pole geoms by a normal ``preload`` [N]
+              each: real MuJoCo contacts, sliding friction
+              ``2 mu preload`` per mass
+============  ============================================  =====================  ===========
+
+Every mode is a frozen dataclass derived from :class:`FrictionConfig` with
+
+* ``mode`` (its name), ``sliding_force`` (the nominal sliding friction on each of body
+  and wheel [N]) and ``backends`` (the backends that can simulate it; ``supports``);
+* ``from_level(level, mu=...)``: the mode giving sliding friction ``level`` [N];
+* ``configure_spec(spec, params)``: its edit of the rig's MjSpec (called by
+  :func:`onewheel_mj.model.build_spec`; the spec is passed in, so this module needs
+  neither mujoco nor scipy);
+* ``to_dict()`` / :meth:`FrictionConfig.from_dict`, ``describe()`` (the numbers a study
+  reports) and ``summary()`` (a run's metadata).
+
+``FrictionConfig(mode="contact", mu=0.3, preload=5)`` and
+``FrictionConfig.from_level("coulomb", 2.0)`` build the mode by name, as before; the
+attributes ``body_force``, ``wheel_force``, ``mu`` and ``preload`` read on a mode that has
+no such parameter give the value it had on the old single class (0, 0, 0.3, 0).
+
+A new mode is a subclass decorated with :func:`register_mode`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any, ClassVar
+
+import numpy as np
+
+from onewheel_mj.params import ParameterError, _check_nonnegative, _check_positive
+
+BACKENDS = ("mujoco", "ode", "ode2")
+BUSHING_MASS = 0.05  # kg per bushing (taken out of the body/wheel mass in contact mode)
+BUSHING_STIFFNESS = 1000.0  # N/m, horizontal preload spring of a bushing
+BUSHINGS = {
+    "body": ("body_bushing_left", "body_bushing_right"),
+    "wheel": ("wheel_bushing_left", "wheel_bushing_right"),
+}
+DEFAULT_MU = 0.3
+
+FRICTION_MODES: dict[str, type[FrictionConfig]] = {}
+
+
+class _ByMode(type):
+    """``FrictionConfig(mode=..., **parameters)`` builds the registered class of that mode."""
+
+    def __call__(cls, *args, **kwargs):
+        if cls is not FrictionConfig:
+            return super().__call__(*args, **kwargs)
+        if args:
+            raise TypeError("FrictionConfig takes keyword arguments (mode=..., ...)")
+        mode = kwargs.pop("mode", "none")
+        mode_cls = FRICTION_MODES.get(mode)
+        if mode_cls is None:
+            raise ParameterError(f"unknown friction mode {mode!r}; choose one of "
+                                 f"{', '.join(FRICTION_MODES)}")
+        mode_cls.check_parameters(kwargs)
+        return mode_cls(**kwargs)
+
+
+class FrictionConfig(metaclass=_ByMode):
+    """How the masses rub on the guide poles: the base of the mode classes (SPEC 6)."""
+
+    mode: ClassVar[str]
+    backends: ClassVar[tuple[str, ...]] = ("mujoco",)
+    # Values of the old single class's fields on a mode without them (read-only).
+    body_force: ClassVar[float] = 0.0
+    wheel_force: ClassVar[float] = 0.0
+    mu: ClassVar[float] = DEFAULT_MU
+    preload: ClassVar[float] = 0.0
+
+    @classmethod
+    def check_parameters(cls, parameters: dict) -> None:
+        own = [f.name for f in fields(cls)]
+        unknown = sorted(k for k in parameters if k not in own)
+        if unknown:
+            takes = f"takes {', '.join(own)}" if own else "takes no parameters"
+            raise ParameterError(
+                f"friction mode {cls.mode!r} {takes}; got {unknown[0]!r}"
+            )
+
+    @classmethod
+    def from_level(cls, mode: str, level: float = 0.0, mu: float = DEFAULT_MU) -> FrictionConfig:
+        """Mode ``mode`` with the same sliding friction force ``level`` [N] on body and wheel.
+
+        A mode class has its own ``from_level(level, mu=...)`` without the name
+        (``ContactFriction.from_level(3.0, mu=0.3)``).
+        """
+        mode_cls = FRICTION_MODES.get(mode)
+        if mode_cls is None:
+            raise ParameterError(f"unknown friction mode {mode!r}; choose one of "
+                                 f"{', '.join(FRICTION_MODES)}")
+        return mode_cls.from_level(level, mu=mu)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> FrictionConfig:
+        """The inverse of :meth:`to_dict`."""
+        data = dict(data)
+        return FrictionConfig(mode=data.pop("mode", "none"), **data)
+
+    @property
+    def sliding_force(self) -> float:
+        """Nominal sliding friction force on each of body and wheel [N]."""
+        raise NotImplementedError
+
+    def supports(self, backend: str) -> bool:
+        """Whether ``backend`` can simulate this friction."""
+        return backend in self.backends
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"mode": name, **parameters}``, JSON-ready."""
+        return {"mode": self.mode, **{f.name: getattr(self, f.name) for f in fields(self)}}
+
+    def describe(self) -> dict[str, Any]:
+        """The mode, its sliding friction ``level`` [N] and its parameters (a study's row)."""
+        return {"mode": self.mode, "level": self.sliding_force,
+                **{f.name: getattr(self, f.name) for f in fields(self)}}
+
+    def summary(self) -> dict[str, Any]:
+        """A run's metadata: mode, sliding force and ``mu`` (None where there are no contacts)."""
+        return {"mode": self.mode, "sliding_force": self.sliding_force, "mu": None}
+
+    def configure_spec(self, spec, params) -> None:
+        """Edit the rig's MjSpec (``mujoco.MjSpec``) for this mode, masses included.
+
+        The MJCF holds the bushing bodies and the bushing-pole contact pairs; a mode
+        without contacts deletes them.
+        """
+        _set_masses(spec, params, 0.0)
+        _delete_bushings(spec)
+
+
+def register_mode(cls: type[FrictionConfig]) -> type[FrictionConfig]:
+    """Add a mode class to ``FRICTION_MODES`` under its ``mode`` name."""
+    FRICTION_MODES[cls.mode] = cls
+    return cls
+
+
+@register_mode
+@dataclass(frozen=True)
+class NoFriction(FrictionConfig):
+    """Ideal guides: the only mode the ideal ODE backends share with the rig."""
+
+    mode: ClassVar[str] = "none"
+    backends: ClassVar[tuple[str, ...]] = BACKENDS
+
+    @classmethod
+    def from_level(cls, level: float = 0.0, mu: float = DEFAULT_MU) -> NoFriction:
+        _check_nonnegative("FrictionConfig", "level", level)
+        return cls()
+
+    @property
+    def sliding_force(self) -> float:
+        return 0.0
+
+
+@register_mode
+@dataclass(frozen=True)
+class CoulombFriction(FrictionConfig):
+    """Joint ``frictionloss`` on the body and wheel slide joints: Coulomb forces [N]."""
+
+    mode: ClassVar[str] = "coulomb"
+    body_force: float = 0.0  # N, Coulomb friction of the body on its guides
+    wheel_force: float = 0.0  # N, Coulomb friction of the wheel on its guides
+
+    def __post_init__(self) -> None:
+        for name in ("body_force", "wheel_force"):
+            _check_nonnegative("FrictionConfig", name, getattr(self, name))
+
+    @classmethod
+    def from_level(cls, level: float = 0.0, mu: float = DEFAULT_MU) -> CoulombFriction:
+        return cls(body_force=level, wheel_force=level)
+
+    @property
+    def sliding_force(self) -> float:
+        return max(self.body_force, self.wheel_force)
+
+    def configure_spec(self, spec, params) -> None:
+        super().configure_spec(spec, params)
+        spec.joint("body_z").frictionloss = self.body_force
+        spec.joint("wheel_z").frictionloss = self.wheel_force
+
+
+@register_mode
+@dataclass(frozen=True)
+class ContactFriction(FrictionConfig):
+    """Bushings pressed against the poles by ``preload`` [N each, two per mass], friction
+    coefficient ``mu``: real MuJoCo contacts, sliding friction ``2 mu preload`` per mass."""
+
+    mode: ClassVar[str] = "contact"
+    mu: float = DEFAULT_MU  # bushing-pole friction coefficient
+    preload: float = 0.0  # N, normal force per bushing
+
+    def __post_init__(self) -> None:
+        _check_nonnegative("FrictionConfig", "preload", self.preload)
+        _check_positive("FrictionConfig", "mu", self.mu)
+
+    @classmethod
+    def from_level(cls, level: float = 0.0, mu: float = DEFAULT_MU) -> ContactFriction:
+        _check_nonnegative("FrictionConfig", "level", level)
+        _check_positive("FrictionConfig", "mu", mu)
+        return cls(mu=mu, preload=level / (2.0 * mu))
+
+    @property
+    def sliding_force(self) -> float:
+        return 2.0 * self.mu * self.preload
+
+    def describe(self) -> dict[str, Any]:
+        return {**super().describe(), "bushings_per_mass": 2}
+
+    def summary(self) -> dict[str, Any]:
+        return {**super().summary(), "mu": self.mu}
+
+    def configure_spec(self, spec, params) -> None:
+        bushing_total = 2 * BUSHING_MASS
+        if min(params.body_mass, params.wheel_mass) <= bushing_total:
+            raise ParameterError(
+                f"contact mode needs body and wheel masses above the bushings' {bushing_total} kg"
+            )
+        _set_masses(spec, params, bushing_total)
+        for mass, names in BUSHINGS.items():
+            for name in names:
+                side = -1.0 if name.endswith("left") else 1.0
+                joint = spec.joint(f"{name}_x")
+                joint.stiffness = np.array([BUSHING_STIFFNESS, 0.0, 0.0])
+                # The spring's rest point lies beyond the pole, so at contact it presses
+                # with `preload` newtons towards the pole.
+                joint.springref = side * self.preload / BUSHING_STIFFNESS
+                spec.body(name).mass = BUSHING_MASS
+            for pair in spec.pairs:
+                if pair.name.startswith(mass):
+                    pair.friction = np.array([self.mu, self.mu, 0.005, 1e-4, 1e-4])
+
+
+def _set_masses(spec, params, bushing_total: float) -> None:
+    """Body and wheel masses, less the bushings that ride on them [kg]."""
+    spec.body("body").mass = params.body_mass - bushing_total
+    spec.body("wheel").mass = params.wheel_mass - bushing_total
+
+
+def _delete_bushings(spec) -> None:
+    for names in BUSHINGS.values():
+        for name in names:
+            spec.delete(spec.body(name))
+    for pair in list(spec.pairs):
+        spec.delete(pair)
