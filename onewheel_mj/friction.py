@@ -48,6 +48,8 @@ BUSHINGS = {
     "wheel": ("wheel_bushing_left", "wheel_bushing_right"),
 }
 DEFAULT_MU = 0.3
+# The single FrictionConfig class before the mode classes had these fields on every mode.
+_LEGACY_DEFAULTS = {"body_force": 0.0, "wheel_force": 0.0, "mu": DEFAULT_MU, "preload": 0.0}
 
 FRICTION_MODES: dict[str, type[FrictionConfig]] = {}
 
@@ -105,9 +107,22 @@ class FrictionConfig(metaclass=_ByMode):
 
     @classmethod
     def from_dict(cls, data: dict) -> FrictionConfig:
-        """The inverse of :meth:`to_dict`."""
+        """The inverse of :meth:`to_dict`.
+
+        Also reads the old single class's form, which held every parameter for every mode
+        (``{"mode": "none", "body_force": 0.0, ..., "mu": 0.3, "preload": 0.0}``): a
+        parameter the mode does not have is dropped if it holds the old default.
+        """
+        if not isinstance(data, dict):
+            raise ParameterError(f"a friction mode must be a dict with 'mode', got {data!r}")
         data = dict(data)
-        return FrictionConfig(mode=data.pop("mode", "none"), **data)
+        mode = data.pop("mode", "none")
+        mode_cls = FRICTION_MODES.get(mode)
+        if mode_cls is not None:
+            own = {f.name for f in fields(mode_cls)}
+            data = {k: v for k, v in data.items()
+                    if k in own or _LEGACY_DEFAULTS.get(k, object()) != v}
+        return FrictionConfig(mode=mode, **data)
 
     @property
     def sliding_force(self) -> float:

@@ -144,6 +144,13 @@ def test_to_dict_and_from_dict_round_trip(config):
     assert again == config and type(again) is type(config) and hash(again) == hash(config)
 
 
+def test_from_dict_reads_the_old_form_with_every_parameter_on_every_mode():
+    old = {"mode": "coulomb", "body_force": 2.0, "wheel_force": 2.0, "mu": 0.3, "preload": 0.0}
+    assert FrictionConfig.from_dict(old) == CoulombFriction(2.0, 2.0)
+    with pytest.raises(ParameterError, match="friction mode 'none' takes no parameters"):
+        FrictionConfig.from_dict({"mode": "none", "preload": 3.0})  # not a default: refused
+
+
 def test_building_by_name_gives_the_mode_class():
     assert type(FrictionConfig()) is NoFriction
     assert FrictionConfig(mode="coulomb", body_force=2.0) == CoulombFriction(body_force=2.0)
