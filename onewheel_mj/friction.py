@@ -1,4 +1,4 @@
-"""Guide friction modes (SPEC 6): one class per mode, registered by name in ``FRICTION_MODES``.
+"""Guide friction modes (docs/model.md §13): one class per mode, by name in ``FRICTION_MODES``.
 
 ============  ============================================  =====================  ===========
 mode          what rubs                                     parameters             backends
@@ -33,12 +33,13 @@ A new mode is a subclass decorated with :func:`register_mode`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar
 
 import numpy as np
 
-from onewheel_mj.params import ParameterError, _check_nonnegative, _check_positive
+from onewheel_mj.errors import ParameterError
 
 BACKENDS = ("mujoco", "ode", "ode2")
 BUSHING_MASS = 0.05  # kg per bushing (taken out of the body/wheel mass in contact mode)
@@ -72,7 +73,7 @@ class _ByMode(type):
 
 
 class FrictionConfig(metaclass=_ByMode):
-    """How the masses rub on the guide poles: the base of the mode classes (SPEC 6)."""
+    """How the masses rub on the guide poles: the base of the mode classes (docs/model.md §13)."""
 
     mode: ClassVar[str]
     backends: ClassVar[tuple[str, ...]] = ("mujoco",)
@@ -154,6 +155,20 @@ class FrictionConfig(metaclass=_ByMode):
         """
         _set_masses(spec, params, 0.0)
         _delete_bushings(spec)
+
+
+def _check_nonnegative(owner: str, name: str, value: float) -> None:
+    if not (_is_number(value) and value >= 0):
+        raise ParameterError(f"{owner}.{name} must be a finite number >= 0, got {value!r}")
+
+
+def _check_positive(owner: str, name: str, value: float) -> None:
+    if not (_is_number(value) and value > 0):
+        raise ParameterError(f"{owner}.{name} must be a finite number > 0, got {value!r}")
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def register_mode(cls: type[FrictionConfig]) -> type[FrictionConfig]:

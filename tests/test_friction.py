@@ -178,7 +178,7 @@ def test_each_mode_says_which_backends_can_simulate_it():
 def test_the_ode_backends_refuse_friction_and_name_the_backends_that_have_it():
     import onewheel_mj
 
-    with pytest.raises(ParameterError, match="friction 'contact' needs --backend mujoco"):
+    with pytest.raises(ParameterError, match="friction 'contact' needs backend mujoco"):
         onewheel_mj.run(backend="ode", friction="contact", friction_level=1.0, duration=1.0,
                         settle=0.0)
 
