@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from onewheel_mj import callbacks
-from onewheel_mj.backends.base import Backend, SimulationDiverged
+from onewheel_mj.backends.base import Backend, Divergence, SimulationDiverged
 from onewheel_mj.controllers.base import Controller
 from onewheel_mj.excitation import Excitation
 from onewheel_mj.jsonio import atomic_file, write_json
@@ -61,8 +61,10 @@ class RunResult:
         RMS of body_acc, body_vel, body_disp, susp_defl, tyre_defl, force, and J.
     saturated : int
         Samples where the commanded valve voltage exceeded the valve's range.
+    divergence : Divergence or None
+        Why the run stopped early, if it did (the series hold what was recorded).
     diverged : str or None
-        The divergence message if the run stopped early (the series hold what was recorded).
+        Read-only: the divergence's message, or None.
     wall_time : float
         Seconds of wall-clock time the run took.
     meta : dict
@@ -76,11 +78,21 @@ class RunResult:
     series: dict[str, np.ndarray]
     rms: dict[str, float]
     saturated: int = 0
-    diverged: str | None = None
+    divergence: Divergence | None = None
     wall_time: float = 0.0
     meta: dict = field(default_factory=dict)
     model_options: ModelOptions | None = None
     spec: RunSpec | None = None
+
+    def __post_init__(self) -> None:
+        if self.divergence is not None and not isinstance(self.divergence, Divergence):
+            raise TypeError(f"RunResult.divergence is a Divergence record or None, got "
+                            f"{self.divergence!r}")
+
+    @property
+    def diverged(self) -> str | None:
+        """The divergence message if the run stopped early, or None."""
+        return None if self.divergence is None else self.divergence.message
 
     def save_npz(self, path: str | Path) -> Path:
         """Write the series as named arrays (numpy .npz); returns the path written
@@ -93,11 +105,13 @@ class RunResult:
         return path
 
     def summary(self) -> dict:
-        """JSON-ready dict: the RMS keys and J, run facts, and the spec (``"spec"``), which
-        ``onewheel run --spec FILE`` and :meth:`RunSpec.from_dict` read back."""
+        """JSON-ready dict: the RMS keys and J, run facts (``diverged``, the message, and
+        ``divergence``, the record's fields, both None for a complete run) and the spec
+        (``"spec"``), which ``onewheel run --spec FILE`` and :meth:`RunSpec.from_dict` read."""
         out = {key: self.rms[key] for key in RESULT_KEYS}
-        out.update(saturated=self.saturated, diverged=self.diverged, wall_time=self.wall_time,
-                   meta=self.meta)
+        divergence = None if self.divergence is None else self.divergence.to_dict()
+        out.update(saturated=self.saturated, diverged=self.diverged, divergence=divergence,
+                   wall_time=self.wall_time, meta=self.meta)
         if self.spec is not None:
             out["spec"] = self.spec.to_dict()
         return out
@@ -128,11 +142,11 @@ def simulate(
     n_record: int,
     progress=None,
     on_record=None,
-) -> tuple[dict[str, np.ndarray], int, str | None]:
+) -> tuple[dict[str, np.ndarray], int, Divergence | None]:
     """Drive ``backend`` with ``controller`` for ``n_settle + n_record`` samples.
 
     Returns the recorded series, the number of saturated samples in the record
-    and the divergence message (None if the run completed). On divergence the
+    and the :class:`Divergence` (None if the run completed). On divergence the
     series are cut to what was recorded.
 
     ``progress(k, n)`` is called after every sample; ``on_record(j, series)``
@@ -143,14 +157,14 @@ def simulate(
     rec = {name: np.full(n_record, np.nan) for name in names}
     backend.reset()
     controller.reset()
-    saturated, n_done, diverged = 0, 0, None
+    saturated, n_done, divergence = 0, 0, None
     applied = getattr(controller, "applied", None)
     for k in range(n_settle + n_record):
         reading = backend.read()
         command = float(controller.step(reading))
         if not np.isfinite(command):
-            diverged = str(SimulationDiverged(reading.time, "valve_voltage", command,
-                                              "controller output not finite"))
+            divergence = Divergence(reading.time, "valve_voltage", command,
+                                    "controller output not finite")
             break
         voltage = min(max(command, -max_voltage), max_voltage)
         if applied is not None:
@@ -180,11 +194,11 @@ def simulate(
         try:
             backend.advance(voltage)
         except SimulationDiverged as exc:
-            diverged = str(exc)
+            divergence = exc.divergence
             break
-    if diverged is not None:
+    if divergence is not None:
         rec = {name: values[:n_done] for name, values in rec.items()}
-    return rec, int(saturated), diverged
+    return rec, int(saturated), divergence
 
 
 def run(
@@ -232,7 +246,7 @@ def run(
     guard = (callbacks.installed(spec.model.callbacks) if mujoco_backend
              else contextlib.nullcontext())
     with guard as impl:
-        series, saturated, diverged = simulate(
+        series, saturated, divergence = simulate(
             sim, controller, spec.rig.actuator.max_voltage, spec.n_settle, spec.n_record,
             progress, on_record,
         )
@@ -240,7 +254,8 @@ def run(
     meta = run_meta(spec, getattr(controller, "name", spec.method), excitation.description,
                     impl if mujoco_backend else None)
     options = getattr(sim, "options", None)
-    return RunResult(series, summarize(series), saturated, diverged, wall, meta, options, spec)
+    return RunResult(series, summarize(series), saturated, divergence, wall, meta, options,
+                     spec)
 
 
 def build_controller(spec: RunSpec) -> Controller:

@@ -12,10 +12,11 @@ A controller (:mod:`onewheel_mj.controllers`: ``reset()``, ``step(SensorReading)
 
 :func:`run_policy` runs one episode and records it with the runner's own loop
 (:func:`onewheel_mj.runner.simulate`), driving the environment through
-:class:`TaskBackend` (``env.reset()``/``env.step()``, observation ->
-SensorReading): the same series, settling split, saturation count, RMS values
-and J as :func:`onewheel_mj.run`, bit-identical for the same controller,
-excitation seed and split (tests/test_tasks.py).
+:class:`TaskBackend` (``env.reset()``/``env.step()``; readings from the
+Physics' rig, the runner's own ``MujocoRig``): the same series, settling split,
+saturation count, RMS values, J and divergence as :func:`onewheel_mj.run`,
+bit-identical for the same controller, excitation seed and split
+(tests/test_tasks.py, tests/test_divergence.py).
 """
 
 from __future__ import annotations
@@ -25,12 +26,20 @@ import time as wallclock
 import numpy as np
 from dm_control.rl import control
 
-from onewheel_mj.backends.base import SENSOR_FIELDS, SensorReading
+from onewheel_mj.backends.base import SENSOR_FIELDS, SensorReading, SimulationDiverged
 from onewheel_mj.controllers import make_controller
 from onewheel_mj.controllers.base import Controller
 from onewheel_mj.metrics import summarize
 from onewheel_mj.model import CONTROL_DT
-from onewheel_mj.runner import RunResult, samples, simulate
+from onewheel_mj.runner import RunResult, run_meta, samples, simulate
+from onewheel_mj.spec import (
+    ControllerSpec,
+    CustomExcitation,
+    ModelSettings,
+    RandomExcitation,
+    RunSpec,
+    as_controller,
+)
 
 
 def reading_from_observation(observation, time: float) -> SensorReading:
@@ -100,11 +109,11 @@ class ControllerPolicy:
 class TaskBackend:
     """A task's environment as a runner :class:`~onewheel_mj.backends.base.Backend`.
 
-    ``reset()`` is ``env.reset()``, ``advance(v)`` is ``env.step([v])``,
-    ``read()`` turns the latest observation into a SensorReading and
-    ``truth()`` takes the true road input and cylinder force from the Physics.
-    ``advance`` raises the Physics' ``SimulationDiverged`` when the episode
-    ended by divergence, as :class:`~onewheel_mj.backends.mujoco_rig.MujocoRig`.
+    The environment moves (``reset()`` is ``env.reset()``, ``advance(v)`` is
+    ``env.step([v])``, so the task's action, reward and termination run); the
+    Physics' rig core (:class:`~onewheel_mj.backends.mujoco_rig.MujocoRig`) gives
+    the time, the reading and the truth, as it does for the runner. ``advance``
+    raises ``SimulationDiverged`` carrying the Physics' divergence record.
     """
 
     name = "mujoco"
@@ -116,17 +125,16 @@ class TaskBackend:
 
     @property
     def time(self) -> float:
-        return self.env.physics.sample_time()
+        return self.env.physics.rig.time
 
     def reset(self) -> None:
         self.time_step = self.env.reset()
 
     def read(self) -> SensorReading:
-        return reading_from_observation(self.time_step.observation, self.time)
+        return self.env.physics.rig.read()
 
     def truth(self) -> dict[str, float]:
-        physics = self.env.physics
-        return {"road": physics.road(), "force": physics.cylinder_force()}
+        return self.env.physics.rig.truth()
 
     def advance(self, valve_voltage: float) -> None:
         if self.time_step is None or self.time_step.last():
@@ -134,7 +142,7 @@ class TaskBackend:
         self.time_step = self.env.step(np.array([valve_voltage], dtype=np.float64))
         divergence = self.env.physics.divergence
         if divergence is not None:
-            raise divergence
+            raise SimulationDiverged(divergence)
 
 
 def run_policy(
@@ -164,7 +172,7 @@ def run_policy(
 
     Returns:
       An :class:`onewheel_mj.RunResult` (series under the runner's names,
-      their RMS values and J, saturated samples, divergence message, meta).
+      their RMS values and J, saturated samples, divergence record, meta).
     """
     physics, task = env.physics, env.task
     ctrl = _controller(controller, env, method_options or {})
@@ -174,25 +182,48 @@ def run_policy(
         raise ValueError(f"settle ({settle} s) leaves nothing to record in a "
                          f"{task.time_limit} s episode")
     start = wallclock.perf_counter()
-    series, saturated, diverged = simulate(
-        TaskBackend(env), ctrl, physics.params.actuator.max_voltage, n_settle,
-        task.n_steps - n_settle, progress, on_record,
-    )
+    # A MuJoCo warning ends the episode as a divergence (as it ends the runner's run)
+    # instead of raising dm-control's PhysicsError.
+    with physics.suppress_physics_errors():
+        series, saturated, divergence = simulate(
+            TaskBackend(env), ctrl, physics.params.actuator.max_voltage, n_settle,
+            task.n_steps - n_settle, progress, on_record,
+        )
     wall = wallclock.perf_counter() - start
+    spec = episode_spec(env, controller, settle, method_options or {})
+    meta = run_meta(spec, getattr(ctrl, "name", str(controller)), physics.excitation.description,
+                    physics.callbacks_impl)
+    meta["task"] = type(task.excitation).__name__
+    return RunResult(series, summarize(series), saturated, divergence, wall, meta,
+                     physics.options, spec)
+
+
+def episode_spec(env: control.Environment, controller: Controller | str, settle: float,
+                 method_options: dict | None = None) -> RunSpec:
+    """The :class:`~onewheel_mj.spec.RunSpec` of the current episode recorded after
+    ``settle``: ``onewheel_mj.run(spec)`` gives the same numbers as ``run_policy``.
+
+    A random road is written as the runner's random excitation (the same force for the
+    same seed); the bump and the sine sweep as the episode's excitation object, which runs
+    but cannot be rebuilt from a file.
+    """
+    from onewheel_mj.tasks.onewheel import RandomRoad
+
+    from onewheel_mj.excitation import fade_for
+
+    physics, task = env.physics, env.task
     options = physics.options
-    friction = options.friction
-    meta = {
-        "method": getattr(ctrl, "name", str(controller)),
-        "backend": "mujoco",
-        "task": type(task.excitation).__name__,
-        "friction": friction.summary(),
-        "excitation": physics.excitation.description,
-        "bandwidth": getattr(task.excitation, "bandwidth", None),
-        "seed": task.episode_seed,
-        "road_rms": getattr(task.excitation, "road_rms", None),
-        "settle": settle,
-        "duration": task.time_limit - settle,
-        "timestep": options.timestep,
-        "callbacks": physics.callbacks_impl,
-    }
-    return RunResult(series, summarize(series), saturated, diverged, wall, meta, options)
+    road = task.excitation
+    if isinstance(road, RandomRoad) and road.fade == fade_for(settle):
+        excitation = RandomExcitation(road.bandwidth, road.road_rms, road.shape, road.order)
+    else:
+        excitation = CustomExcitation(physics.excitation)
+    ctrl = (ControllerSpec(controller, method_options or {}) if isinstance(controller, str)
+            else as_controller(controller))
+    model = ModelSettings(friction=options.friction, timestep=options.timestep,
+                          integrator=options.integrator, solver=options.solver,
+                          spring=options.spring, actuator=options.actuator,
+                          callbacks=physics._requested_impl)
+    return RunSpec(backend="mujoco", rig=options.params, model=model, excitation=excitation,
+                   controller=ctrl, settle=settle, duration=task.time_limit - settle,
+                   seed=task.episode_seed)
