@@ -234,3 +234,20 @@ def test_the_friction_module_imports_without_mujoco_or_scipy():
             "from onewheel_mj.params import FrictionConfig as F; assert F is FrictionConfig; "
             "assert FrictionConfig.from_level('contact', 2.0).sliding_force > 0")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_a_run_spec_writes_the_mode_and_its_parameters_and_reads_them_back():
+    # Exact: the dict form holds the numbers themselves.
+    from onewheel_mj.spec import ModelSettings, RunSpec
+
+    spec = RunSpec(model=ModelSettings(friction=ContactFriction(mu=0.4, preload=2.5)))
+    data = spec.to_dict()
+    assert data["model"]["friction"] == {"mode": "contact", "mu": 0.4, "preload": 2.5}
+    assert RunSpec.from_dict(data) == spec
+    # A file written before the mode classes held every field on every mode.
+    data["model"]["friction"] = {"mode": "contact", "body_force": 0.0, "wheel_force": 0.0,
+                                 "mu": 0.4, "preload": 2.5}
+    assert RunSpec.from_dict(data) == spec
+    data["model"]["friction"] = {"mode": "coulomb", "preload": 1.0}
+    with pytest.raises(ParameterError, match="model.friction: friction mode 'coulomb' takes"):
+        RunSpec.from_dict(data)

@@ -154,3 +154,17 @@ def test_the_registry_imports_without_a_cycle():
     code = ("import onewheel_mj.controllers.registry as r; "
             "assert list(r.METHODS)[:4] == ['A', 'B', 'C', 'D']")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_a_registered_controller_runs_from_the_command_line_and_is_in_its_help(mine, capsys):
+    from onewheel_mj.cli import main
+
+    assert main(["run", "--method", "mine", "--option", "gain=0.02", "--duration", "0.5",
+                 "--settle", "0.2", "--callbacks", "python"]) == 0
+    assert main(["run", "--method", "mine", "--option", "gian=0.02"]) == 2
+    assert "unknown option 'gian'; valid: gain, sign" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    help_text = capsys.readouterr().out
+    assert "velocity feedback" in help_text or "v = -gain z1'" in help_text
+    assert "[options: gain, sign]" in help_text
