@@ -2,11 +2,11 @@
 
 Layers, top-down (lower layers never import higher ones; ``pyproject.toml``'s
 import-linter contract checks it):
-params -> spec -> excitation -> model (MJCF) -> callbacks -> backends (MuJoCo, ODE)
+friction -> params -> spec -> excitation -> model (MJCF) -> callbacks -> backends (MuJoCo, ODE)
 -> controllers -> runner -> studies -> outputs (tables, plots, Rerun) -> cli.
 
 The names below are loaded on first use, so that ``import onewheel_mj.params`` or
-``onewheel_mj.spec`` loads neither MuJoCo nor scipy.
+``onewheel_mj.friction`` or ``onewheel_mj.spec`` loads neither MuJoCo nor scipy.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ __version__ = "0.1.0"
 
 _EXPORTS = {
     "ActuatorParams": "onewheel_mj.params",
-    "FrictionConfig": "onewheel_mj.params",
+    "FrictionConfig": "onewheel_mj.friction",
     "ParameterError": "onewheel_mj.params",
     "RigParams": "onewheel_mj.params",
     "ControllerSpec": "onewheel_mj.spec",

@@ -1,5 +1,9 @@
 """Errors that the command line turns into exit codes, importable without loading anything
-heavy (``ParameterError``, exit 2, lives in :mod:`onewheel_mj.params`)."""
+heavy (``ParameterError``, exit 2, is also importable from :mod:`onewheel_mj.params`)."""
+
+
+class ParameterError(ValueError):
+    """A parameter has an invalid value; the message names it."""
 
 
 class RerunUnavailable(RuntimeError):

@@ -12,11 +12,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-FRICTION_MODES = ("none", "coulomb", "contact")
+# ParameterError and the friction modes live in lower modules; importable from here as always.
+from onewheel_mj.errors import ParameterError
+from onewheel_mj.friction import FRICTION_MODES, FrictionConfig
 
-
-class ParameterError(ValueError):
-    """A parameter has an invalid value; the message names it."""
+__all__ = [
+    "FRICTION_MODES", "ActuatorParams", "FrictionConfig", "ParameterError", "RigParams",
+    "parameter_names", "susp_spring_force",
+]
 
 
 def _is_number(value: object) -> bool:
@@ -123,54 +126,6 @@ def susp_spring_force(params: RigParams, susp_defl):
     k1, k1x, a = params.susp_stiffness, params.susp_extra_stiffness, params.soft_zone
     extra = np.where(d > a, k1x * (d - a), np.where(d < -a, k1x * (d + a), 0.0))
     return k1 * d + extra
-
-
-@dataclass(frozen=True)
-class FrictionConfig:
-    """How the masses rub on the guide poles (docs/model.md §13).
-
-    ``mode``:
-      * ``none``: ideal guides.
-      * ``coulomb``: joint ``frictionloss`` on the body and wheel slide joints, a
-        Coulomb force in newtons (``body_force``, ``wheel_force``).
-      * ``contact``: bushing geoms on body and wheel pressed against the pole geoms
-        by a normal ``preload`` (N per bushing, two bushings per mass) with friction
-        coefficient ``mu``: real MuJoCo contacts. The resulting sliding friction per
-        mass is ``2 * mu * preload``.
-    """
-
-    mode: str = "none"
-    body_force: float = 0.0  # N, Coulomb friction of the body on its guides (coulomb mode)
-    wheel_force: float = 0.0  # N, Coulomb friction of the wheel on its guides (coulomb mode)
-    mu: float = 0.3  # contact mode: bushing-pole friction coefficient
-    preload: float = 0.0  # N, contact mode: normal force per bushing
-
-    def __post_init__(self) -> None:
-        if self.mode not in FRICTION_MODES:
-            raise ParameterError(
-                f"unknown friction mode {self.mode!r}; choose one of {', '.join(FRICTION_MODES)}"
-            )
-        for name in ("body_force", "wheel_force", "preload"):
-            _check_nonnegative("FrictionConfig", name, getattr(self, name))
-        _check_positive("FrictionConfig", "mu", self.mu)
-
-    @classmethod
-    def from_level(cls, mode: str, level: float = 0.0, mu: float = 0.3) -> FrictionConfig:
-        """The same sliding friction force ``level`` [N] on body and wheel, in either mode."""
-        if mode == "contact":
-            _check_nonnegative("FrictionConfig", "level", level)
-            _check_positive("FrictionConfig", "mu", mu)
-            return cls(mode=mode, mu=mu, preload=level / (2.0 * mu))
-        return cls(mode=mode, body_force=level, wheel_force=level)
-
-    @property
-    def sliding_force(self) -> float:
-        """Nominal sliding friction force on each of body and wheel [N]."""
-        if self.mode == "coulomb":
-            return max(self.body_force, self.wheel_force)
-        if self.mode == "contact":
-            return 2.0 * self.mu * self.preload
-        return 0.0
 
 
 def _field_names(cls: type) -> list[str]:

@@ -283,8 +283,7 @@ def run_meta(spec: RunSpec, method: str, excitation: str, callbacks_impl: str | 
     return {
         "method": method,
         "backend": spec.backend,
-        "friction": {"mode": friction.mode, "sliding_force": friction.sliding_force,
-                     "mu": friction.mu if friction.mode == "contact" else None},
+        "friction": friction.summary(),
         "excitation": excitation,
         "bandwidth": getattr(spec.excitation, "bandwidth", None),
         "seed": spec.seed,

@@ -32,13 +32,8 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from onewheel_mj.excitation import RECORD_NYQUIST, SHAPES, Excitation, fade_for, random_road
-from onewheel_mj.params import (
-    FRICTION_MODES,
-    FrictionConfig,
-    ParameterError,
-    RigParams,
-    parameter_names,
-)
+from onewheel_mj.friction import FRICTION_MODES, FrictionConfig
+from onewheel_mj.params import ParameterError, RigParams, parameter_names
 
 SCHEMA = "onewheel-mj/run-spec"
 SCHEMA_VERSION = 1
@@ -384,10 +379,11 @@ class RunSpec:
         if self.backend == "mujoco":
             validate_timestep(self.model.timestep, self.rig.actuator.dead_time)
         else:
-            if self.model.friction.mode != "none":
+            friction = self.model.friction
+            if not friction.supports(self.backend):
                 raise ParameterError(
                     f"the ODE backends are the ideal equations (no friction); friction "
-                    f"{self.model.friction.mode!r} needs backend mujoco"
+                    f"{friction.mode!r} needs backend {' or '.join(friction.backends)}"
                 )
             changed = [f.name for f in dataclasses.fields(ModelSettings)
                        if getattr(self.model, f.name) != getattr(ModelSettings(), f.name)]
@@ -552,6 +548,8 @@ def _replace_path(obj: Any, path: list[str], value: Any, prefix: str) -> Any:
 
 
 def _plain(obj: Any) -> Any:
+    if isinstance(obj, FrictionConfig):  # its mode is its class, not a field
+        return obj.to_dict()
     if dataclasses.is_dataclass(obj):
         return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
     return obj
@@ -585,8 +583,11 @@ def friction_from_dict(data: dict) -> FrictionConfig:
     if not isinstance(data, dict):
         raise ParameterError(f"model.friction must be a JSON object, got {data!r}")
     if data.get("mode", "none") not in FRICTION_MODES:
-        _choice("friction mode", data.get("mode"), FRICTION_MODES)
-    return _build(FrictionConfig, data, "model.friction")
+        _choice("friction mode", data.get("mode"), tuple(FRICTION_MODES))
+    try:
+        return FrictionConfig.from_dict(data)
+    except ParameterError as exc:
+        raise ParameterError(f"model.friction: {exc}") from None
 
 
 def model_from_dict(data: dict) -> ModelSettings:

@@ -24,15 +24,19 @@ SPEC_OPTIONS = ("method", "voltage", "t_on", "option", "backend", "friction", "f
 
 
 def add_subcommands(sub) -> None:
+    from onewheel_mj.controllers import METHODS, methods_help
+
     p = sub.add_parser("run", help="one run of the rig", description="One run of the rig: "
                        "excitation, backend and controller; prints the RMS table. "
-                       "`--spec result.json` runs a written result (or spec) again, bit for bit.")
+                       "`--spec result.json` runs a written result (or spec) again, bit for bit.",
+                       epilog="methods (--method) and their --option keys:\n" + methods_help(),
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--spec", metavar="FILE.json",
                    help="run the spec in FILE: a result of `onewheel run --json` or a spec of "
                         "its own (RunSpec.to_dict()); the options that describe a run are then "
                         "not allowed")
     p.add_argument("--method", default="A",
-                   help="A (passive), B, C, D (the paper's), skyhook, lqr, const (default: A)")
+                   help=f"one of {', '.join(METHODS)}, listed below (default: A)")
     p.add_argument("--voltage", type=float, default=None,
                    help="const method: valve voltage [V] (default: 1)")
     p.add_argument("--t-on", type=float, default=None,
