@@ -171,6 +171,29 @@ def _is_number(value: object) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
+def from_options(mode: str, level: float | None = None, mu: float | None = None,
+                 names: tuple[str, str, str] = ("friction", "friction_level", "mu"),
+                 ) -> FrictionConfig:
+    """The mode named ``mode`` with sliding friction ``level`` [N] and, for modes with
+    contacts, coefficient ``mu``: what ``--friction``, ``--friction-level`` and ``--mu`` (or
+    the runner's keywords, named by ``names``) describe. A level for a mode that has no
+    friction, or ``mu`` for a mode without it, is an error: an option the mode does not use.
+    """
+    mode_cls = FRICTION_MODES.get(mode)
+    if mode_cls is None:
+        raise ParameterError(f"unknown friction mode {mode!r}; choose one of "
+                             f"{', '.join(FRICTION_MODES)}")
+    with_friction = [m for m, c in FRICTION_MODES.items() if c.from_level(1.0).sliding_force]
+    if level and not mode_cls.from_level(1.0).sliding_force:
+        raise ParameterError(f"{names[1]} {level:g} needs {names[0]} "
+                             f"{' or '.join(with_friction)}, not {mode!r}")
+    takes_mu = [m for m, c in FRICTION_MODES.items() if "mu" in {f.name for f in fields(c)}]
+    if mu is not None and mode not in takes_mu:
+        raise ParameterError(f"{names[2]} {mu:g} belongs to {names[0]} "
+                             f"{' or '.join(takes_mu)}, not to {mode!r}")
+    return mode_cls.from_level(level or 0.0, mu=DEFAULT_MU if mu is None else mu)
+
+
 def register_mode(cls: type[FrictionConfig]) -> type[FrictionConfig]:
     """Add a mode class to ``FRICTION_MODES`` under its ``mode`` name."""
     FRICTION_MODES[cls.mode] = cls

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from onewheel_mj import callbacks
+from onewheel_mj import friction as friction_modes
 from onewheel_mj.backends.base import Backend, Divergence, SimulationDiverged
 from onewheel_mj.controllers.base import Controller
 from onewheel_mj.excitation import Excitation
@@ -336,14 +337,7 @@ def spec_from_kwargs(
             raise ParameterError("friction_level and mu describe a friction mode by name; "
                                  "a FrictionConfig carries its own forces")
     else:
-        if friction == "none" and friction_level:
-            raise ParameterError(f"friction_level {friction_level:g} needs friction "
-                                 f"'coulomb' or 'contact'")
-        if mu is not None and friction != "contact":
-            raise ParameterError(f"mu {mu:g} belongs to the contact friction mode, not to "
-                                 f"{friction!r}")
-        friction = FrictionConfig.from_level(friction, friction_level or 0.0,
-                                             mu=0.3 if mu is None else mu)
+        friction = friction_modes.from_options(friction, friction_level, mu)
     controller = as_controller(method)
     if method_options:
         if not isinstance(controller, ControllerSpec):

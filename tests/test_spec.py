@@ -103,9 +103,9 @@ def test_every_result_carries_its_spec_and_reruns_bit_for_bit():
 def test_keyword_shorthand_builds_the_same_spec_and_refuses_what_it_would_ignore():
     result = onewheel_mj.run(method="C", seed=2, settle=0.2, duration=0.5)
     assert result.spec == SHORT.replace(method="C", seed=2)
-    with pytest.raises(ParameterError, match="friction_level 5 needs friction"):
+    with pytest.raises(ParameterError, match="friction_level 5 needs friction coulomb or contact"):
         onewheel_mj.run(friction="none", friction_level=5.0)
-    with pytest.raises(ParameterError, match="mu 0.5 belongs to the contact"):
+    with pytest.raises(ParameterError, match="mu 0.5 belongs to friction contact"):
         onewheel_mj.run(friction="coulomb", mu=0.5)
     with pytest.raises(ParameterError, match="not to a controller object"):
         onewheel_mj.run(onewheel_mj.controllers.base.Passive(), method_options={"x": 1})

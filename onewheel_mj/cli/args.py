@@ -9,6 +9,7 @@ import json
 import os
 from pathlib import Path
 
+from onewheel_mj import friction
 from onewheel_mj.params import FRICTION_MODES, FrictionConfig, ParameterError, RigParams
 from onewheel_mj.spec import (
     DEFAULT_ROAD_RMS,
@@ -154,14 +155,10 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
 
 def friction_from(args) -> FrictionConfig:
     """The friction mode of ``--friction``, ``--friction-level`` and ``--mu``; a level without
-    a mode, or ``--mu`` without the contact mode, is an error."""
-    mode = getattr(args, "friction", "none")
-    level, mu = getattr(args, "friction_level", None), getattr(args, "mu", None)
-    if mode == "none" and level:
-        raise ParameterError(f"--friction-level {level:g} needs --friction coulomb or contact")
-    if mu is not None and mode != "contact":
-        raise ParameterError(f"--mu {mu:g} belongs to --friction contact")
-    return FrictionConfig.from_level(mode, level or 0.0, mu=0.3 if mu is None else mu)
+    a mode that has friction, or ``--mu`` without the contact mode, is an error."""
+    return friction.from_options(getattr(args, "friction", "none"),
+                                 getattr(args, "friction_level", None), getattr(args, "mu", None),
+                                 names=("--friction", "--friction-level", "--mu"))
 
 
 def spec_from_args(args, method: str | None = None, options: dict | None = None) -> RunSpec:
