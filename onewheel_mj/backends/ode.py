@@ -74,8 +74,8 @@ from scipy.optimize import brentq
 
 from onewheel_mj.backends.base import SensorReading, SimulationDiverged, check_finite
 from onewheel_mj.excitation import Excitation
-from onewheel_mj.model import CONTROL_DT
 from onewheel_mj.params import ParameterError, RigParams, susp_spring_force
+from onewheel_mj.spec import CONTROL_DT
 
 DEFAULT_RTOL = 1e-9
 EPS = float(np.finfo(float).eps)

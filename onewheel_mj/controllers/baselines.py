@@ -61,8 +61,8 @@ from onewheel_mj.controllers.observer import (
     split_delay,
 )
 from onewheel_mj.metrics import LAMBDA_BODY_ACC, LAMBDA_SUSP, LAMBDA_TYRE, RHO_VOLTAGE
-from onewheel_mj.model import CONTROL_DT
 from onewheel_mj.params import ParameterError, RigParams
+from onewheel_mj.spec import CONTROL_DT
 
 NAN = float("nan")
 

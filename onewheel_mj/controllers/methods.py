@@ -34,12 +34,12 @@ from onewheel_mj.controllers.compensator import CompensatorParams, discretize_co
 from onewheel_mj.controllers.fuzzy import FuzzyParams, FuzzyReasoner
 from onewheel_mj.controllers.observer import DisturbanceObserver, ObserverParams, output_like
 from onewheel_mj.controllers.registry import register
-from onewheel_mj.model import CONTROL_DT
 from onewheel_mj.params import ParameterError, RigParams
+from onewheel_mj.spec import CONTROL_DT
 
-# Method D's observer feedback gain [N/m] (SPEC 3); its sign is a separate option.
+# Method D's observer feedback gain [N/m] (docs/model.md eq. (21)); its sign is a separate option.
 OBSERVER_FEEDBACK_GAIN = 3500.0
-# Sign of g_d: the printed matrices lost their minus signs (SPEC 3); v = u_f + sign g_d what / 77.
+# Sign of g_d, uncertain in the paper (docs/model.md §9.4): v = u_f + sign g_d what / 77.
 # Measured on the MuJoCo rig (default road_rms, seeds 0-7, every seed the same way): at the
 # paper's 5 Hz, +1 gives RMS z1'' 0.842 m/s^2 against 1.006 for -1 (16 % lower; D then beats C,
 # as in the paper); at 2.5 Hz -1 is 18 % lower (0.209 against 0.254). -1 is the quasi-static

@@ -59,8 +59,8 @@ import numpy as np
 import scipy.linalg
 
 from onewheel_mj.backends.base import SensorReading
-from onewheel_mj.model import CONTROL_DT
 from onewheel_mj.params import ActuatorParams, ParameterError, RigParams
+from onewheel_mj.spec import CONTROL_DT
 
 OBSERVER_FORCES = ("estimated", "commanded")
 INTERPOLATIONS = ("hermite", "linear", "zoh")
