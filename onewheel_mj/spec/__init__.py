@@ -1,0 +1,82 @@
+"""One run, as data: :class:`RunSpec`, the frozen and typed specification of a run.
+
+Everything that decides a run's numbers is in its spec: the backend, the rig's
+parameters, the MuJoCo model's options, the excitation, the controller, the
+settling and recorded times and the seed. A spec is validated when it is made
+(one error naming the bad value), is hashable, turns into a plain dict with a
+schema version and back, and travels with every result (``RunResult.spec``), so
+that any result file can be run again::
+
+    from onewheel_mj import RunSpec, run
+    spec = RunSpec().replace(**{"controller.name": "D", "excitation.bandwidth": 2.5,
+                                "rig.actuator.dead_time": 0.015, "seed": 3})
+    result = run(spec)
+    again = run(RunSpec.from_dict(result.spec.to_dict()))     # the same numbers, bit for bit
+
+:meth:`RunSpec.replace` takes dotted paths to any field. Short names are
+accepted where they are unambiguous (see :data:`ALIASES`): a rig parameter
+name alone (``actuator.dead_time``, ``susp_damping``), ``road_rms``,
+``bandwidth``, ``timestep``, ``friction_level``, ``method``.
+
+The package imports neither MuJoCo nor scipy, nor any layer above the excitation: a
+spec is data. Its modules: :mod:`.common` (constants, validators), :mod:`.model`
+(:class:`ModelSettings`), :mod:`.excitations` (the kinds, :data:`EXCITATIONS`),
+:mod:`.controller` (:class:`ControllerSpec`) and :mod:`.run` (:class:`RunSpec`).
+What runs a spec (the controller built from its name, the compiled model) is built
+by :mod:`onewheel_mj.runner` (``build_controller``, ``check``) and
+:meth:`onewheel_mj.model.ModelOptions.from_spec`.
+"""
+
+from onewheel_mj.spec.common import (
+    BACKENDS,
+    CONTROL_DT,
+    DEFAULT_DURATION,
+    DEFAULT_ROAD_RMS,
+    DEFAULT_SETTLE,
+    samples,
+)
+from onewheel_mj.spec.controller import (
+    ControllerSpec,
+    ObjectController,
+    as_controller,
+    controller_from_dict,
+)
+from onewheel_mj.spec.excitations import (
+    EXCITATIONS,
+    CustomExcitation,
+    RandomExcitation,
+    excitation_from_dict,
+)
+from onewheel_mj.spec.model import (
+    ACTUATORS,
+    CALLBACK_IMPLEMENTATIONS,
+    INTEGRATORS,
+    MAX_TIMESTEP,
+    MIN_TIMESTEP,
+    SOLVER_CHOICES,
+    SOLVER_OPTIONS,
+    SPRINGS,
+    ModelSettings,
+    check_solver,
+    friction_from_dict,
+    model_from_dict,
+    validate_timestep,
+)
+from onewheel_mj.spec.run import (
+    ALIASES,
+    SCHEMA,
+    SCHEMA_VERSION,
+    RunSpec,
+    resolve,
+    rig_from_dict,
+)
+
+__all__ = [
+    "ACTUATORS", "ALIASES", "BACKENDS", "CALLBACK_IMPLEMENTATIONS", "CONTROL_DT",
+    "DEFAULT_DURATION", "DEFAULT_ROAD_RMS", "DEFAULT_SETTLE", "EXCITATIONS", "INTEGRATORS",
+    "MAX_TIMESTEP", "MIN_TIMESTEP", "SCHEMA", "SCHEMA_VERSION", "SOLVER_CHOICES",
+    "SOLVER_OPTIONS", "SPRINGS", "ControllerSpec", "CustomExcitation", "ModelSettings",
+    "ObjectController", "RandomExcitation", "RunSpec", "as_controller", "check_solver",
+    "controller_from_dict", "excitation_from_dict", "friction_from_dict", "model_from_dict",
+    "resolve", "rig_from_dict", "samples", "validate_timestep",
+]

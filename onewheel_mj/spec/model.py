@@ -1,0 +1,115 @@
+"""The MuJoCo rig's options in a run spec: :class:`ModelSettings` and its validators."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from onewheel_mj.friction import FRICTION_MODES, FrictionConfig
+from onewheel_mj.params import ParameterError
+from onewheel_mj.spec.common import CONTROL_DT, build, choice, is_number
+
+MIN_TIMESTEP = 1e-4  # s; the MJCF's history buffer is sized for it
+MAX_TIMESTEP = 1e-3  # s
+INTEGRATORS = ("implicitfast", "RK4")
+SPRINGS = ("callback", "native")
+ACTUATORS = ("callback", "bare")
+CALLBACK_IMPLEMENTATIONS = ("compiled", "python")
+# MuJoCo solver options a study may change (spec.option fields); enums by name.
+SOLVER_OPTIONS = {
+    "impratio": float, "noslip_iterations": int, "noslip_tolerance": float,
+    "iterations": int, "tolerance": float, "cone": str, "solver": str,
+}
+SOLVER_CHOICES = {"cone": ("elliptic", "pyramidal"), "solver": ("newton", "cg", "pgs")}
+
+
+def check_solver(solver) -> tuple:
+    """Validated MuJoCo solver options (see :data:`SOLVER_OPTIONS`) as sorted pairs."""
+    items = solver.items() if isinstance(solver, dict) else (solver or ())
+    out = {}
+    for key, value in items:
+        if key not in SOLVER_OPTIONS:
+            raise ParameterError(f"unknown solver option {key!r}; choose from "
+                                 f"{', '.join(SOLVER_OPTIONS)}")
+        kind = SOLVER_OPTIONS[key]
+        if kind is str:
+            choices = SOLVER_CHOICES[key]
+            if str(value).lower() not in choices:
+                raise ParameterError(f"solver option {key}={value!r}: choose one of "
+                                     f"{', '.join(choices)}")
+            out[key] = str(value).lower()
+        elif kind is int:
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
+                raise ParameterError(f"solver option {key} must be an integer >= 0, got {value!r}")
+            out[key] = value
+        else:
+            if not (is_number(value) and value > 0):
+                raise ParameterError(f"solver option {key} must be a finite number > 0, "
+                                     f"got {value!r}")
+            out[key] = float(value)
+    return tuple(sorted(out.items()))
+
+
+def validate_timestep(timestep: float, dead_time: float) -> None:
+    """The physics step must lie in [0.1, 1] ms, divide the 10 ms control step and the dead time."""
+    if not (is_number(timestep) and MIN_TIMESTEP - 1e-15 <= timestep <= MAX_TIMESTEP + 1e-15):
+        raise ParameterError(
+            f"timestep must be between {MIN_TIMESTEP} and {MAX_TIMESTEP} s, got {timestep!r}"
+        )
+    for what, span in (("the 10 ms control step", CONTROL_DT), ("the dead time", dead_time)):
+        ratio = span / timestep
+        if abs(ratio - round(ratio)) > 1e-6:
+            raise ParameterError(
+                f"timestep {timestep!r} s must divide {what} ({span!r} s) into whole steps"
+            )
+
+
+@dataclass(frozen=True)
+class ModelSettings:
+    """The MuJoCo rig's options: friction mode, physics step, integrator, solver, variants.
+
+    ``spring`` and ``actuator`` select implementations of the extra spring stiffness and of
+    the valve (see :mod:`onewheel_mj.model`); ``callbacks`` which implementation of the
+    MuJoCo callbacks runs them (both give identical numbers). The ODE backends take none
+    of these: a spec for them keeps the defaults (friction ``none``).
+    """
+
+    friction: FrictionConfig = FrictionConfig()
+    timestep: float = 5e-4
+    integrator: str = "implicitfast"
+    # MuJoCo solver options, e.g. {"impratio": 100}; stored as sorted (name, value) pairs so
+    # that the settings stay hashable.
+    solver: tuple = ()
+    spring: str = "callback"
+    actuator: str = "callback"
+    callbacks: str = "compiled"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.friction, FrictionConfig):
+            raise ParameterError(f"model.friction must be a FrictionConfig, got "
+                                 f"{type(self.friction).__name__}")
+        object.__setattr__(self, "solver", check_solver(self.solver))
+        validate_timestep(self.timestep, CONTROL_DT)
+        choice("integrator", self.integrator, INTEGRATORS)
+        choice("spring implementation", self.spring, SPRINGS)
+        choice("actuator implementation", self.actuator, ACTUATORS)
+        choice("callback implementation", self.callbacks, CALLBACK_IMPLEMENTATIONS)
+
+
+def friction_from_dict(data: dict) -> FrictionConfig:
+    if not isinstance(data, dict):
+        raise ParameterError(f"model.friction must be a JSON object, got {data!r}")
+    if data.get("mode", "none") not in FRICTION_MODES:
+        choice("friction mode", data.get("mode"), tuple(FRICTION_MODES))
+    try:
+        return FrictionConfig.from_dict(data)
+    except ParameterError as exc:
+        raise ParameterError(f"model.friction: {exc}") from None
+
+
+def model_from_dict(data: dict) -> ModelSettings:
+    data = dict(data)
+    if "friction" in data:
+        data["friction"] = friction_from_dict(data["friction"])
+    if "solver" in data:
+        data["solver"] = check_solver(data["solver"] or {})
+    return build(ModelSettings, data, "model")
