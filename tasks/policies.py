@@ -44,7 +44,7 @@ from onewheel_mj.spec import (
 
 def reading_from_observation(observation, time: float) -> SensorReading:
     """A :class:`SensorReading` from a task observation (dict, or flat under
-    ``"observations"`` in :data:`~onewheel_mj.tasks.onewheel.OBSERVATION_KEYS` order)."""
+    ``"observations"`` in :data:`~onewheel_mj.tasks.physics.OBSERVATION_KEYS` order)."""
     if control.FLAT_OBSERVATION_KEY in observation:
         flat = np.asarray(observation[control.FLAT_OBSERVATION_KEY], dtype=float)
         values = {key: float(flat[i]) for i, key in enumerate(SENSOR_FIELDS)}
