@@ -296,3 +296,14 @@ def test_compare_end_to_end_with_calibration_and_limits(tmp_path):
             assert e["calibrated"] is None
     assert len(data["limits"]) >= 4
     assert len(list(plots.glob("compare_*.png"))) == 13
+
+
+def test_the_cli_states_the_studys_defaults():
+    """cli/compare.py keeps its own copy of the defaults so that `onewheel --help` does not
+    load MuJoCo; the copy must say what the study does."""
+    from onewheel_mj.cli import compare as cli_compare
+    from onewheel_mj.experiments import compare as study
+
+    for name in ("DEFAULT_METHODS", "DEFAULT_LEVELS", "DEFAULT_SEEDS", "DEFAULT_MU",
+                 "STICK_THRESHOLD"):
+        assert getattr(cli_compare, name) == getattr(study, name), name

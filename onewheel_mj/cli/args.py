@@ -121,10 +121,13 @@ def check_outputs(args) -> None:
         writable_dir(args.plots, "--plots")
 
 
+def default_jobs() -> int:
+    """Worker processes for many-run studies: the machine's cores, at most 4."""
+    return max(1, min(4, os.cpu_count() or 1))
+
+
 def add_jobs(p: argparse.ArgumentParser) -> None:
     """``--jobs``: worker processes for a study (results do not depend on it)."""
-    from onewheel_mj.experiments.batch import default_jobs
-
     p.add_argument("--jobs", type=int, default=default_jobs(),
                    help=f"worker processes; results do not depend on it (default: "
                         f"{default_jobs()}, this machine's cores up to 4)")

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import atexit
 import multiprocessing
-import os
 import sys
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor
@@ -63,11 +62,6 @@ def check_seeds(seeds: int | Iterable[int]) -> list[int]:
     if not out or min(out) < 0:
         raise ParameterError(f"seeds must be a non-empty list of integers >= 0, got {out}")
     return out
-
-
-def default_jobs() -> int:
-    """Worker processes for many-run studies: the machine's cores, at most 4."""
-    return max(1, min(4, os.cpu_count() or 1))
 
 
 _pools: dict[int, ProcessPoolExecutor] = {}
