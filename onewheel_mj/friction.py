@@ -33,13 +33,12 @@ A new mode is a subclass decorated with :func:`register_mode`.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar
 
 import numpy as np
 
-from onewheel_mj.errors import ParameterError
+from onewheel_mj.errors import ParameterError, check_nonnegative, check_positive
 
 BACKENDS = ("mujoco", "ode", "ode2")
 BUSHING_MASS = 0.05  # kg per bushing (taken out of the body/wheel mass in contact mode)
@@ -157,20 +156,6 @@ class FrictionConfig(metaclass=_ByMode):
         _delete_bushings(spec)
 
 
-def _check_nonnegative(owner: str, name: str, value: float) -> None:
-    if not (_is_number(value) and value >= 0):
-        raise ParameterError(f"{owner}.{name} must be a finite number >= 0, got {value!r}")
-
-
-def _check_positive(owner: str, name: str, value: float) -> None:
-    if not (_is_number(value) and value > 0):
-        raise ParameterError(f"{owner}.{name} must be a finite number > 0, got {value!r}")
-
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
 def from_options(mode: str, level: float | None = None, mu: float | None = None,
                  names: tuple[str, str, str] = ("friction", "friction_level", "mu"),
                  ) -> FrictionConfig:
@@ -183,8 +168,8 @@ def from_options(mode: str, level: float | None = None, mu: float | None = None,
     if mode_cls is None:
         raise ParameterError(f"unknown friction mode {mode!r}; choose one of "
                              f"{', '.join(FRICTION_MODES)}")
-    with_friction = [m for m, c in FRICTION_MODES.items() if c.from_level(1.0).sliding_force]
-    if level and not mode_cls.from_level(1.0).sliding_force:
+    with_friction = [m for m, c in FRICTION_MODES.items() if _has_friction(c)]
+    if level and not _has_friction(mode_cls):
         raise ParameterError(f"{names[1]} {level:g} needs {names[0]} "
                              f"{' or '.join(with_friction)}, not {mode!r}")
     takes_mu = [m for m, c in FRICTION_MODES.items() if "mu" in {f.name for f in fields(c)}]
@@ -192,6 +177,28 @@ def from_options(mode: str, level: float | None = None, mu: float | None = None,
         raise ParameterError(f"{names[2]} {mu:g} belongs to {names[0]} "
                              f"{' or '.join(takes_mu)}, not to {mode!r}")
     return mode_cls.from_level(level or 0.0, mu=DEFAULT_MU if mu is None else mu)
+
+
+# The mode a sliding friction level alone selects on a rig without friction (a sweep of
+# ``friction_level`` from the frictionless spec).
+LEVEL_MODE = "coulomb"
+
+
+def _has_friction(mode_cls: type[FrictionConfig]) -> bool:
+    return bool(mode_cls.from_level(1.0).sliding_force)
+
+
+def with_level(friction: FrictionConfig, level: float) -> FrictionConfig:
+    """``friction``'s mode at sliding friction ``level`` [N] (its ``mu`` kept); a mode without
+    friction becomes :data:`LEVEL_MODE`."""
+    mode = friction.mode if _has_friction(type(friction)) else LEVEL_MODE
+    return FrictionConfig.from_level(mode, level, mu=friction.mu)
+
+
+def with_mode(friction: FrictionConfig, mode: str) -> FrictionConfig:
+    """Mode ``mode`` at ``friction``'s sliding friction level and ``mu`` (a sweep of
+    ``model.friction`` over mode names compares them at the same force)."""
+    return FrictionConfig.from_level(mode, friction.sliding_force, mu=friction.mu)
 
 
 def register_mode(cls: type[FrictionConfig]) -> type[FrictionConfig]:
@@ -210,7 +217,7 @@ class NoFriction(FrictionConfig):
 
     @classmethod
     def from_level(cls, level: float = 0.0, mu: float = DEFAULT_MU) -> NoFriction:
-        _check_nonnegative("FrictionConfig", "level", level)
+        check_nonnegative("FrictionConfig", "level", level)
         return cls()
 
     @property
@@ -229,7 +236,7 @@ class CoulombFriction(FrictionConfig):
 
     def __post_init__(self) -> None:
         for name in ("body_force", "wheel_force"):
-            _check_nonnegative("FrictionConfig", name, getattr(self, name))
+            check_nonnegative("FrictionConfig", name, getattr(self, name))
 
     @classmethod
     def from_level(cls, level: float = 0.0, mu: float = DEFAULT_MU) -> CoulombFriction:
@@ -256,13 +263,13 @@ class ContactFriction(FrictionConfig):
     preload: float = 0.0  # N, normal force per bushing
 
     def __post_init__(self) -> None:
-        _check_nonnegative("FrictionConfig", "preload", self.preload)
-        _check_positive("FrictionConfig", "mu", self.mu)
+        check_nonnegative("FrictionConfig", "preload", self.preload)
+        check_positive("FrictionConfig", "mu", self.mu)
 
     @classmethod
     def from_level(cls, level: float = 0.0, mu: float = DEFAULT_MU) -> ContactFriction:
-        _check_nonnegative("FrictionConfig", "level", level)
-        _check_positive("FrictionConfig", "mu", mu)
+        check_nonnegative("FrictionConfig", "level", level)
+        check_positive("FrictionConfig", "mu", mu)
         return cls(mu=mu, preload=level / (2.0 * mu))
 
     @property

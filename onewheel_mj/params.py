@@ -7,33 +7,18 @@ SI units throughout; the valve voltage is in volts.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 # ParameterError and the friction modes live in lower modules; importable from here as always.
-from onewheel_mj.errors import ParameterError
+from onewheel_mj.errors import ParameterError, check_nonnegative, check_positive
 from onewheel_mj.friction import FRICTION_MODES, FrictionConfig
 
 __all__ = [
     "FRICTION_MODES", "ActuatorParams", "FrictionConfig", "ParameterError", "RigParams",
     "parameter_names", "susp_spring_force",
 ]
-
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def _check_positive(owner: str, name: str, value: float) -> None:
-    if not (_is_number(value) and value > 0):
-        raise ParameterError(f"{owner}.{name} must be a finite number > 0, got {value!r}")
-
-
-def _check_nonnegative(owner: str, name: str, value: float) -> None:
-    if not (_is_number(value) and value >= 0):
-        raise ParameterError(f"{owner}.{name} must be a finite number >= 0, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -50,9 +35,9 @@ class ActuatorParams:
     max_voltage: float = 10.0  # V; valve saturation, symmetric (our documented choice)
 
     def __post_init__(self) -> None:
-        _check_nonnegative("ActuatorParams", "dead_time", self.dead_time)
+        check_nonnegative("ActuatorParams", "dead_time", self.dead_time)
         for name in ("natural_freq", "damping_ratio", "force_per_volt", "max_voltage"):
-            _check_positive("ActuatorParams", name, getattr(self, name))
+            check_positive("ActuatorParams", name, getattr(self, name))
 
 
 @dataclass(frozen=True)
@@ -85,9 +70,9 @@ class RigParams:
             "tyre_stiffness",
             "support_stiffness",
         ):
-            _check_positive("RigParams", name, getattr(self, name))
+            check_positive("RigParams", name, getattr(self, name))
         for name in ("susp_extra_stiffness", "soft_zone", "susp_damping"):
-            _check_nonnegative("RigParams", name, getattr(self, name))
+            check_nonnegative("RigParams", name, getattr(self, name))
         if not isinstance(self.actuator, ActuatorParams):
             raise ParameterError(
                 f"RigParams.actuator must be an ActuatorParams, got {type(self.actuator).__name__}"

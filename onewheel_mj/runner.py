@@ -270,10 +270,12 @@ def build_controller(spec: RunSpec) -> Controller:
 
 
 def check(spec: RunSpec) -> RunSpec:
-    """``spec``, after building what its run would build first (the controller), so that a
-    bad method name or option raises :class:`~onewheel_mj.params.ParameterError` before any
-    run of a study starts."""
+    """``spec``, after building what its run would build first (the controller and the
+    excitation), so that a bad method name or option, or an excitation that cannot be made
+    for the record, raises :class:`~onewheel_mj.params.ParameterError` before any run of a
+    study starts."""
     build_controller(spec)
+    spec.excitation.build(spec)
     return spec
 
 

@@ -11,6 +11,7 @@ from onewheel_mj.experiments.reproduce import public, reproduce
 from onewheel_mj.experiments.sweep import sweep
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.paper import TARGET_PASSIVE_BODY_ACC
+from onewheel_mj.params import ParameterError
 from onewheel_mj.report.tables import format_sweep
 from onewheel_mj.spec import DEFAULT_ROAD_RMS, RunSpec
 
@@ -176,3 +177,24 @@ def test_studies_import_nothing_from_the_layers_above_them():
             names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
                      [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
             assert not any(n.startswith(above) for n in names), (path.name, names)
+
+
+def test_sweeping_the_amplitude_runs_each_value_without_a_calibration():
+    """The calibration sets road_rms itself: a sweep of it must not overwrite the values."""
+    lines = []
+    result = sweep(SHORT, "road_rms", [1.0e-3, 2.0e-3], ["A"], [0], progress=lines.append)
+    low, high = result["rows"]
+    assert (low["road_rms"], high["road_rms"]) == (1.0e-3, 2.0e-3)
+    ratio = high["mean"]["A"]["body_acc"] / low["mean"]["A"]["body_acc"]
+    assert ratio > 1.5  # twice the road, far more body acceleration (2.8x on this 3 s seed)
+    assert not any("calibration" in line for line in lines)
+
+
+def test_a_sweep_refuses_a_value_given_twice_and_checks_every_excitation_before_running():
+    with pytest.raises(ParameterError, match="given twice"):
+        sweep(SHORT, "susp_damping", [300.0, 400.0, 300.0], ["A"], [0])
+    lines = []
+    with pytest.raises(ParameterError, match="duration=0.1"):
+        sweep(RunSpec(settle=0.0, duration=1.0), "duration", [1.0, 0.1], ["A"], [0],
+              progress=lines.append)
+    assert lines == []  # nothing ran, not even the calibration

@@ -126,7 +126,11 @@ def test_whole_parameter_objects_and_their_fields_combine():
     c = make_controller("B", RigParams(), fuzzy=FuzzyParams(beta=20.0), gamma=-100.0)
     assert (c.reasoner.params.beta, c.reasoner.params.gamma) == (20.0, -100.0)
     with pytest.raises(ParameterError, match="option 'fuzzy' must be a FuzzyParams"):
-        make_controller("B", fuzzy={"beta": 1})
+        make_controller("B", fuzzy=5)
+    # A group written to a spec file as its fields is read back as the dataclass.
+    assert make_controller("B", fuzzy={"beta": 1.0}).reasoner.params.beta == 1.0
+    with pytest.raises(ParameterError, match="unknown field 'bta'"):
+        make_controller("B", fuzzy={"bta": 1.0})
 
 
 def test_options_with_a_bad_value_are_named():

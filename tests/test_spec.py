@@ -23,11 +23,11 @@ SHORT = RunSpec(settle=0.2, duration=0.5)
 
 def test_replace_reaches_every_part_by_dotted_path_and_short_name():
     spec = RunSpec().replace(**{
-        "controller.name": "D", "controller.g_d": -3500.0, "excitation.bandwidth": 2.5,
+        "controller.name": "D", "controller.g_d": 3000.0, "excitation.bandwidth": 2.5,
         "rig.actuator.dead_time": 0.015, "susp_damping": 350.0, "seed": 3,
         "friction_level": 2.0, "model.timestep": 2.5e-4,
     })
-    assert spec.controller == ControllerSpec("D", {"g_d": -3500.0})
+    assert spec.controller == ControllerSpec("D", {"g_d": 3000.0})
     assert spec.excitation == RandomExcitation(bandwidth=2.5)
     assert spec.rig == RigParams().replace(**{"actuator.dead_time": 0.015, "susp_damping": 350.0})
     assert spec.model.friction == FrictionConfig.from_level("coulomb", 2.0)
@@ -138,3 +138,49 @@ def test_params_and_spec_import_neither_mujoco_nor_scipy():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
     assert out == "[]"
+
+
+@pytest.mark.parametrize("text,needle", [
+    ('{"controller": 5}', "controller must be a JSON object"),
+    ('{"excitation": [1]}', "excitation must be a JSON object"),
+    ('{"model": {"friction": {"mode": [1]}}}', "model.friction"),
+    ('{"model": {"solver": 5}}', "model.solver must be a JSON object"),
+    ('{"rig": {"actuator": 4}}', "rig.actuator must be a JSON object"),
+    ('{"controller": {"options": 5}}', "controller options must be NAME=VALUE pairs"),
+    ("[1, 2]", "a run spec is a JSON object"),
+    ("{", "is not JSON"),
+])
+def test_cli_run_spec_names_what_is_wrong_in_a_malformed_file(tmp_path, capsys, text, needle):
+    path = tmp_path / "spec.json"
+    path.write_text(text)
+    assert main(["run", "--spec", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and needle in err
+
+
+def test_cli_run_spec_refuses_a_run_option_even_at_its_default_value(tmp_path, capsys):
+    """--seed 0 beside a file that says seed 5 would be silently ignored otherwise."""
+    path = tmp_path / "spec.json"
+    path.write_text(json.dumps(SHORT.replace(seed=5).to_dict()))
+    for extra in (["--seed", "0"], ["--duration=10"], ["--method", "A"]):
+        assert main(["run", "--spec", str(path), *extra]) == 2
+        assert "cannot be combined with --spec" in capsys.readouterr().err
+
+
+def test_an_options_dataclass_given_as_a_controller_option_runs_and_reruns_from_a_file():
+    from onewheel_mj.controllers.observer import ObserverParams
+
+    first = onewheel_mj.run(method="D", method_options={"observer": ObserverParams()},
+                            settle=0.2, duration=0.5)
+    data = json.loads(json.dumps(first.spec.to_dict()))
+    assert isinstance(data["controller"]["options"]["observer"], dict)
+    again = onewheel_mj.run(RunSpec.from_dict(data))
+    assert np.array_equal(first.series["body_acc"], again.series["body_acc"])
+
+
+def test_friction_by_mode_name_keeps_the_level_and_a_level_alone_picks_coulomb():
+    coulomb = RunSpec().replace(friction_level=2.0).model.friction
+    assert coulomb == FrictionConfig.from_level("coulomb", 2.0)
+    contact = RunSpec().replace(friction_level=2.0, **{"model.friction": "contact"})
+    assert contact.model.friction.sliding_force == pytest.approx(2.0)
+    assert contact.model.friction.mode == "contact"

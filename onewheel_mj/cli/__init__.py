@@ -17,11 +17,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from onewheel_mj.errors import RerunUnavailable
+from onewheel_mj.errors import EXIT_BAD_INPUT, EXIT_FAILED, RerunUnavailable
 from onewheel_mj.params import ParameterError
-
-EXIT_BAD_INPUT = 2
-EXIT_DIVERGED = 3
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -43,6 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # what was typed, for --spec
     from onewheel_mj.experiments.batch import StudyFailed
 
     try:
@@ -52,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except StudyFailed as exc:
         print(f"onewheel: study stopped: {exc}", file=sys.stderr)
-        return EXIT_DIVERGED
+        return EXIT_FAILED
     except RerunUnavailable as exc:
         print(f"onewheel: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

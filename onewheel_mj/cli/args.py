@@ -10,8 +10,11 @@ import os
 from pathlib import Path
 
 from onewheel_mj import friction
+from onewheel_mj.excitation import SHAPES
 from onewheel_mj.params import FRICTION_MODES, FrictionConfig, ParameterError, RigParams
 from onewheel_mj.spec import (
+    BACKENDS,
+    CALLBACK_IMPLEMENTATIONS,
     DEFAULT_ROAD_RMS,
     INTEGRATORS,
     ControllerSpec,
@@ -76,23 +79,38 @@ def params_from(args) -> RigParams:
     return RigParams().replace(**changes) if changes else RigParams()
 
 
-def add_rig_options(p: argparse.ArgumentParser, backend: bool = True) -> None:
+_RUN = RunSpec()  # the defaults every option group states
+_MODEL = ModelSettings()
+_EXCITATION = RandomExcitation()
+
+
+def add_rig_options(p: argparse.ArgumentParser, backend: bool = True,
+                    friction_options: bool = True) -> None:
+    """The rig's options: ``--backend``, the friction mode, and :func:`add_model_options`."""
     if backend:
-        p.add_argument("--backend", default="mujoco", choices=("mujoco", "ode", "ode2"),
-                       help="MuJoCo rig, 3-DOF ODE or reduced 2-DOF ODE (default: mujoco)")
-    p.add_argument("--friction", default="none", choices=FRICTION_MODES,
-                   help="guide friction mode, MuJoCo only (default: none)")
-    p.add_argument("--friction-level", type=float, default=None, metavar="N",
-                   help="sliding friction force on body and wheel [N] (default: 0)")
-    p.add_argument("--mu", type=float, default=None,
-                   help="contact mode: bushing-pole friction coefficient (default: 0.3)")
-    p.add_argument("--timestep", type=float, default=5e-4,
-                   help="MuJoCo physics step [s], dividing 10 ms (default: 0.0005)")
-    p.add_argument("--integrator", default="implicitfast", choices=INTEGRATORS,
+        p.add_argument("--backend", default=_RUN.backend, choices=BACKENDS,
+                       help=f"MuJoCo rig, 3-DOF ODE or reduced 2-DOF ODE (default: "
+                            f"{_RUN.backend})")
+    if friction_options:
+        p.add_argument("--friction", default="none", choices=FRICTION_MODES,
+                       help="guide friction mode, MuJoCo only (default: none)")
+        p.add_argument("--friction-level", type=float, default=None, metavar="N",
+                       help="sliding friction force on body and wheel [N] (default: 0)")
+        p.add_argument("--mu", type=float, default=None,
+                       help=f"contact mode: bushing-pole friction coefficient (default: "
+                            f"{friction.DEFAULT_MU})")
+    add_model_options(p)
+
+
+def add_model_options(p: argparse.ArgumentParser) -> None:
+    """``--timestep``, ``--integrator``, ``--callbacks`` (MuJoCo) and ``--set`` (the rig)."""
+    p.add_argument("--timestep", type=float, default=_MODEL.timestep,
+                   help=f"MuJoCo physics step [s], dividing 10 ms (default: {_MODEL.timestep})")
+    p.add_argument("--integrator", default=_MODEL.integrator, choices=INTEGRATORS,
                    help="MuJoCo integrator: implicitfast (1st order, default) or RK4 (4th "
                         "order for the passive rig, ~3x the cost)")
-    p.add_argument("--callbacks", default="compiled", choices=("compiled", "python"),
-                   help="MuJoCo callback implementation (default: compiled)")
+    p.add_argument("--callbacks", default=_MODEL.callbacks, choices=CALLBACK_IMPLEMENTATIONS,
+                   help=f"MuJoCo callback implementation (default: {_MODEL.callbacks})")
     p.add_argument("--set", action="append", metavar="PARAM=VALUE",
                    help="override a rig parameter, e.g. --set actuator.dead_time=0.012 "
                         "(repeatable)")
@@ -103,14 +121,23 @@ def add_excitation_options(p: argparse.ArgumentParser, bandwidth_nargs: str | No
         p.add_argument("--bandwidth", type=float, nargs=bandwidth_nargs, default=[5.0, 2.5],
                        metavar="HZ", help="excitation band limits [Hz] (default: 5 2.5)")
     else:
-        p.add_argument("--bandwidth", type=float, default=5.0, metavar="HZ",
-                       help="excitation band limit [Hz] (default: 5)")
-    p.add_argument("--duration", type=float, default=10.0, help="recorded time [s] (default: 10)")
-    p.add_argument("--settle", type=float, default=2.0,
-                   help="settling time before the record, not recorded [s] (default: 2)")
-    p.add_argument("--shape", default="ideal", choices=("ideal", "butterworth"),
+        p.add_argument("--bandwidth", type=float, default=_EXCITATION.bandwidth, metavar="HZ",
+                       help=f"excitation band limit [Hz] (default: {_EXCITATION.bandwidth:g})")
+    p.add_argument("--duration", type=float, default=_RUN.duration,
+                   help=f"recorded time [s] (default: {_RUN.duration:g})")
+    p.add_argument("--settle", type=float, default=_RUN.settle,
+                   help=f"settling time before the record, not recorded [s] (default: "
+                        f"{_RUN.settle:g})")
+    p.add_argument("--shape", default=_EXCITATION.shape, choices=SHAPES,
                    help="excitation spectrum shape (default: ideal band limit)")
-    p.add_argument("--order", type=int, default=4, help="Butterworth order (default: 4)")
+    p.add_argument("--order", type=int, default=_EXCITATION.order,
+                   help=f"Butterworth order (default: {_EXCITATION.order})")
+
+
+def add_road_rms(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--road-rms", type=float, default=None, metavar="M",
+                   help=f"process RMS of the road input w = fe/K [m] (default: the calibrated "
+                        f"{DEFAULT_ROAD_RMS * 1e3:g} mm)")
 
 
 def check_outputs(args) -> None:
@@ -150,10 +177,9 @@ def add_study_options(p: argparse.ArgumentParser, plots: str | None) -> None:
 def add_run_options(p: argparse.ArgumentParser) -> None:
     """``--seed`` and ``--road-rms``: the rest of one run's spec beside the rig and excitation
     options."""
-    p.add_argument("--seed", type=int, default=0, help="excitation seed (default: 0)")
-    p.add_argument("--road-rms", type=float, default=None, metavar="M",
-                   help=f"process RMS of the road input w = fe/K [m] (default: calibrated "
-                        f"{DEFAULT_ROAD_RMS * 1e3:g} mm)")
+    p.add_argument("--seed", type=int, default=_RUN.seed,
+                   help=f"excitation seed (default: {_RUN.seed})")
+    add_road_rms(p)
 
 
 def friction_from(args) -> FrictionConfig:
@@ -173,35 +199,31 @@ def spec_from_args(args, method: str | None = None, options: dict | None = None)
     method = method if method is not None else getattr(args, "method", "A")
     if options is None:
         options = key_values(getattr(args, "option", None), "--option")
-    solver = key_values(getattr(args, "solver", None), "--solver")
     model = ModelSettings(
         friction=friction_from(args),
-        timestep=getattr(args, "timestep", 5e-4),
-        integrator=getattr(args, "integrator", "implicitfast"),
-        callbacks=getattr(args, "callbacks", "compiled"),
-        solver=solver,
+        timestep=getattr(args, "timestep", _MODEL.timestep),
+        integrator=getattr(args, "integrator", _MODEL.integrator),
+        callbacks=getattr(args, "callbacks", _MODEL.callbacks),
+        solver=key_values(getattr(args, "solver", None), "--solver"),
     )
     road_rms = getattr(args, "road_rms", None)
-    bandwidth = getattr(args, "bandwidth", 5.0)
+    bandwidth = getattr(args, "bandwidth", _EXCITATION.bandwidth)
     excitation = RandomExcitation(
         bandwidth=bandwidth[0] if isinstance(bandwidth, list) else bandwidth,
         road_rms=DEFAULT_ROAD_RMS if road_rms is None else road_rms,
-        shape=getattr(args, "shape", "ideal"), order=getattr(args, "order", 4),
+        shape=getattr(args, "shape", _EXCITATION.shape),
+        order=getattr(args, "order", _EXCITATION.order),
     )
-    backend = getattr(args, "backend", "mujoco")
+    backend = getattr(args, "backend", _RUN.backend)
     if backend != "mujoco":
-        changed = [flag for flag, value, default in (
-            ("--timestep", model.timestep, 5e-4), ("--integrator", model.integrator,
-                                                   "implicitfast"),
-            ("--callbacks", model.callbacks, "compiled")) if value != default]
-        if changed:
-            raise ParameterError(f"{changed[0]} applies to --backend mujoco only, not to "
-                                 f"{backend!r}")
-        model = ModelSettings(friction=model.friction)
+        for field in ("timestep", "integrator", "callbacks", "solver"):
+            if getattr(model, field) != getattr(_MODEL, field):
+                raise ParameterError(f"--{field} applies to --backend mujoco only, not to "
+                                     f"{backend!r}")
     return RunSpec(
         backend=backend, rig=params_from(args), model=model, excitation=excitation,
-        controller=ControllerSpec(method, options), settle=getattr(args, "settle", 2.0),
-        duration=getattr(args, "duration", 10.0), seed=getattr(args, "seed", 0),
+        controller=ControllerSpec(method, options), settle=getattr(args, "settle", _RUN.settle),
+        duration=getattr(args, "duration", _RUN.duration), seed=getattr(args, "seed", _RUN.seed),
     )
 
 
@@ -212,7 +234,7 @@ def load_spec(path: str) -> RunSpec:
         data = json.loads(Path(path).read_text())
     except OSError as exc:
         raise ParameterError(f"--spec {path!r}: {exc.strerror}") from None
-    except json.JSONDecodeError as exc:
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ParameterError(f"--spec {path!r} is not JSON: {exc}") from None
     if isinstance(data, dict) and "spec" in data:
         data = data["spec"]

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from onewheel_mj import friction
 from onewheel_mj.cli.args import (
     add_excitation_options,
+    add_model_options,
+    add_road_rms,
     add_study_options,
     check_outputs,
     key_values,
@@ -11,14 +14,13 @@ from onewheel_mj.cli.args import (
 )
 from onewheel_mj.jsonio import write_json
 from onewheel_mj.params import ParameterError
-from onewheel_mj.spec import CALLBACK_IMPLEMENTATIONS, DEFAULT_ROAD_RMS, INTEGRATORS
 
 # The study's defaults, as in onewheel_mj.experiments.compare (not imported here, so that
 # `onewheel --help` does not load MuJoCo).
 DEFAULT_METHODS = ("A", "B", "C", "D")
 DEFAULT_LEVELS = (0.0, 1.0, 2.0, 5.0, 10.0)
 DEFAULT_SEEDS = 4
-DEFAULT_MU = 0.3
+DEFAULT_MU = friction.DEFAULT_MU
 STICK_THRESHOLD = 1e-3
 
 
@@ -32,9 +34,7 @@ def add_subcommand(sub) -> None:
     p.add_argument("--method", nargs="+", default=list(DEFAULT_METHODS), metavar="M",
                    help="controllers (default: A B C D)")
     add_excitation_options(p)
-    p.add_argument("--road-rms", type=float, default=None, metavar="M",
-                   help=f"process RMS of the road input w = fe/K [m] (default: the calibrated "
-                        f"{DEFAULT_ROAD_RMS * 1e3:g} mm)")
+    add_road_rms(p)
     p.add_argument("--friction-levels", type=float, nargs="+", default=list(DEFAULT_LEVELS),
                    metavar="N", help="sliding friction forces on body and wheel [N] "
                                      "(default: 0 1 2 5 10)")
@@ -57,14 +57,7 @@ def add_subcommand(sub) -> None:
     p.add_argument("--limits", action="store_true",
                    help="also measure creep under a steady force below the friction level, per "
                         "friction model and solver setting")
-    p.add_argument("--timestep", type=float, default=5e-4,
-                   help="MuJoCo physics step [s] (default: 0.0005)")
-    p.add_argument("--integrator", default="implicitfast", choices=INTEGRATORS,
-                   help="MuJoCo integrator (default: implicitfast)")
-    p.add_argument("--callbacks", default="compiled", choices=CALLBACK_IMPLEMENTATIONS,
-                   help="MuJoCo callback implementation (default: compiled)")
-    p.add_argument("--set", action="append", metavar="PARAM=VALUE",
-                   help="override a rig parameter, e.g. --set actuator.dead_time=0.012")
+    add_model_options(p)
     add_study_options(p, plots="the study's figures")
     p.set_defaults(func=cmd_compare)
 
@@ -90,8 +83,7 @@ def cmd_compare(args) -> int:
     solver = check_solver(key_values(args.solver, "--solver"))
     check_outputs(args)
     # The rows set backend, friction and solver; the base spec carries the rest.
-    base = dict(vars(args), solver=None)
-    spec = spec_from_args(type(args)(**base), method="A", options={})
+    spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")
     progress = Progress(not args.quiet)
     result = compare(spec, args.method, args.friction_levels, args.contact_mu, args.preload,

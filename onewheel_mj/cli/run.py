@@ -14,19 +14,19 @@ from onewheel_mj.cli.args import (
     spec_from_args,
     writable_file,
 )
+from onewheel_mj.errors import EXIT_FAILED
 from onewheel_mj.params import ParameterError
 
-EXIT_DIVERGED = 3
-# Options that describe the run itself (its spec); --spec FILE gives them all at once.
-SPEC_OPTIONS = ("method", "voltage", "t_on", "option", "backend", "friction", "friction_level",
-                "mu", "timestep", "integrator", "callbacks", "set", "bandwidth", "duration",
-                "settle", "shape", "order", "seed", "road_rms")
+# The options of `run` that do not describe the run itself; every other one does, and
+# --spec FILE gives those all at once.
+OUTPUT_OPTIONS = ("help", "spec", "save", "json", "rerun_save", "rerun_live")
 
 
 def add_subcommands(sub) -> None:
     from onewheel_mj.controllers import METHODS, methods_help
 
-    p = sub.add_parser("run", help="one run of the rig", description="One run of the rig: "
+    p = sub.add_parser("run", allow_abbrev=False, help="one run of the rig",
+                       description="One run of the rig: "
                        "excitation, backend and controller; prints the RMS table. "
                        "`--spec result.json` runs a written result (or spec) again, bit for bit.",
                        epilog="methods (--method) and their --option keys:\n" + methods_help(),
@@ -65,12 +65,14 @@ def add_subcommands(sub) -> None:
 def run_spec(args: argparse.Namespace):
     """The spec of ``onewheel run``: from ``--spec FILE``, or from the options."""
     if args.spec:
-        given = [name for name in SPEC_OPTIONS
-                 if getattr(args, name) != args.parser.get_default(name)]
-        if given:
-            flag = "--" + given[0].replace("_", "-")
-            raise ParameterError(f"{flag} cannot be combined with --spec (the file gives the "
-                                 f"whole run)")
+        typed = getattr(args, "argv", [])
+        for action in args.parser._actions:
+            if action.dest in OUTPUT_OPTIONS:
+                continue
+            for flag in action.option_strings:
+                if any(word == flag or word.startswith(flag + "=") for word in typed):
+                    raise ParameterError(f"{flag} cannot be combined with --spec (the file "
+                                         f"gives the whole run)")
         return load_spec(args.spec)
     options = key_values(args.option, "--option")
     if args.method == "const":
@@ -124,7 +126,7 @@ def cmd_run(args) -> int:
     if result.diverged:
         print(f"onewheel: {result.diverged}; kept {len(result.series['t'])} recorded samples",
               file=sys.stderr)
-        return EXIT_DIVERGED
+        return EXIT_FAILED
     return 0
 
 

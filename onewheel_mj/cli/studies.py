@@ -14,12 +14,12 @@ from onewheel_mj.cli.args import (
     parse_value,
     spec_from_args,
 )
+from onewheel_mj.errors import EXIT_FAILED
 from onewheel_mj.jsonio import write_json
 from onewheel_mj.params import ParameterError
 
 QUICK_SEEDS = 8
 DEFAULT_SEEDS = 16
-EXIT_STUDY_FAILED = 3  # as a diverged `onewheel run`
 
 
 def add_subcommands(sub) -> None:
@@ -63,13 +63,13 @@ def add_subcommands(sub) -> None:
 
 
 def _exit_code(result: dict, what: str) -> int:
-    """0, or EXIT_STUDY_FAILED with one line on stderr if parts of the study failed."""
+    """0, or EXIT_FAILED with one line on stderr if parts of the study failed."""
     errors = result.get("errors")
     if not errors:
         return 0
     print(f"onewheel: {len(errors)} {what} failed; the rest is kept: {errors[0]}",
           file=sys.stderr)
-    return EXIT_STUDY_FAILED
+    return EXIT_FAILED
 
 
 def cmd_reproduce(args) -> int:
@@ -111,6 +111,6 @@ def cmd_sweep(args) -> int:
                    args.recalibrate, Progress(not args.quiet), jobs=args.jobs)
     print(format_sweep(result))
     if args.json:
-        write_json(args.json, {k: v for k, v in result.items() if not k.startswith("_")})
+        write_json(args.json, result)
         print(f"\nresults written to {args.json}")
     return _exit_code(result, "value(s) of the sweep")

@@ -297,6 +297,8 @@ def parse_options(method: str, options: dict | None = None):
             values[name] = coerce_text(cls, name, options[name])
     for group, gcls in groups.items():
         whole = options.get(group)
+        if isinstance(whole, dict):  # a group written to a spec file as its fields
+            whole = from_fields(gcls, whole, f"method {method}: option {group!r}")
         if whole is not None and not isinstance(whole, gcls):
             raise ParameterError(f"method {method}: option {group!r} must be a {gcls.__name__}, "
                                  f"got {type(whole).__name__}")
@@ -309,6 +311,35 @@ def parse_options(method: str, options: dict | None = None):
         return cls(**values)
     except TypeError as exc:  # a required option is missing
         raise ParameterError(f"method {method}: {exc}") from None
+
+
+def from_fields(cls: type, fields: dict, where: str):
+    """An options dataclass from the plain fields :meth:`RunSpec.to_dict` wrote: nested
+    dataclasses (and tuples of them, like the fuzzy rules) are rebuilt by the type of the
+    class's default for that field; lists become tuples."""
+    known = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(fields) - set(known))
+    if unknown:
+        raise ParameterError(f"{where}: unknown field {unknown[0]!r}; known: "
+                             f"{', '.join(sorted(known))}")
+    values = {}
+    for name, value in fields.items():
+        f = known[name]
+        default = (f.default if f.default is not dataclasses.MISSING
+                   else f.default_factory() if f.default_factory is not dataclasses.MISSING
+                   else None)
+        if isinstance(value, dict) and dataclasses.is_dataclass(default):
+            value = from_fields(type(default), value, f"{where}.{name}")
+        elif isinstance(value, list):
+            kind = type(default[0]) if isinstance(default, tuple) and default else None
+            value = tuple(from_fields(kind, v, f"{where}.{name}")
+                          if isinstance(v, dict) and kind and dataclasses.is_dataclass(kind)
+                          else v for v in value)
+        values[name] = value
+    try:
+        return cls(**values)
+    except TypeError as exc:
+        raise ParameterError(f"{where}: {exc}") from None
 
 
 def _default_of(cls: type, name: str):

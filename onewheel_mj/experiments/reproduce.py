@@ -12,8 +12,6 @@ For each bandwidth:
 
 from __future__ import annotations
 
-import math
-
 from onewheel_mj.experiments import stats
 from onewheel_mj.experiments.batch import (
     Progress,
@@ -28,7 +26,7 @@ from onewheel_mj.experiments.calibration import calibrate
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.params import ParameterError
 from onewheel_mj.runner import check
-from onewheel_mj.spec import RunSpec
+from onewheel_mj.spec import RandomExcitation, RunSpec
 
 PAPER_METHODS = ("A", "B", "C", "D")
 DEFAULT_SEEDS = 16  # one record's RMS body_acc scatters ~17%: 16 seeds give a ~4% standard error
@@ -36,15 +34,8 @@ NYQUIST = 50.0  # Hz, of the 10 ms record
 
 
 def check_bandwidths(bandwidths) -> list[float]:
-    out = []
-    for bw in bandwidths:
-        if not (isinstance(bw, int | float) and math.isfinite(bw) and 0 < bw < NYQUIST):
-            raise ParameterError(
-                f"bandwidth must be > 0 and below the record's Nyquist frequency "
-                f"{NYQUIST:g} Hz, got {bw!r}"
-            )
-        out.append(float(bw))
-    return out
+    """The bandwidths as floats, each checked as the random excitation checks it."""
+    return [float(RandomExcitation(bandwidth=bw).bandwidth) for bw in bandwidths]
 
 
 def reproduce(

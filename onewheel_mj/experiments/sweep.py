@@ -14,7 +14,9 @@ or a short name (:data:`onewheel_mj.spec.ALIASES`): a rig parameter
 friction [N] unless the spec has the contact mode), or a controller option
 (``controller.sky_damping``, ``g_d`` = ``controller.g_d``), which reaches the
 methods that take it and leaves the others as they are. Every value is checked,
-for every method, before the first run.
+for every method (its controller and its excitation are built), before the first run;
+a value given twice is an error. Sweeping the amplitude itself (``road_rms``) runs
+each value as given, without a calibration.
 """
 
 from __future__ import annotations
@@ -82,27 +84,34 @@ def sweep(
             _takes(m, path.split(".", 1)[1]) for m in methods):
         raise ParameterError(f"sweeping {param} needs a method that takes option "
                              f"{path.split('.', 1)[1]!r} among --methods")
-    configs = {}
+    amplitude = path == "excitation.road_rms"  # the swept value is the amplitude itself
+    if amplitude and recalibrate:
+        raise ParameterError(f"{param} is the amplitude the calibration would set: sweep it "
+                             f"without --recalibrate")
+    configs = []
     for value in values:  # every value is checked before any run
+        if any(value == seen for seen, _ in configs):
+            raise ParameterError(f"{param}={value} is given twice")
         try:
-            configs[value] = _specs_for(spec, path, value, methods, options)
+            configs.append((value, _specs_for(spec, path, value, methods, options)))
         except ParameterError as exc:
             raise ParameterError(f"{param}={value}: {exc}") from None
-    cal = None
-    if not recalibrate:
-        cal = calibrate(for_method(spec, "A", options), seeds, progress=progress,
-                        label="[nominal] ", jobs=jobs)
+    road_rms = None
+    if not (recalibrate or amplitude):
+        road_rms = calibrate(for_method(spec, "A", options), seeds, progress=progress,
+                             label="[nominal] ", jobs=jobs).road_rms
     rows = []
-    for value, per_method in configs.items():
+    for value, per_method in configs:
         label = f"[{param}={value}] "
         try:
             if recalibrate:
-                cal = calibrate(per_method["A"], seeds, progress=progress, label=label,
-                                jobs=jobs)
+                road_rms = calibrate(per_method["A"], seeds, progress=progress, label=label,
+                                     jobs=jobs).road_rms
             summary = {}
             for m in methods:
-                results = run_seeds(per_method[m].replace(road_rms=cal.road_rms), seeds,
-                                    progress, label, jobs=jobs)
+                run_spec = per_method[m] if amplitude else per_method[m].replace(
+                    road_rms=road_rms)
+                results = run_seeds(run_spec, seeds, progress, label, jobs=jobs)
                 summary[m] = statistics(results)
         except StudyFailed as exc:  # keep the other values' rows
             rows.append({"value": value, "error": str(exc)})
@@ -110,7 +119,7 @@ def sweep(
         mean = {m: summary[m][0] for m in methods}
         rows.append({
             "value": value,
-            "road_rms": cal.road_rms,
+            "road_rms": per_method["A"].excitation.road_rms if amplitude else road_rms,
             "mean": mean,
             "spread": {m: summary[m][1] for m in methods},
             "ratio_to_A": {m: stats.ratio_of_means(mean[m], mean["A"], ("body_acc", "J"))

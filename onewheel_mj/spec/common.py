@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any
 
+from onewheel_mj.errors import ParameterError, is_number
 from onewheel_mj.friction import FrictionConfig
-from onewheel_mj.params import ParameterError
 
 CONTROL_DT = 0.01  # s; the paper's 10 ms sampling
 BACKENDS = ("mujoco", "ode", "ode2")
@@ -18,10 +17,6 @@ BACKENDS = ("mujoco", "ode", "ode2")
 DEFAULT_ROAD_RMS = 1.43e-3
 DEFAULT_SETTLE = 2.0  # s, not recorded
 DEFAULT_DURATION = 10.0  # s, recorded
-
-
-def is_number(value: object) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def choice(what: str, value: object, choices: tuple[str, ...]) -> None:
@@ -42,9 +37,18 @@ def samples(seconds: float, what: str) -> int:
 def plain(obj: Any) -> Any:
     if isinstance(obj, FrictionConfig):  # its mode is its class, not a field
         return obj.to_dict()
-    if dataclasses.is_dataclass(obj):
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         return {f.name: plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, tuple | list):
+        return [plain(v) for v in obj]
     return obj
+
+
+def json_object(data: Any, where: str) -> dict:
+    """``data`` as a dict, or one ParameterError naming ``where`` (a spec file's part)."""
+    if not isinstance(data, dict):
+        raise ParameterError(f"{where} must be a JSON object, got {data!r}")
+    return dict(data)
 
 
 def build(cls: type, data: Any, where: str) -> Any:

@@ -3,12 +3,18 @@ object."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
 
 from onewheel_mj.params import ParameterError
-from onewheel_mj.spec.common import is_number
+from onewheel_mj.spec.common import json_object, plain
+
+
+class OptionGroup(tuple):
+    """A group of options given as a JSON object (e.g. ``"observer": {"gain": [...]}``),
+    held as sorted (name, value) pairs so that the spec stays hashable."""
 
 
 def _option_value(key: str, value: object) -> object:
@@ -16,10 +22,29 @@ def _option_value(key: str, value: object) -> object:
         if isinstance(value, float) and not math.isfinite(value):
             raise ParameterError(f"controller option {key} must be finite, got {value!r}")
         return value
-    if isinstance(value, list | tuple) and all(is_number(v) for v in value):
-        return tuple(value)
-    raise ParameterError(f"controller option {key} must be a number, a string or a list of "
-                         f"numbers, got {value!r}")
+    if isinstance(value, list | tuple) and not isinstance(value, OptionGroup):
+        return tuple(_option_value(key, v) for v in value)
+    if isinstance(value, dict | OptionGroup):
+        items = value.items() if isinstance(value, dict) else value
+        return OptionGroup(sorted((str(k), _option_value(f"{key}.{k}", v)) for k, v in items))
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        try:
+            hash(value)
+        except TypeError:
+            raise ParameterError(f"controller option {key}: a {type(value).__name__} that is "
+                                 f"not frozen cannot be held in a spec") from None
+        return value  # e.g. ObserverParams(...): written to a file as its fields
+    raise ParameterError(f"controller option {key} must be a number, a string, a list, an "
+                         f"object of options or an options dataclass, got {value!r}")
+
+
+def _plain_option(value: object) -> object:
+    """An option as it is passed to the controller's options and written to JSON."""
+    if isinstance(value, OptionGroup):
+        return {k: _plain_option(v) for k, v in value}
+    if isinstance(value, tuple):
+        return [_plain_option(v) for v in value]
+    return value
 
 
 @dataclass(frozen=True)
@@ -48,13 +73,18 @@ class ControllerSpec:
 
     @property
     def options_dict(self) -> dict:
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in self.options}
+        """The options as given: lists and objects of options as lists and dicts, options
+        dataclasses as themselves."""
+        return {k: _plain_option(v) for k, v in self.options}
 
     def with_option(self, key: str, value: object) -> ControllerSpec:
         return ControllerSpec(self.name, {**self.options_dict, key: value})
 
     def describe(self) -> dict:
-        return {"name": self.name, "options": self.options_dict}
+        """The JSON form: options dataclasses as their fields (``from_dict`` reads them back as
+        objects of options, which the method's options class turns into the dataclass)."""
+        return {"name": self.name, "options": {k: plain(v) if dataclasses.is_dataclass(v)
+                                               else v for k, v in self.options_dict.items()}}
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,6 +103,7 @@ class ObjectController:
 
 
 def controller_from_dict(data: dict) -> ControllerSpec:
+    data = json_object(data, "controller")
     if "object" in data:
         raise ParameterError(f"the run's controller {data.get('name')!r} was a Python object "
                              f"({data['object']}); register it to run it from a spec file")

@@ -9,7 +9,14 @@ from typing import Any, ClassVar
 
 from onewheel_mj.excitation import RECORD_NYQUIST, SHAPES, Excitation, fade_for, random_road
 from onewheel_mj.params import ParameterError
-from onewheel_mj.spec.common import CONTROL_DT, DEFAULT_ROAD_RMS, build, choice, is_number
+from onewheel_mj.spec.common import (
+    CONTROL_DT,
+    DEFAULT_ROAD_RMS,
+    build,
+    choice,
+    is_number,
+    json_object,
+)
 
 
 @dataclass(frozen=True)
@@ -74,7 +81,7 @@ EXCITATIONS: dict[str, type] = {"random": RandomExcitation}
 
 
 def excitation_from_dict(data: dict):
-    data = dict(data)
+    data = json_object(data, "excitation")
     kind = data.pop("kind", "random")
     if kind == "custom":
         raise ParameterError("the run's excitation was a Python object (kind 'custom'); a "

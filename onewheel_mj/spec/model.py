@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from onewheel_mj.friction import FRICTION_MODES, FrictionConfig
+from onewheel_mj.friction import FrictionConfig
 from onewheel_mj.params import ParameterError
-from onewheel_mj.spec.common import CONTROL_DT, build, choice, is_number
+from onewheel_mj.spec.common import CONTROL_DT, build, choice, is_number, json_object
 
 MIN_TIMESTEP = 1e-4  # s; the MJCF's history buffer is sized for it
 MAX_TIMESTEP = 1e-3  # s
@@ -96,20 +96,17 @@ class ModelSettings:
 
 
 def friction_from_dict(data: dict) -> FrictionConfig:
-    if not isinstance(data, dict):
-        raise ParameterError(f"model.friction must be a JSON object, got {data!r}")
-    if data.get("mode", "none") not in FRICTION_MODES:
-        choice("friction mode", data.get("mode"), tuple(FRICTION_MODES))
+    data = json_object(data, "model.friction")
     try:
         return FrictionConfig.from_dict(data)
-    except ParameterError as exc:
+    except (ParameterError, TypeError) as exc:  # TypeError: e.g. a list for the mode
         raise ParameterError(f"model.friction: {exc}") from None
 
 
 def model_from_dict(data: dict) -> ModelSettings:
-    data = dict(data)
+    data = json_object(data, "model")
     if "friction" in data:
         data["friction"] = friction_from_dict(data["friction"])
     if "solver" in data:
-        data["solver"] = check_solver(data["solver"] or {})
+        data["solver"] = check_solver(json_object(data["solver"] or {}, "model.solver"))
     return build(ModelSettings, data, "model")

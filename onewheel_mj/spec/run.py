@@ -6,14 +6,16 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
+from onewheel_mj import friction
 from onewheel_mj.friction import FrictionConfig
-from onewheel_mj.params import ParameterError, RigParams, parameter_names
+from onewheel_mj.params import ActuatorParams, ParameterError, RigParams, parameter_names
 from onewheel_mj.spec.common import (
     BACKENDS,
     DEFAULT_DURATION,
     DEFAULT_SETTLE,
     build,
     choice,
+    json_object,
     plain,
     samples,
 )
@@ -185,6 +187,15 @@ class RunSpec:
         if unknown:
             raise ParameterError(f"unknown run spec field {unknown[0]!r}; known: "
                                  f"{', '.join(sorted(known))}")
+        try:
+            return cls._from_parts(data)
+        except ParameterError:
+            raise
+        except (TypeError, ValueError, AttributeError, KeyError) as exc:
+            raise ParameterError(f"malformed run spec: {exc}") from None
+
+    @classmethod
+    def _from_parts(cls, data: dict) -> RunSpec:
         kwargs = dict(data)
         if "rig" in data:
             kwargs["rig"] = rig_from_dict(data["rig"])
@@ -222,9 +233,11 @@ def _replace_field(head: str, current: Any, rest: str, value: Any) -> Any:
                                  f"registered name")
         return current.with_option(rest, value)
     if head == "model" and rest == "friction.level":
-        friction = current.friction
-        mode = "coulomb" if friction.mode == "none" else friction.mode
-        rest, value = "friction", FrictionConfig.from_level(mode, value, mu=friction.mu)
+        rest, value = "friction", friction.with_level(current.friction, value)
+    elif head == "model" and rest == "friction" and isinstance(value, str):
+        value = friction.with_mode(current.friction, value)
+    elif head == "model" and rest == "friction" and isinstance(value, dict):
+        value = FrictionConfig.from_dict(value)
     if not rest:
         return _coerced(current, value)
     return _replace_path(current, rest.split("."), value, f"{head}.")
@@ -253,8 +266,7 @@ def _replace_path(obj: Any, path: list[str], value: Any, prefix: str) -> Any:
 
 
 def rig_from_dict(data: dict) -> RigParams:
-    data = dict(data)
-    from onewheel_mj.params import ActuatorParams
+    data = json_object(data, "rig")
 
     if "actuator" in data:
         data["actuator"] = build(ActuatorParams, data["actuator"], "rig.actuator")

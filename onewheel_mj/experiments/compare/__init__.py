@@ -106,8 +106,6 @@ from onewheel_mj.experiments.compare.variants import (
 )
 from onewheel_mj.experiments.stats import SIGNIFICANCE
 
-_check_number = check_number  # the name the CLI and older callers import
-
 __all__ = [
     "DEFAULT_LEVELS", "DEFAULT_METHODS", "DEFAULT_MU", "DEFAULT_SEEDS", "DIFF_KEYS",
     "HOLDING_RATIO", "LIMIT_CASES", "SIGNIFICANCE", "STICK_THRESHOLD", "Variant",
