@@ -92,7 +92,7 @@ def cmd_compare(args) -> int:
     if args.limits:
         level = max([*args.friction_levels, 0.0]) or 10.0
         progress(f"[limits] creep at {level:g} N")
-        result["limits"] = limits(level, args.contact_mu, params=spec.rig)
+        result["limits"] = limits(level, args.contact_mu, spec=spec)
     print(format_compare(result))
     if args.json:
         write_json(args.json, public(result))
