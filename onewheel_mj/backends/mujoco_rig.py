@@ -147,7 +147,9 @@ class MujocoRig:
         return float(self.data.sensordata[self._sensor_index[field]])
 
     def read(self) -> SensorReading:
-        return SensorReading(self.time, **{field: self.sensor(field) for field in SENSOR_FIELDS})
+        s, index = self.data.sensordata, self._sensor_index  # fetched once: every 10 ms
+        return SensorReading(self.time, **{field: float(s[index[field]])
+                                           for field in SENSOR_FIELDS})
 
     def road(self) -> float:
         """True road input w = fe / K at the sample instant [m]."""
