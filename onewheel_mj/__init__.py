@@ -2,8 +2,8 @@
 
 Layers, top-down (lower layers never import higher ones; ``pyproject.toml``'s
 import-linter contract checks it):
-friction -> params -> spec -> excitation -> model (MJCF) -> callbacks -> backends (MuJoCo, ODE)
--> controllers -> runner -> studies -> outputs (tables, plots, Rerun) -> cli.
+errors -> friction -> params -> excitation -> spec -> model (MJCF) -> callbacks -> backends
+(MuJoCo, ODE) -> controllers -> runner -> studies -> outputs (tables, plots, Rerun) -> cli.
 
 The names below are loaded on first use, so that ``import onewheel_mj.params`` or
 ``onewheel_mj.friction`` or ``onewheel_mj.spec`` loads neither MuJoCo nor scipy.
