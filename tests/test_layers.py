@@ -66,3 +66,21 @@ def test_no_module_imports_form_a_cycle():
     graph = grimp.build_graph("onewheel_mj", cache_dir=None)
     edges = {m: sorted(graph.find_modules_directly_imported_by(m)) for m in graph.modules}
     assert _cycles(edges) == []
+
+
+# The tasks sit beside the studies, above the runner: they may use everything up to it, and
+# nothing that builds on runs (studies, outputs, the command line).
+ABOVE_THE_TASKS = ("onewheel_mj.experiments", "onewheel_mj.report", "onewheel_mj.rerun_log",
+                   "onewheel_mj.cli")
+
+
+def test_the_tasks_import_nothing_above_the_runner(monkeypatch):
+    """tasks/ is mapped into the package at install time, so the contract above cannot see it:
+    it is checked here from the checkout, where it is the top-level package `tasks`."""
+    monkeypatch.syspath_prepend(str(ROOT))
+    graph = grimp.build_graph("tasks", "onewheel_mj", cache_dir=None)
+    task_modules = [m for m in graph.modules if m.split(".")[0] == "tasks"]
+    assert "tasks.physics" in task_modules and "tasks.policies" in task_modules
+    for module in task_modules:
+        for imported in graph.find_modules_directly_imported_by(module):
+            assert not imported.startswith(ABOVE_THE_TASKS), (module, imported)
