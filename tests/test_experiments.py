@@ -198,3 +198,15 @@ def test_a_sweep_refuses_a_value_given_twice_and_checks_every_excitation_before_
         sweep(RunSpec(settle=0.0, duration=1.0), "duration", [1.0, 0.1], ["A"], [0],
               progress=lines.append)
     assert lines == []  # nothing ran, not even the calibration
+
+
+def test_workers_know_a_controller_registered_after_their_pool_was_forked(monkeypatch):
+    from onewheel_mj import controllers
+    from onewheel_mj.controllers.base import Passive
+    from onewheel_mj.experiments.batch import run_seeds
+
+    short = RunSpec(duration=0.3, settle=0.0)
+    before = run_seeds(short, [0, 1], jobs=2)  # forks the pool
+    monkeypatch.setitem(controllers.METHODS, "late", lambda params: Passive())
+    after = run_seeds(short.replace(method="late"), [0, 1], jobs=2)
+    assert [r.rms for r in after] == [r.rms for r in before]

@@ -64,20 +64,29 @@ def check_seeds(seeds: int | Iterable[int]) -> list[int]:
     return out
 
 
-_pools: dict[int, ProcessPoolExecutor] = {}
+_pools: dict[tuple, ProcessPoolExecutor] = {}
 
 
 def worker_pool(jobs: int) -> ProcessPoolExecutor:
     """A process pool kept for the rest of the process (one per size), forked after the
-    compiled callbacks are loaded so that workers do not each load them again."""
-    if jobs not in _pools:
+    compiled callbacks are loaded so that workers do not each load them again.
+
+    Workers know the controllers registered when they were forked: after a registration a
+    new pool is forked (and the old one shut down), so that a user's method runs there too.
+    """
+    from onewheel_mj.controllers import METHODS
+
+    key = (jobs, tuple(METHODS))
+    if key not in _pools:
         from onewheel_mj import callbacks
 
+        for old in [k for k in _pools if k[0] == jobs]:
+            _pools.pop(old).shutdown(cancel_futures=True)
         callbacks.get_callbacks(callbacks.DEFAULT_IMPLEMENTATION)
-        _pools[jobs] = ProcessPoolExecutor(max_workers=jobs,
-                                           mp_context=multiprocessing.get_context("fork"))
-        atexit.register(_pools[jobs].shutdown, cancel_futures=True)
-    return _pools[jobs]
+        pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("fork"))
+        atexit.register(pool.shutdown, cancel_futures=True)
+        _pools[key] = pool
+    return _pools[key]
 
 
 def for_method(spec: RunSpec, method: str, options: dict | None = None) -> RunSpec:
@@ -107,17 +116,24 @@ def run_specs(specs: list[RunSpec], progress: Progress | None = None,
         raise ParameterError(f"jobs must be an integer >= 1, got {jobs!r}")
     labels = [label] * len(specs) if isinstance(label, str) else list(label)
     pool = worker_pool(jobs) if jobs > 1 and len(specs) > 1 else None
-    outcomes = map(run, specs) if pool is None else pool.map(run, specs)
+    futures = [] if pool is None else [pool.submit(run, spec) for spec in specs]
+    outcomes = map(run, specs) if pool is None else (f.result() for f in futures)
     results = []
-    for i, (spec, label, result) in enumerate(zip(specs, labels, outcomes, strict=True)):
-        results.append(result)
-        if progress:
-            progress(f"{label}method {result.meta['method']}: seed {spec.seed} "
-                     f"({i + 1}/{len(specs)}) body_acc {result.rms['body_acc']:.4f} m/s^2, "
-                     f"{result.wall_time:.2f} s")
-        if result.diverged:
-            raise StudyFailed(f"{label}method {spec.method}, seed {spec.seed}: {result.diverged}",
-                              divergence=result.divergence, seed=spec.seed)
+    try:
+        for i, (spec, label, result) in enumerate(zip(specs, labels, outcomes, strict=True)):
+            results.append(result)
+            if progress:
+                progress(f"{label}method {result.meta['method']}: seed {spec.seed} "
+                         f"({i + 1}/{len(specs)}) body_acc {result.rms['body_acc']:.4f} "
+                         f"m/s^2, {result.wall_time:.2f} s")
+            if result.diverged:
+                raise StudyFailed(
+                    f"{label}method {spec.method}, seed {spec.seed}: {result.diverged}",
+                    divergence=result.divergence, seed=spec.seed)
+    except BaseException:  # a failed run or Ctrl-C: the runs not yet started are not wanted
+        for future in futures:
+            future.cancel()
+        raise
     return results
 
 
