@@ -2,10 +2,11 @@
 
 Everything that decides a run's numbers is in its spec: the backend, the rig's
 parameters, the MuJoCo model's options, the excitation, the controller, the
-settling and recorded times and the seed. A spec is validated when it is made
-(one error naming the bad value), is hashable, turns into a plain dict with a
-schema version and back, and travels with every result (``RunResult.spec``), so
-that any result file can be run again::
+settling and recorded times and the seed. A spec's values are validated when it is
+made (one error naming the bad value; the controller's name and options, which need
+the controllers, when :func:`onewheel_mj.runner.check` or the run builds it), is
+hashable, turns into a plain dict with a schema version and back, and travels with
+every result (``RunResult.spec``), so that any result file can be run again::
 
     from onewheel_mj import RunSpec, run
     spec = RunSpec().replace(**{"controller.name": "D", "excitation.bandwidth": 2.5,

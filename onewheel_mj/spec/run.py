@@ -51,7 +51,9 @@ ALIASES = {
 
 @dataclass(frozen=True)
 class RunSpec:
-    """Everything one run depends on. Validated when made; hashable; see the module docstring.
+    """Everything one run depends on. Its values are validated when made (the controller's
+    name and options when it is built: :func:`onewheel_mj.runner.check`); hashable; see the
+    module docstring.
 
     Attributes
     ----------
