@@ -11,6 +11,7 @@ import pickle
 import numpy as np
 import pytest
 from dm_control.rl import control
+from helpers import NanAfter
 
 import onewheel_mj
 from onewheel_mj import tasks
@@ -19,21 +20,6 @@ from onewheel_mj.excitation import Excitation
 from onewheel_mj.experiments.batch import StudyFailed, run_seeds
 
 SHORT = dict(duration=1.0, settle=0.2, callbacks_impl="python")
-
-
-class NanAfter:
-    """A controller whose output becomes NaN from t_bad on."""
-
-    name = "nan"
-
-    def __init__(self, t_bad):
-        self.t_bad = t_bad
-
-    def reset(self):
-        pass
-
-    def step(self, reading):
-        return math.nan if reading.time >= self.t_bad else 0.0
 
 
 def test_divergence_message_is_the_one_line_text_of_before():

@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from helpers import NanAfter
 
 from onewheel_mj.cli import main
 from onewheel_mj.experiments.calibration import calibrate
@@ -90,27 +91,11 @@ def test_reproduce_end_to_end_writes_json_and_figures(tmp_path):
     assert len(list(plots.glob("fig*.png"))) == 8
 
 
-class _NanAfter:
-    """A controller whose output becomes NaN after t_bad: its runs diverge."""
-
-    name = "nan"
-    road_estimate = fuzzy_variable = float("nan")
-
-    def __init__(self, t_bad):
-        self.t_bad = t_bad
-
-    def reset(self):
-        pass
-
-    def step(self, reading):
-        return float("nan") if reading.time >= self.t_bad else 0.0
-
-
 @pytest.fixture
 def nan_method(monkeypatch):
     from onewheel_mj import controllers
 
-    monkeypatch.setitem(controllers.METHODS, "nan", lambda params, t_bad=1.5: _NanAfter(t_bad))
+    monkeypatch.setitem(controllers.METHODS, "nan", lambda params, t_bad=1.5: NanAfter(t_bad))
     return "nan"
 
 
@@ -136,7 +121,7 @@ def test_a_sweep_keeps_the_values_that_ran_when_one_diverges(monkeypatch):
     from onewheel_mj import controllers
 
     # a controller that breaks only on the rig with c = 400 N s/m
-    monkeypatch.setitem(controllers.METHODS, "fragile", lambda params: _NanAfter(
+    monkeypatch.setitem(controllers.METHODS, "fragile", lambda params: NanAfter(
         1.5 if params.susp_damping == 400.0 else 1e9))
     result = sweep(SHORT, "susp_damping", [300.0, 400.0], ["A", "fragile"], [0])
     ok, failed = result["rows"]

@@ -1,10 +1,10 @@
 """The runner and the `onewheel run` command: outputs, determinism, divergence, bad input."""
 
 import json
-import math
 
 import numpy as np
 import pytest
+from helpers import NanAfter
 
 import onewheel_mj
 from onewheel_mj.cli import main
@@ -29,21 +29,6 @@ def test_record_has_one_sample_per_10ms_after_the_settling_time():
     np.testing.assert_allclose(np.diff(t), 0.01, atol=1e-12)  # exact step counting
     assert t[0] == pytest.approx(0.2, abs=1e-12)
     assert set(RESULT_KEYS) <= set(r.rms)
-
-
-class NanAfter:
-    """A controller that breaks after t_bad: its output becomes NaN."""
-
-    name = "nan"
-
-    def __init__(self, t_bad):
-        self.t_bad = t_bad
-
-    def reset(self):
-        pass
-
-    def step(self, reading):
-        return math.nan if reading.time >= self.t_bad else 0.0
 
 
 def test_a_diverging_run_stops_says_when_and_why_and_keeps_the_record():
