@@ -29,14 +29,13 @@ from onewheel_mj.friction import FrictionConfig
 from onewheel_mj.mjcb import python_installed, suspended
 from onewheel_mj.params import ParameterError, RigParams
 from onewheel_mj.spec import (  # noqa: F401 (CONTROL_DT, MIN/MAX_TIMESTEP: re-exported)
-    ACTUATORS,
     CONTROL_DT,
     MAX_TIMESTEP,
     MIN_TIMESTEP,
-    SPRINGS,
     check_solver,
     validate_timestep,
 )
+from onewheel_mj.spec.model import check_variants
 
 RIG_TAG = "onewheel_rig"
 RIG_MAGIC = 20040517.0
@@ -81,16 +80,7 @@ class ModelOptions:
     def __post_init__(self) -> None:
         object.__setattr__(self, "solver", check_solver(self.solver))
         validate_timestep(self.timestep, self.params.actuator.dead_time)
-        if self.spring not in SPRINGS:
-            raise ParameterError(f"unknown spring implementation {self.spring!r}; choose {SPRINGS}")
-        if self.integrator not in INTEGRATORS:
-            raise ParameterError(
-                f"unknown integrator {self.integrator!r}; choose one of {', '.join(INTEGRATORS)}"
-            )
-        if self.actuator not in ACTUATORS:
-            raise ParameterError(
-                f"unknown actuator implementation {self.actuator!r}; choose {ACTUATORS}"
-            )
+        check_variants(self.integrator, self.spring, self.actuator)
 
     @classmethod
     def from_spec(cls, spec) -> ModelOptions:

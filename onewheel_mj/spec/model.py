@@ -63,6 +63,14 @@ def validate_timestep(timestep: float, dead_time: float) -> None:
             )
 
 
+def check_variants(integrator: str, spring: str, actuator: str) -> None:
+    """The integrator and the spring and actuator implementations must be known names
+    (checked here for the spec and for :class:`onewheel_mj.model.ModelOptions`)."""
+    choice("integrator", integrator, INTEGRATORS)
+    choice("spring implementation", spring, SPRINGS)
+    choice("actuator implementation", actuator, ACTUATORS)
+
+
 @dataclass(frozen=True)
 class ModelSettings:
     """The MuJoCo rig's options: friction mode, physics step, integrator, solver, variants.
@@ -89,9 +97,7 @@ class ModelSettings:
                                  f"{type(self.friction).__name__}")
         object.__setattr__(self, "solver", check_solver(self.solver))
         validate_timestep(self.timestep, CONTROL_DT)
-        choice("integrator", self.integrator, INTEGRATORS)
-        choice("spring implementation", self.spring, SPRINGS)
-        choice("actuator implementation", self.actuator, ACTUATORS)
+        check_variants(self.integrator, self.spring, self.actuator)
         choice("callback implementation", self.callbacks, CALLBACK_IMPLEMENTATIONS)
 
 
