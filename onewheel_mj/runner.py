@@ -340,12 +340,7 @@ def spec_from_kwargs(
                                  "a FrictionConfig carries its own forces")
     else:
         friction = friction_modes.from_options(friction, friction_level, mu)
-    controller = as_controller(method)
-    if method_options:
-        if not isinstance(controller, ControllerSpec):
-            raise ParameterError("method_options apply to a method given by name, not to a "
-                                 "controller object")
-        controller = ControllerSpec(controller.name, method_options)
+    controller = as_controller(method, method_options)
     model = ModelSettings(friction=friction, callbacks=callbacks_impl, **model_fields)
     exc = (CustomExcitation(excitation) if excitation is not None
            else RandomExcitation(bandwidth, road_rms, shape, order))

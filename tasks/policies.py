@@ -29,11 +29,11 @@ from dm_control.rl import control
 from onewheel_mj.backends.base import SENSOR_FIELDS, SensorReading, SimulationDiverged
 from onewheel_mj.controllers import make_controller
 from onewheel_mj.controllers.base import Controller
+from onewheel_mj.excitation import fade_for
 from onewheel_mj.metrics import summarize
 from onewheel_mj.model import CONTROL_DT
 from onewheel_mj.runner import RunResult, run_meta, samples, simulate
 from onewheel_mj.spec import (
-    ControllerSpec,
     CustomExcitation,
     ModelSettings,
     RandomExcitation,
@@ -209,8 +209,6 @@ def episode_spec(env: control.Environment, controller: Controller | str, settle:
     """
     from onewheel_mj.tasks.onewheel import RandomRoad
 
-    from onewheel_mj.excitation import fade_for
-
     physics, task = env.physics, env.task
     options = physics.options
     road = task.excitation
@@ -218,8 +216,7 @@ def episode_spec(env: control.Environment, controller: Controller | str, settle:
         excitation = RandomExcitation(road.bandwidth, road.road_rms, road.shape, road.order)
     else:
         excitation = CustomExcitation(physics.excitation)
-    ctrl = (ControllerSpec(controller, method_options or {}) if isinstance(controller, str)
-            else as_controller(controller))
+    ctrl = as_controller(controller, method_options)
     model = ModelSettings(friction=options.friction, timestep=options.timestep,
                           integrator=options.integrator, solver=options.solver,
                           spring=options.spring, actuator=options.actuator,

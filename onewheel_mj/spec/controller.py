@@ -113,8 +113,14 @@ def controller_from_dict(data: dict) -> ControllerSpec:
     return ControllerSpec(data.get("name", "A"), data.get("options") or {})
 
 
-def as_controller(value: Any) -> ControllerSpec | ObjectController:
-    """A controller spec from a method name, a ControllerSpec, or a controller object."""
+def as_controller(value: Any, options: dict | None = None) -> ControllerSpec | ObjectController:
+    """A controller spec from a method name, a ControllerSpec, or a controller object;
+    ``options`` (the method's options) only with a name."""
+    if options:
+        if not isinstance(value, str | ControllerSpec):
+            raise ParameterError("method_options apply to a method given by name, not to a "
+                                 "controller object")
+        return ControllerSpec(getattr(value, "name", value), options)
     if isinstance(value, ControllerSpec | ObjectController):
         return value
     if isinstance(value, str):
