@@ -5,6 +5,7 @@ the exit codes, and the number checks whose failure is a ParameterError."""
 import math
 
 EXIT_BAD_INPUT = 2  # ParameterError: one line naming the bad value, before any work
+EXIT_WRITE_FAILED = 1  # OutputError: an output could not be written (disk full, I/O error)
 EXIT_FAILED = 3  # a run diverged or a study failed; what was recorded is still written
 
 
@@ -31,3 +32,8 @@ def check_nonnegative(owner: str, name: str, value: float) -> None:
 
 class RerunUnavailable(RuntimeError):
     """The Rerun viewer or server cannot be reached or started; the message says why."""
+
+
+class OutputError(RuntimeError):
+    """An output file could not be written (disk full, I/O error); the message names the file
+    and the reason. The previous file under that name, if any, is left as it was."""

@@ -54,3 +54,161 @@ def write_json(path: str | Path, obj) -> None:
     text = json.dumps(_clean(obj), indent=2, default=str, allow_nan=False) + "\n"
     with atomic_file(path) as tmp:
         tmp.write_text(text)
+
+
+# ---------------------------------------------------------------- the study document
+
+SCHEMA_VERSION = 1
+SCHEMA_PREFIX = "onewheel-mj/"
+
+# The shared envelope of every command's JSON (docs/study.schema.json is this, written out;
+# tests/test_schema.py keeps the two equal). A command adds its own keys beside these.
+_NUMBERS = {"type": "object", "additionalProperties": {"type": ["number", "null"]}}
+STUDY_SCHEMA: dict = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "$id": "https://github.com/onewheel-mj/onewheel-mj/docs/study.schema.json",
+    "title": "onewheel-mj study document, version 1",
+    "description": "The JSON every onewheel command writes (--json): the shared envelope. "
+                   "Values in SI units (RMS body_acc in m/s^2, displacements in m, force in "
+                   "N, J as the paper's); NaN and infinities are null. Commands add their own "
+                   "keys beside these.",
+    "type": "object",
+    "required": ["schema", "version", "command", "spec", "seeds", "runs", "summary"],
+    "properties": {
+        "schema": {"type": "string", "pattern": "^onewheel-mj/[a-z_]+$"},
+        "version": {"const": SCHEMA_VERSION},
+        "command": {"type": "string"},
+        "package_version": {"type": "string"},
+        "spec": {"type": ["object", "null"],
+                 "description": "the base run spec (RunSpec.to_dict()); runs differ from it "
+                                "by their group, method and seed"},
+        "seeds": {"type": "array", "items": {"type": "integer"}},
+        "runs": {
+            "type": "array",
+            "description": "one entry per run (per seed): the values to redo any statistic",
+            "items": {
+                "type": "object",
+                "required": ["group", "method", "seed", "values"],
+                "properties": {
+                    "group": {"type": "object",
+                              "description": "what sets this run apart, e.g. "
+                                             "{\"bandwidth\": 5.0} or {\"variant\": \"ode3\"}"},
+                    "method": {"type": "string"},
+                    "seed": {"type": ["integer", "null"]},
+                    "values": _NUMBERS,
+                    "saturated": {"type": ["integer", "null"]},
+                },
+            },
+        },
+        "summary": {
+            "type": "array",
+            "description": "one entry per group and method: mean and sample standard "
+                           "deviation over its runs (or its error)",
+            "items": {
+                "type": "object",
+                "required": ["group", "method", "n"],
+                "properties": {
+                    "group": {"type": "object"},
+                    "method": {"type": "string"},
+                    "n": {"type": "integer"},
+                    "mean": _NUMBERS,
+                    "sd": _NUMBERS,
+                    "error": {"type": "string"},
+                },
+            },
+        },
+        "errors": {"type": "array", "items": {"type": "string"}},
+    },
+}
+
+
+def _package_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("onewheel-mj")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def study_document(command: str, spec: dict | None, seeds: list[int], runs: list[dict],
+                   summary: list[dict], **extra) -> dict:
+    """The versioned envelope every command's JSON shares (:data:`STUDY_SCHEMA`).
+
+    Parameters
+    ----------
+    command : str
+        The subcommand (``"run"``, ``"reproduce"``, ``"fit"``...); ``schema`` becomes
+        ``"onewheel-mj/<command>"``.
+    spec : dict or None
+        The base run spec, ``RunSpec.to_dict()``.
+    seeds : list of int
+        The seeds of the study.
+    runs : list of dict
+        One ``{"group": {...}, "method": str, "seed": int, "values": {key: number},
+        "saturated": int}`` per run.
+    summary : list of dict
+        One ``{"group": {...}, "method": str, "n": int, "mean": {...}, "sd": {...}}`` (or
+        ``"error": message``) per group and method.
+    **extra
+        The command's own keys, beside the envelope's (they may not replace them).
+
+    Returns
+    -------
+    dict
+        JSON-ready (write it with :func:`write_json`); :func:`check_study_document` passes.
+    """
+    doc = {"schema": SCHEMA_PREFIX + command, "version": SCHEMA_VERSION, "command": command,
+           "package_version": _package_version(), "spec": spec, "seeds": [int(s) for s in seeds],
+           "runs": runs, "summary": summary}
+    clash = set(doc) & set(extra)
+    if clash:
+        raise ValueError(f"study_document: {sorted(clash)} belong to the envelope")
+    doc.update(extra)
+    return doc
+
+
+_TYPES = {"object": dict, "array": list, "string": str, "integer": int,
+          "number": (int, float), "null": type(None), "boolean": bool}
+
+
+def _check(value, schema: dict, where: str, problems: list[str]) -> None:
+    """A JSON Schema subset (type, const, required, properties, items,
+    additionalProperties, pattern): enough for :data:`STUDY_SCHEMA`."""
+    import re
+
+    types = schema.get("type")
+    if types is not None:
+        names = [types] if isinstance(types, str) else types
+        ok = any(isinstance(value, _TYPES[n]) and not (n in ("integer", "number")
+                                                       and isinstance(value, bool))
+                 for n in names)
+        if not ok:
+            problems.append(f"{where}: expected {'/'.join(names)}, got {type(value).__name__}")
+            return
+    if "const" in schema and value != schema["const"]:
+        problems.append(f"{where}: expected {schema['const']!r}, got {value!r}")
+    if "pattern" in schema and isinstance(value, str) and not re.search(schema["pattern"],
+                                                                        value):
+        problems.append(f"{where}: {value!r} does not match {schema['pattern']}")
+    if isinstance(value, dict):
+        for key in schema.get("required", []):
+            if key not in value:
+                problems.append(f"{where}: missing key {key!r}")
+        props = schema.get("properties", {})
+        for key, item in value.items():
+            if key in props:
+                _check(item, props[key], f"{where}.{key}", problems)
+            elif isinstance(schema.get("additionalProperties"), dict):
+                _check(item, schema["additionalProperties"], f"{where}.{key}", problems)
+    if isinstance(value, list) and "items" in schema:
+        for i, item in enumerate(value):
+            _check(item, schema["items"], f"{where}[{i}]", problems)
+
+
+def check_study_document(doc) -> None:
+    """Raise ValueError listing what in ``doc`` does not follow :data:`STUDY_SCHEMA`."""
+    problems: list[str] = []
+    _check(doc, STUDY_SCHEMA, "$", problems)
+    if problems:
+        raise ValueError("not an onewheel-mj study document: " + "; ".join(problems[:5]))

@@ -208,7 +208,7 @@ def test_solver_options_that_change_nothing_give_the_same_run_bit_for_bit():
 def test_compare_json_has_one_entry_per_method_and_variant_with_the_keys(tmp_path):
     """Structure only: 2 methods x 6 variants, every key present and of the right kind."""
     out = tmp_path / "c.json"
-    rc = main(["compare", "--method", "A", "B", "--friction-levels", "0", "2", "--seeds", "1",
+    rc = main(["compare", "--methods", "A", "B", "--friction-levels", "0", "2", "--seeds", "1",
                "--duration", "2", "--settle", "1", "--quiet", "--json", str(out)])
     assert rc == 0
     data = json.loads(out.read_text())
@@ -249,7 +249,7 @@ def test_explicit_preloads_replace_the_matching_contact_rows():
 @pytest.mark.parametrize("argv,needle", [
     (["--friction-levels", "0", "-1"], "friction level"),
     (["--mu", "0"], "--mu must be a finite number > 0"),
-    (["--method", "A", "Z"], "unknown method 'Z'"),
+    (["--methods", "A", "Z"], "unknown method 'Z'"),
     (["--bandwidth", "0"], "bandwidth"),
     (["--bandwidth", "60"], "Nyquist"),
     (["--preload", "-2"], "--preload"),

@@ -41,7 +41,7 @@ def test_reproduce_gives_the_same_numbers_for_the_same_seeds():
 
 def test_reproduce_json_has_a_table_per_bandwidth_and_method(tmp_path):
     out = tmp_path / "r.json"
-    rc = main(["reproduce", "--bandwidth", "5", "--seeds", "2", "--methods", "A", "D",
+    rc = main(["reproduce", "--bandwidths", "5", "--seeds", "2", "--methods", "A", "D",
                "--duration", "3", "--settle", "1", "--quiet", "--json", str(out)])
     assert rc == 0
     data = json.loads(out.read_text())
@@ -65,8 +65,8 @@ def test_sweep_of_dead_time_moves_the_active_methods_and_not_passive():
 @pytest.mark.parametrize("argv,needle", [
     (["reproduce", "--methods", "A", "Z"], "unknown method 'Z'"),
     (["reproduce", "--seeds", "-2"], "--seeds must be >= 1"),
-    (["reproduce", "--bandwidth", "0"], "bandwidth"),
-    (["reproduce", "--bandwidth", "5", "60"], "Nyquist"),
+    (["reproduce", "--bandwidths", "0"], "bandwidth"),
+    (["reproduce", "--bandwidths", "5", "60"], "Nyquist"),
     (["sweep", "--param", "colour", "--values", "1"], "unknown spec field 'colour'"),
     (["reproduce", "--plots", "/proc/nope"], "--plots"),
     (["reproduce", "--option", "observer_sgn=-1"], "applies to none of the methods"),
@@ -107,7 +107,7 @@ def test_a_diverging_method_in_reproduce_is_reported_and_the_others_are_kept(nan
 
 def test_cli_study_with_a_diverging_run_exits_3_with_one_line(nan_method, capsys, tmp_path):
     out = tmp_path / "r.json"
-    rc = main(["reproduce", "--bandwidth", "5", "--seeds", "1", "--methods", "A", nan_method,
+    rc = main(["reproduce", "--bandwidths", "5", "--seeds", "1", "--methods", "A", nan_method,
                "--duration", "3", "--settle", "1", "--quiet", "--jobs", "1", "--json", str(out)])
     assert rc == 3 and "A" in json.loads(out.read_text())["5.0"]
     assert main(["sweep", "--param", "susp_damping", "--values", "400", "--methods", "A",

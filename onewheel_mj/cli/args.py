@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 from pathlib import Path
 
 from onewheel_mj import friction
@@ -24,30 +25,48 @@ from onewheel_mj.spec import (
 )
 
 
-def writable_file(path: str, what: str) -> Path:
-    """Fail before any work if ``path`` cannot be written (no file is left behind)."""
-    target = Path(path)
-    if target.is_dir():
-        raise ParameterError(f"{what} {path!r} is a directory, not a file")
-    parent = target.parent if str(target.parent) else Path(".")
-    if not parent.is_dir():
-        raise ParameterError(f"{what} {path!r}: directory {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
-        raise ParameterError(f"{what} {path!r} is not writable")
-    return target
+def writable_file(path: str, what: str, formats: tuple[str, ...] | None = None,
+                  stdout: bool = False) -> str:
+    """Fail before any work if ``path`` cannot be written: tries to create the very file
+    (:func:`onewheel_mj.outputs.check_output`); nothing is left behind."""
+    from onewheel_mj.outputs import check_output
+
+    return check_output(path, what, formats, stdout)
 
 
 def writable_dir(path: str, what: str) -> Path:
+    """Fail before any work if the folder ``path`` cannot be created or written; it is not
+    created here (:func:`make_dir` does, once every check has passed)."""
+    import tempfile
+
     target = Path(path)
+    if not str(path).strip():
+        raise ParameterError(f"{what} needs a folder name, got {path!r}")
     if target.exists() and not target.is_dir():
         raise ParameterError(f"{what} {path!r} exists and is not a directory")
+    existing = target
+    while not existing.exists():  # the nearest folder that exists: the new ones go there
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ParameterError(f"{what} {path!r} cannot be created: {str(existing)!r} is a file")
     try:
-        target.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".onewheel-probe.", dir=existing)
+        os.close(fd)
+        os.unlink(probe)
     except OSError as exc:
-        raise ParameterError(f"{what} {path!r} cannot be created: {exc.strerror}") from None
-    if not os.access(target, os.W_OK):
-        raise ParameterError(f"{what} {path!r} is not writable")
+        raise ParameterError(f"{what} {path!r} is not writable: {exc.strerror}") from None
     return target
+
+
+def make_dir(path: str, what: str) -> Path:
+    """Create the folder ``path`` (checked by :func:`writable_dir`) when it is written to."""
+    from onewheel_mj.errors import OutputError
+
+    try:
+        Path(path).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{what} {path!r} could not be created: {exc.strerror}") from None
+    return Path(path)
 
 
 def parse_value(text: str):
@@ -118,8 +137,11 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
 
 def add_excitation_options(p: argparse.ArgumentParser, bandwidth_nargs: str | None = None) -> None:
     if bandwidth_nargs:
-        p.add_argument("--bandwidth", type=float, nargs=bandwidth_nargs, default=[5.0, 2.5],
-                       metavar="HZ", help="excitation band limits [Hz] (default: 5 2.5)")
+        p.add_argument("--bandwidths", type=float, nargs=bandwidth_nargs, default=[5.0, 2.5],
+                       metavar="HZ", dest="bandwidth",
+                       help="excitation band limits [Hz] (default: 5 2.5)")
+        add_alias(p, "--bandwidth", "--bandwidths", "bandwidth", type=float,
+                  nargs=bandwidth_nargs)
     else:
         p.add_argument("--bandwidth", type=float, default=_EXCITATION.bandwidth, metavar="HZ",
                        help=f"excitation band limit [Hz] (default: {_EXCITATION.bandwidth:g})")
@@ -140,12 +162,63 @@ def add_road_rms(p: argparse.ArgumentParser) -> None:
                         f"{DEFAULT_ROAD_RMS * 1e3:g} mm)")
 
 
-def check_outputs(args) -> None:
-    """Check ``--json`` and ``--plots`` of a study before it starts."""
-    if getattr(args, "json", None):
-        writable_file(args.json, "--json")
-    if getattr(args, "plots", None):
+def check_outputs(args, **more: str | None) -> None:
+    """Check ``--json`` and ``--plots`` of a study (and the outputs in ``more``, by option
+    name) before it starts: each can be written, and no two name the same file."""
+    from onewheel_mj.outputs import distinct_outputs
+
+    outputs = {"--json": getattr(args, "json", None), **more}
+    if outputs["--json"] is not None:
+        writable_file(outputs["--json"], "--json", stdout=True)
+    if getattr(args, "plots", None) is not None:
         writable_dir(args.plots, "--plots")
+    distinct_outputs(outputs)
+
+
+def to_stdout(args) -> bool:
+    """Whether an output of ``args`` goes to stdout (``-``): then the tables go to stderr."""
+    return any(getattr(args, name, None) == "-" for name in ("json", "save"))
+
+
+def report_stream(args):
+    """Where the tables go: stdout, unless an output is written there (``-``)."""
+    return sys.stderr if to_stdout(args) else sys.stdout
+
+
+def shown(path: str) -> str:
+    """An output's name in a status line (``-`` is stdout)."""
+    return "stdout" if path == "-" else path
+
+
+def status(args, message: str) -> None:
+    """A status line ("results written to ...") on stderr, unless ``--quiet``."""
+    if not getattr(args, "quiet", False):
+        print(message, file=sys.stderr, flush=True)
+
+
+def add_quiet(p: argparse.ArgumentParser) -> None:
+    """``--quiet``: no progress or status lines on stderr (errors are still printed)."""
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress or status lines on stderr (errors are still printed)")
+
+
+class DeprecatedAlias(argparse.Action):
+    """An old spelling of an option: stores into the new one's ``dest`` and warns once."""
+
+    def __init__(self, option_strings, dest, new: str = "", **kwargs) -> None:
+        self.new = new
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        print(f"onewheel: warning: {option_string} is deprecated here; use {self.new}",
+              file=sys.stderr)
+        setattr(namespace, self.dest, values)
+
+
+def add_alias(p: argparse.ArgumentParser, old: str, new: str, dest: str, **kwargs) -> None:
+    """``old`` as a hidden, deprecated spelling of ``new`` (same ``dest``, same parsing)."""
+    p.add_argument(old, dest=dest, action=DeprecatedAlias, new=new, help=argparse.SUPPRESS,
+                   default=argparse.SUPPRESS, **kwargs)
 
 
 def default_jobs() -> int:
@@ -167,10 +240,12 @@ def add_study_options(p: argparse.ArgumentParser, plots: str | None) -> None:
                    help="controller option for every method that takes it, e.g. "
                         "observer_sign=-1 (repeatable)")
     add_jobs(p)
-    p.add_argument("--json", metavar="OUT.json", help="write the results as JSON")
+    p.add_argument("--json", metavar="OUT.json",
+                   help="write the results as JSON (the study document, docs/study.schema.json;"
+                        " '-': stdout)")
     if plots:
         p.add_argument("--plots", metavar="DIR", help=f"write {plots} as PNG into DIR")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    add_quiet(p)
 
 
 

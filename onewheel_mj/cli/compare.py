@@ -4,15 +4,19 @@ from __future__ import annotations
 
 from onewheel_mj import friction
 from onewheel_mj.cli.args import (
+    add_alias,
     add_excitation_options,
     add_model_options,
     add_road_rms,
     add_study_options,
     check_outputs,
     key_values,
+    make_dir,
+    report_stream,
+    shown,
     spec_from_args,
+    status,
 )
-from onewheel_mj.jsonio import write_json
 from onewheel_mj.params import ParameterError
 
 # The study's defaults, as in onewheel_mj.experiments.compare (not imported here, so that
@@ -31,8 +35,9 @@ def add_subcommand(sub) -> None:
                     "the frictionless MuJoCo rig, Coulomb frictionloss and real pole contacts "
                     "at several friction levels; print RMS values, J, the difference from the "
                     "3-DOF ODE on the same seed, stick fractions and wall time per variant.")
-    p.add_argument("--method", nargs="+", default=list(DEFAULT_METHODS), metavar="M",
-                   help="controllers (default: A B C D)")
+    p.add_argument("--methods", nargs="+", default=list(DEFAULT_METHODS), metavar="M",
+                   dest="method", help="controllers (default: A B C D)")
+    add_alias(p, "--method", "--methods", "method", nargs="+", metavar="M")
     add_excitation_options(p)
     add_road_rms(p)
     p.add_argument("--friction-levels", type=float, nargs="+", default=list(DEFAULT_LEVELS),
@@ -69,7 +74,6 @@ def cmd_compare(args) -> int:
         check_solver,
         compare,
         limits,
-        public,
     )
     from onewheel_mj.report.compare_tables import format_compare
 
@@ -81,10 +85,10 @@ def cmd_compare(args) -> int:
     for p in args.preload or []:
         check_number(p, "--preload [N]")
     solver = check_solver(key_values(args.solver, "--solver"))
-    check_outputs(args)
     # The rows set backend, friction and solver; the base spec carries the rest.
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")
+    check_outputs(args)
     progress = Progress(not args.quiet)
     result = compare(spec, args.method, args.friction_levels, args.contact_mu, args.preload,
                      args.seeds, args.calibrate, args.stick_threshold, solver, progress,
@@ -93,13 +97,16 @@ def cmd_compare(args) -> int:
         level = max([*args.friction_levels, 0.0]) or 10.0
         progress(f"[limits] creep at {level:g} N")
         result["limits"] = limits(level, args.contact_mu, spec=spec)
-    print(format_compare(result))
+    print(format_compare(result), file=report_stream(args))
     if args.json:
-        write_json(args.json, public(result))
-        print(f"\nresults written to {args.json}")
+        from onewheel_mj.outputs import write_json
+        from onewheel_mj.report.documents import compare_document
+
+        write_json(args.json, compare_document(result, spec.to_dict()))
+        status(args, f"results written to {shown(args.json)}")
     if args.plots:
         from onewheel_mj.report import compare_plots
 
-        written = compare_plots.write_figures(args.plots, result)
-        print(f"{len(written)} figures written to {args.plots}")
+        written = compare_plots.write_figures(make_dir(args.plots, "--plots"), result)
+        status(args, f"{len(written)} figures written to {args.plots}")
     return 0

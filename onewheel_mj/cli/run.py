@@ -7,11 +7,15 @@ import sys
 
 from onewheel_mj.cli.args import (
     add_excitation_options,
+    add_quiet,
     add_rig_options,
     add_run_options,
     key_values,
     load_spec,
+    report_stream,
+    shown,
     spec_from_args,
+    status,
     writable_file,
 )
 from onewheel_mj.errors import EXIT_FAILED
@@ -19,7 +23,7 @@ from onewheel_mj.params import ParameterError
 
 # The options of `run` that do not describe the run itself; every other one does, and
 # --spec FILE gives those all at once.
-OUTPUT_OPTIONS = ("help", "spec", "save", "json", "rerun_save", "rerun_live")
+OUTPUT_OPTIONS = ("help", "spec", "save", "json", "rerun_save", "rerun_live", "quiet")
 
 
 def add_subcommands(sub) -> None:
@@ -46,19 +50,24 @@ def add_subcommands(sub) -> None:
     add_rig_options(p)
     add_excitation_options(p)
     add_run_options(p)
-    p.add_argument("--save", metavar="RUN.npz", help="write the recorded series (.npz)")
+    p.add_argument("--save", metavar="RUN.npz",
+                   help="write the recorded series, by extension: .npz (numpy, with units and "
+                        "metadata), .csv, .mat (MATLAB); '-': CSV on stdout")
     p.add_argument("--json", metavar="OUT.json",
-                   help="write RMS values, J and the run's spec (.json)")
+                   help="write RMS values, J and the run's spec as a study document "
+                        "(docs/study.schema.json; '-': stdout)")
     p.add_argument("--rerun-save", metavar="RUN.rrd", help="write a Rerun recording")
     p.add_argument("--rerun-live", nargs="?", const=True, default=None, metavar="URL",
                    help="stream to a Rerun viewer while the run goes: spawns one (needs a "
                         "display) or, given a URL such as rerun+http://127.0.0.1:9876/proxy, "
                         "streams to a running viewer")
+    add_quiet(p)
     p.set_defaults(func=cmd_run, parser=p)
 
     p = sub.add_parser("replay", help="open a Rerun recording",
                        description="Open a Rerun recording (.rrd) in the Rerun viewer.")
     p.add_argument("path", help="the .rrd file")
+    add_quiet(p)
     p.set_defaults(func=cmd_replay)
 
 
@@ -91,9 +100,7 @@ def cmd_run(args) -> int:
     from onewheel_mj.runner import check
 
     spec = check(run_spec(args))
-    for flag, path in (("--save", args.save), ("--json", args.json)):
-        if path:
-            writable_file(path, flag)
+    check_run_outputs(args)
     recorder = model_options = None
     if args.rerun_save or args.rerun_live:
         from onewheel_mj import rerun_log
@@ -117,12 +124,8 @@ def cmd_run(args) -> int:
     if args.rerun_save and not args.rerun_live:
         with rerun_log.RerunRecorder(model_options, save_path=args.rerun_save) as rec:
             rec.log_result(result)
-    _print_run(result)
-    if args.save:
-        print(f"series written to {result.save_npz(args.save)}")
-    if args.json:
-        result.save_json(args.json)
-        print(f"RMS values and spec written to {args.json}")
+    _print_run(result, report_stream(args))
+    write_run_outputs(args, result)
     if result.diverged:
         print(f"onewheel: {result.diverged}; kept {len(result.series['t'])} recorded samples",
               file=sys.stderr)
@@ -130,18 +133,44 @@ def cmd_run(args) -> int:
     return 0
 
 
-def _print_run(result) -> None:
+def check_run_outputs(args) -> None:
+    """Before the run: every output can be written, and no two name the same file."""
+    from onewheel_mj.outputs import SERIES_FORMATS, distinct_outputs
+
+    if args.save is not None:
+        writable_file(args.save, "--save", SERIES_FORMATS, stdout=True)
+    if args.json is not None:
+        writable_file(args.json, "--json", stdout=True)
+    distinct_outputs({"--save": args.save, "--json": args.json,
+                      "--rerun-save": args.rerun_save})
+
+
+def write_run_outputs(args, result) -> None:
+    """The series (``--save``, by extension) and the study document (``--json``)."""
+    from onewheel_mj.outputs import write_json, write_series
+    from onewheel_mj.report.documents import run_document
+
+    if args.save is not None:
+        write_series(args.save, result.series, result.summary(), "--save")
+        status(args, f"series written to {shown(args.save)}")
+    if args.json is not None:
+        write_json(args.json, run_document(result.summary()), "--json")
+        status(args, f"RMS values and spec written to {shown(args.json)}")
+
+
+def _print_run(result, stream=None) -> None:
     from onewheel_mj.report.tables import format_rms
 
+    stream = stream or sys.stdout
     meta = result.meta
     print(f"method {meta['method']}, backend {meta['backend']}, friction "
           f"{meta['friction']['mode']} ({meta['friction']['sliding_force']:g} N), "
-          f"{meta['excitation']}; {result.wall_time:.2f} s wall")
-    print(format_rms(result.rms))
+          f"{meta['excitation']}; {result.wall_time:.2f} s wall", file=stream)
+    print(format_rms(result.rms), file=stream)
     if result.saturated:
         n = len(result.series["t"])
         print(f"valve saturated on {result.saturated} of {n} samples "
-              f"(+-{result.spec.rig.actuator.max_voltage:g} V)")
+              f"(+-{result.spec.rig.actuator.max_voltage:g} V)", file=stream)
 
 
 def cmd_replay(args) -> int:

@@ -11,11 +11,14 @@ from onewheel_mj.cli.args import (
     add_study_options,
     check_outputs,
     key_values,
+    make_dir,
     parse_value,
+    report_stream,
+    shown,
     spec_from_args,
+    status,
 )
 from onewheel_mj.errors import EXIT_FAILED
-from onewheel_mj.jsonio import write_json
 from onewheel_mj.params import ParameterError
 
 QUICK_SEEDS = 8
@@ -34,8 +37,7 @@ def add_subcommands(sub) -> None:
                    help=f"seeds per method (default: {DEFAULT_SEEDS}; --quick: {QUICK_SEEDS})")
     p.add_argument("--quick", action="store_true",
                    help=f"a quick setting ({QUICK_SEEDS} seeds) for a first look")
-    p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"],
-                   help="methods to run (default: A B C D; A is always run)")
+    add_methods(p)
     add_study_options(p, plots="the paper's figures")
     p.set_defaults(func=cmd_reproduce)
 
@@ -54,12 +56,20 @@ def add_subcommands(sub) -> None:
     add_excitation_options(p)
     add_rig_options(p)
     p.add_argument("--seeds", type=int, default=8, help="seeds per method (default: 8)")
-    p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"],
-                   help="methods to run (default: A B C D; A is always run)")
+    add_methods(p)
     p.add_argument("--recalibrate", action="store_true",
                    help="recalibrate the amplitude on A at every value (default: once, nominal)")
     add_study_options(p, plots=None)
     p.set_defaults(func=cmd_sweep)
+
+
+def add_methods(p) -> None:
+    """``--methods M [M ...]``: the controllers of a study (every study spells it so)."""
+    from onewheel_mj.controllers import METHODS
+
+    p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"], metavar="M",
+                   help=f"methods to run, of {', '.join(METHODS)} (default: A B C D; A, the "
+                        f"passive reference, is always run)")
 
 
 def _exit_code(result: dict, what: str) -> int:
@@ -82,20 +92,23 @@ def cmd_reproduce(args) -> int:
     if seeds < 1:
         raise ParameterError(f"--seeds must be >= 1, got {seeds}")
     check_bandwidths(args.bandwidth)
-    check_outputs(args)
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")
+    check_outputs(args)
     result = reproduce(spec, args.bandwidth, seeds, args.methods, options,
                        Progress(not args.quiet), keep_series=bool(args.plots), jobs=args.jobs)
-    print(reproduce_report(public(result)))
+    print(reproduce_report(public(result)), file=report_stream(args))
     if args.json:
-        write_json(args.json, public(result))
-        print(f"\nresults written to {args.json}")
+        from onewheel_mj.outputs import write_json
+        from onewheel_mj.report.documents import reproduce_document
+
+        write_json(args.json, reproduce_document(result))
+        status(args, f"results written to {shown(args.json)}")
     if args.plots:
         from onewheel_mj.report import plots
 
-        written = plots.paper_figures(args.plots, result, spec.rig)
-        print(f"{len(written)} figures written to {args.plots}")
+        written = plots.paper_figures(make_dir(args.plots, "--plots"), result, spec.rig)
+        status(args, f"{len(written)} figures written to {args.plots}")
     return _exit_code(result, "part(s) of the study")
 
 
@@ -104,13 +117,16 @@ def cmd_sweep(args) -> int:
     from onewheel_mj.experiments.sweep import sweep
     from onewheel_mj.report.tables import format_sweep
 
-    check_outputs(args)
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")
+    check_outputs(args)
     result = sweep(spec, args.param, args.values, args.methods, args.seeds, options,
                    args.recalibrate, Progress(not args.quiet), jobs=args.jobs)
-    print(format_sweep(result))
+    print(format_sweep(result), file=report_stream(args))
     if args.json:
-        write_json(args.json, result)
-        print(f"\nresults written to {args.json}")
+        from onewheel_mj.outputs import write_json
+        from onewheel_mj.report.documents import sweep_document
+
+        write_json(args.json, sweep_document(result))
+        status(args, f"results written to {shown(args.json)}")
     return _exit_code(result, "value(s) of the sweep")

@@ -370,8 +370,10 @@ def check_study_options(methods: list[str], options: dict) -> None:
     """Raise if an option applies to none of ``methods`` (a misspelling would be ignored)."""
     for key in options:
         if not any(key in options_for(m, {key: None}) for m in methods):
+            valid = sorted({n for m in methods if m in METHODS for n in option_names(m)})
             raise ParameterError(
-                f"option {key!r} applies to none of the methods {', '.join(methods)}"
+                f"option {key!r} applies to none of the methods {', '.join(methods)}; "
+                f"valid: {', '.join(valid) or '(none)'}"
             )
 
 

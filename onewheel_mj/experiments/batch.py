@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import atexit
 import multiprocessing
-import sys
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor
 
@@ -15,6 +14,7 @@ from onewheel_mj.backends.base import Divergence
 from onewheel_mj.experiments.stats import mean_sd
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.params import ParameterError
+from onewheel_mj.progress import Progress, advance  # noqa: F401 (Progress: re-exported)
 from onewheel_mj.runner import RunResult, run
 from onewheel_mj.spec import ControllerSpec, RunSpec
 
@@ -38,18 +38,6 @@ class StudyFailed(RuntimeError):
 
 def _study_failed(message: str, divergence: Divergence | None, seed: int | None) -> StudyFailed:
     return StudyFailed(message, divergence=divergence, seed=seed)
-
-
-class Progress:
-    """One status line per finished run on stderr (quiet when ``enabled`` is False)."""
-
-    def __init__(self, enabled: bool = True, stream=None) -> None:
-        self.enabled = enabled
-        self.stream = stream or sys.stderr
-
-    def __call__(self, message: str) -> None:
-        if self.enabled:
-            print(message, file=self.stream, flush=True)
 
 
 def check_seeds(seeds: int | Iterable[int]) -> list[int]:
@@ -123,9 +111,9 @@ def run_specs(specs: list[RunSpec], progress: Progress | None = None,
         for i, (spec, label, result) in enumerate(zip(specs, labels, outcomes, strict=True)):
             results.append(result)
             if progress:
-                progress(f"{label}method {result.meta['method']}: seed {spec.seed} "
-                         f"({i + 1}/{len(specs)}) body_acc {result.rms['body_acc']:.4f} "
-                         f"m/s^2, {result.wall_time:.2f} s")
+                advance(progress, i + 1, len(specs),
+                        f"{label}method {result.meta['method']}: seed {spec.seed} "
+                        f"body_acc {result.rms['body_acc']:.4f} m/s^2, {result.wall_time:.2f} s")
             if result.diverged:
                 raise StudyFailed(
                     f"{label}method {spec.method}, seed {spec.seed}: {result.diverged}",

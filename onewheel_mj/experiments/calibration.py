@@ -62,7 +62,8 @@ def calibrate(
     amplitude = spec.excitation.road_rms
     results: list[RunResult] = []
     for iteration in range(1, max_iterations + 1):
-        results = run_seeds(spec.replace(road_rms=amplitude), seeds, None, jobs=jobs)
+        results = run_seeds(spec.replace(road_rms=amplitude), seeds, progress,
+                            f"{label}calibration {iteration} ", jobs=jobs)
         achieved = statistics(results)[0]["body_acc"]
         history.append((amplitude, achieved))
         if progress:

@@ -23,6 +23,7 @@ from onewheel_mj.experiments.batch import (
     statistics,
 )
 from onewheel_mj.experiments.calibration import calibrate
+from onewheel_mj.experiments.records import seed_values
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.params import ParameterError
 from onewheel_mj.runner import check
@@ -58,7 +59,8 @@ def reproduce(
     dict
         ``{"<bandwidth>": {"<method>": {"body_acc": mean, ..., "J": mean, "spread": {...},
         "stderr": {...}, "ratio_to_A": {...}, "paired_body_acc_ratio": {...},
-        "saturated": n}}, "calibration": {"<bandwidth>": {...}}, "meta": {...}}``;
+        "saturated": n, "per_seed": {"seed": [...], "body_acc": [...], ...}}},
+        "calibration": {"<bandwidth>": {...}}, "meta": {...}}``;
         bandwidth keys like "5.0" and "2.5". A method whose runs diverged has
         ``{"error": message}`` instead (and ``"errors"`` lists the messages); the other
         methods' results are kept. With ``keep_series`` the first seed's RunResult per
@@ -131,6 +133,7 @@ def _method_entry(results: list, passive: list) -> dict:
     entry["paired_body_acc_ratio"] = stats.paired_ratio(per_seed(results)["body_acc"],
                                                         per_seed(passive)["body_acc"])
     entry["saturated"] = int(sum(r.saturated for r in results))
+    entry["per_seed"] = seed_values(results)
     return entry
 
 

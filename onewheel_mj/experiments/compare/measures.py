@@ -11,6 +11,7 @@ import numpy as np
 from onewheel_mj.experiments import stats
 from onewheel_mj.experiments.batch import per_seed, statistics
 from onewheel_mj.experiments.compare.variants import Variant
+from onewheel_mj.experiments.records import seed_values
 from onewheel_mj.metrics import RESULT_KEYS, rms
 from onewheel_mj.params import RigParams, susp_spring_force
 from onewheel_mj.runner import RunResult
@@ -73,7 +74,8 @@ def summarise(results: list[RunResult], references: list[RunResult] | None, vari
               params: RigParams, threshold: float) -> dict:
     """One variant's entry over the seeds: RMS means and spread, J, the difference from the
     reference runs on the same seeds (None without them), stick and holding fractions,
-    friction peak, wall time, saturated samples and the per-seed body acceleration."""
+    friction peak, wall time, saturated samples, the per-seed body acceleration and every
+    per-seed value (``per_seed``)."""
     mean, spread = statistics(results)
     diffs = ([difference_from(r.series, ref.series)
               for r, ref in zip(results, references, strict=True)]
@@ -96,6 +98,7 @@ def summarise(results: list[RunResult], references: list[RunResult] | None, vari
         "wall_time": float(np.mean([r.wall_time for r in results])),
         "saturated": int(sum(r.saturated for r in results)),
         "body_acc_per_seed": [r.rms["body_acc"] for r in results],
+        "per_seed": seed_values(results),
     }
 
 

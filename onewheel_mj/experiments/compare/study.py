@@ -31,6 +31,7 @@ from onewheel_mj.experiments.compare.variants import (
     make_variants,
     variant_spec,
 )
+from onewheel_mj.experiments.records import seed_values
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.params import ParameterError, RigParams
 from onewheel_mj.runner import RunResult, check
@@ -257,6 +258,7 @@ def calibrated_view(methods: list[str], rows: list[Variant], seeds: list[int], s
                 "passive_body_acc": cal.body_acc,
                 "rms": {k: mean[k] for k in RESULT_KEYS if k != "J"}, "J": mean["J"],
                 "body_acc_per_seed": [r.rms["body_acc"] for r in per_method[m]],
+                "per_seed": seed_values(per_method[m]),
                 "ratio_to_A": (_ratio_to_a(per_method[m], per_method["A"])
                                if "A" in methods else None),
             }
