@@ -7,6 +7,7 @@ import math
 EXIT_BAD_INPUT = 2  # ParameterError: one line naming the bad value, before any work
 EXIT_WRITE_FAILED = 1  # OutputError: an output could not be written (disk full, I/O error)
 EXIT_FAILED = 3  # a run diverged or a study failed; what was recorded is still written
+EXIT_INTERRUPTED = 130  # Ctrl-C (128 + SIGINT); no partial output is left
 
 
 class ParameterError(ValueError):

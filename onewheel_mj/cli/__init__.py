@@ -22,6 +22,7 @@ import sys
 from onewheel_mj.errors import (
     EXIT_BAD_INPUT,
     EXIT_FAILED,
+    EXIT_INTERRUPTED,
     EXIT_WRITE_FAILED,
     OutputError,
     RerunUnavailable,
@@ -46,6 +47,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:  # also while the parser or the study modules load
+        print("onewheel: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # what was typed, for --spec
@@ -65,9 +74,6 @@ def main(argv: list[str] | None = None) -> int:
     except OutputError as exc:
         print(f"onewheel: error: {exc}", file=sys.stderr)
         return EXIT_WRITE_FAILED
-    except KeyboardInterrupt:
-        print("onewheel: interrupted", file=sys.stderr)
-        return 130
 
 
 if __name__ == "__main__":

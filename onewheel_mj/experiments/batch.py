@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import atexit
 import multiprocessing
+import signal
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor
 
@@ -55,6 +56,12 @@ def check_seeds(seeds: int | Iterable[int]) -> list[int]:
 _pools: dict[tuple, ProcessPoolExecutor] = {}
 
 
+def _ignore_sigint() -> None:
+    """In a worker: Ctrl-C is the parent's to handle (it cancels the runs not started);
+    a worker would otherwise print its own KeyboardInterrupt traceback."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def worker_pool(jobs: int) -> ProcessPoolExecutor:
     """A process pool kept for the rest of the process (one per size), forked after the
     compiled callbacks are loaded so that workers do not each load them again.
@@ -71,7 +78,8 @@ def worker_pool(jobs: int) -> ProcessPoolExecutor:
         for old in [k for k in _pools if k[0] == jobs]:
             _pools.pop(old).shutdown(cancel_futures=True)
         callbacks.get_callbacks(callbacks.DEFAULT_IMPLEMENTATION)
-        pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("fork"))
+        pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("fork"),
+                                   initializer=_ignore_sigint)
         atexit.register(pool.shutdown, cancel_futures=True)
         _pools[key] = pool
     return _pools[key]

@@ -1,0 +1,248 @@
+"""Fault injection: Ctrl-C, a full disk, unwritable and existing outputs.
+
+Each fault must end the command with its documented exit code (1 an output could not be
+written, 2 bad input before any work, 130 interrupted), one line on stderr and no
+traceback, and leave either the previous file or none: never a partial file, never a
+temporary file beside it. The README's "Reliability" section counts these cases.
+"""
+
+import errno
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from onewheel_mj import outputs
+from onewheel_mj.cli import main
+from onewheel_mj.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_WRITE_FAILED
+
+RUN = ["run", "--duration", "0.5", "--settle", "0", "--callbacks", "python", "--quiet"]
+OLD = b"the previous result\n"
+
+
+def only(folder: Path, *names: str) -> None:
+    """``folder`` holds exactly ``names``: no partial output, no temporary file."""
+    assert sorted(p.name for p in folder.iterdir()) == sorted(names)
+
+
+def one_line(err: str, needle: str) -> None:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in err, err
+
+
+# ---------------------------------------------------------------- Ctrl-C (SIGINT)
+
+# (command, seconds before the interrupt): at start-up, mid-run, mid-study with workers.
+INTERRUPTS = {
+    "run start-up": (["run", "--duration", "200", "--settle", "0"], 0.3),
+    "run mid-run": (["run", "--duration", "200", "--settle", "0"], 2.5),
+    "reproduce mid-study": (["reproduce", "--bandwidths", "5", "--seeds", "4", "--methods",
+                             "A", "D", "--duration", "30", "--settle", "1", "--jobs", "2"],
+                            3.0),
+    "compare mid-study": (["compare", "--methods", "A", "--friction-levels", "2", "--seeds",
+                           "2", "--duration", "30", "--settle", "1", "--jobs", "1"], 3.0),
+}
+FAST_INTERRUPTS = ("run mid-run", "reproduce mid-study")
+
+
+def _interrupt(tmp_path: Path, argv: list[str], after: float, outputs_: list[str]):
+    """Start ``onewheel argv`` in its own process group, send SIGINT to the group (as a
+    terminal's Ctrl-C does) after ``after`` seconds, and wait for it."""
+    proc = subprocess.Popen([sys.executable, "-m", "onewheel_mj.cli", *argv, *outputs_],
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    time.sleep(after)
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    return proc.returncode, out, err
+
+
+@pytest.mark.parametrize("case", [
+    pytest.param(name, marks=() if name in FAST_INTERRUPTS else pytest.mark.slow)
+    for name in INTERRUPTS])
+def test_ctrl_c_exits_130_with_one_line_and_leaves_the_previous_file(tmp_path, case):
+    argv, after = INTERRUPTS[case]
+    (tmp_path / "out.json").write_bytes(OLD)  # a previous result must survive
+    rc, _, err = _interrupt(tmp_path, argv, after, ["--json", "out.json"])
+    assert rc == EXIT_INTERRUPTED, (rc, err)
+    one_line(err, "interrupted")
+    assert (tmp_path / "out.json").read_bytes() == OLD
+    only(tmp_path, "out.json")
+
+
+class HalfWritten:
+    """A file whose writes put half their bytes on disk and then raise ``fault``."""
+
+    def __init__(self, f, fault: BaseException) -> None:
+        self.f, self.fault = f, fault
+
+    def write(self, data) -> int:
+        self.f.write(bytes(data)[: len(data) // 2])
+        self.f.flush()
+        raise self.fault
+
+    def __getattr__(self, attr):
+        return getattr(self.f, attr)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return self.f.__exit__(*exc)
+
+
+def fail_writes(monkeypatch, fault: BaseException) -> None:
+    """Every file :mod:`onewheel_mj.outputs` opens fails its first write with ``fault``."""
+    real_open = open
+    monkeypatch.setattr(outputs, "open", lambda *a, **k: HalfWritten(real_open(*a, **k), fault),
+                        raising=False)
+
+
+@pytest.mark.parametrize("option,target", [("--save", "run.npz"), ("--save", "run.csv"),
+                                           ("--json", "out.json")])
+def test_ctrl_c_during_the_write_leaves_the_previous_file(tmp_path, monkeypatch, capsys,
+                                                         option, target):
+    (tmp_path / target).write_bytes(OLD)
+    fail_writes(monkeypatch, KeyboardInterrupt())
+    assert main([*RUN, option, str(tmp_path / target)]) == EXIT_INTERRUPTED
+    one_line(capsys.readouterr().err, "interrupted")
+    assert (tmp_path / target).read_bytes() == OLD
+    only(tmp_path, target)
+
+
+# ---------------------------------------------------------------- a full disk
+
+def _enospc(*args, **kwargs):
+    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+
+@pytest.mark.parametrize("where", ["write", "fsync"])
+@pytest.mark.parametrize("option,name", [("--save", "run.npz"), ("--save", "run.csv"),
+                                         ("--save", "run.mat"), ("--json", "out.json")])
+def test_a_full_disk_exits_1_with_one_line_and_leaves_the_previous_file(
+        tmp_path, monkeypatch, capsys, option, name, where):
+    """ENOSPC when the data is written, or only when it is flushed to the disk."""
+    (tmp_path / name).write_bytes(OLD)
+    if where == "fsync":
+        monkeypatch.setattr(outputs.os, "fsync", _enospc)
+    else:
+        fail_writes(monkeypatch, OSError(errno.ENOSPC, os.strerror(errno.ENOSPC)))
+    assert main([*RUN, option, str(tmp_path / name)]) == EXIT_WRITE_FAILED
+    one_line(capsys.readouterr().err, "No space left on device")
+    assert (tmp_path / name).read_bytes() == OLD
+    only(tmp_path, name)
+
+
+def test_dev_full_exits_1_with_one_line(capsys):
+    if not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full here")
+    assert main([*RUN, "--json", "/dev/full"]) == EXIT_WRITE_FAILED
+    one_line(capsys.readouterr().err, "No space left on device")
+
+
+@pytest.fixture
+def tiny_tmpfs(tmp_path):
+    """A real 16 KiB file system, where this process may mount one (root, in a container
+    that allows it); skipped elsewhere."""
+    mount = tmp_path / "tiny"
+    mount.mkdir()
+    proc = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16k", "tmpfs", str(mount)],
+                          capture_output=True)
+    if proc.returncode != 0:
+        pytest.skip("cannot mount a tmpfs here: " + proc.stderr.decode().strip())
+    try:
+        yield mount
+    finally:
+        subprocess.run(["umount", str(mount)], capture_output=True)
+
+
+def test_a_real_full_file_system_exits_1_and_keeps_the_previous_file(tiny_tmpfs, capsys):
+    """A 5 s record's series (~70 kB) cannot fit in 16 KiB."""
+    target = tiny_tmpfs / "run.npz"
+    target.write_bytes(OLD)
+    argv = ["run", "--duration", "5", "--settle", "0", "--quiet", "--save", str(target)]
+    assert main(argv) == EXIT_WRITE_FAILED
+    one_line(capsys.readouterr().err, "No space left on device")
+    assert target.read_bytes() == OLD
+    only(tiny_tmpfs, "run.npz")
+
+
+# ---------------------------------------------------------------- unwritable outputs
+
+@pytest.mark.parametrize("option,path,needle", [
+    ("--json", "/proc/out.json", "is not writable"),  # root too: no os.access
+    ("--json", "missing/out.json", "does not exist"),
+    ("--save", "run", "unknown extension"),  # numpy would have written run.npz
+    ("--save", "run.parquet", "unknown extension"),
+    ("--save", "", "needs a file name"),
+    ("--json", "", "needs a file name"),
+])
+def test_an_unwritable_output_exits_2_before_the_run(tmp_path, monkeypatch, capsys, option,
+                                                     path, needle):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", option, path]) == EXIT_BAD_INPUT  # the full 100 s run never starts
+    one_line(capsys.readouterr().err, needle)
+    only(tmp_path)
+
+
+def test_a_directory_named_like_the_output_exits_2_before_the_run(tmp_path, capsys):
+    (tmp_path / "out.npz").mkdir()
+    assert main(["run", "--save", str(tmp_path / "out.npz")]) == EXIT_BAD_INPUT
+    one_line(capsys.readouterr().err, "is a directory")
+
+
+def test_a_read_only_existing_file_is_refused_and_kept(tmp_path, capsys):
+    target = tmp_path / "out.json"
+    target.write_bytes(OLD)
+    target.chmod(0o444)
+    assert main(["run", "--json", str(target)]) == EXIT_BAD_INPUT
+    one_line(capsys.readouterr().err, "is read-only")
+    assert target.read_bytes() == OLD
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into a read-only folder")
+def test_a_read_only_folder_is_refused(tmp_path, capsys):
+    folder = tmp_path / "ro"
+    folder.mkdir(mode=0o555)
+    assert main(["run", "--json", str(folder / "out.json")]) == EXIT_BAD_INPUT
+    one_line(capsys.readouterr().err, "is not writable")
+
+
+@pytest.mark.parametrize("argv", [
+    ["--save", "same.npz", "--json", "same.npz"],
+    ["--json", "same.rrd", "--rerun-save", "same.rrd"],
+    ["--json", "-", "--save", "-"],
+])
+def test_two_outputs_on_one_path_exit_2(tmp_path, monkeypatch, capsys, argv):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", *argv]) == EXIT_BAD_INPUT
+    one_line(capsys.readouterr().err, "name the same file")
+    only(tmp_path)
+
+
+def test_plots_folder_is_not_created_when_another_option_is_rejected(tmp_path, capsys):
+    plots = tmp_path / "plots"
+    assert main(["reproduce", "--plots", str(plots), "--seeds", "0", "--quiet"]) == 2
+    assert main(["compare", "--plots", str(plots), "--json", "/proc/x.json", "--quiet"]) == 2
+    assert not plots.exists()
+
+
+# ---------------------------------------------------------------- existing outputs
+
+def test_an_existing_output_is_replaced_whole(tmp_path, capsys):
+    """An existing file is replaced by a rename (a new inode), never rewritten in place."""
+    npz, js = tmp_path / "run.npz", tmp_path / "out.json"
+    npz.write_bytes(OLD)
+    js.write_bytes(OLD)
+    inode = js.stat().st_ino
+    assert main([*RUN, "--save", str(npz), "--json", str(js)]) == 0
+    assert len(np.load(npz)["t"]) == 50
+    assert json.loads(js.read_text())["schema"] == "onewheel-mj/run"
+    assert js.stat().st_ino != inode
+    only(tmp_path, "run.npz", "out.json")
