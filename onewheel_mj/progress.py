@@ -40,12 +40,18 @@ def advance(progress, done: int, total: int, message: str) -> None:
 
 
 def interactive(stream: TextIO) -> bool:
-    """Whether ``stream`` gets bars: a terminal, and not under CI (``CI`` unset or false)."""
+    """Whether ``stream`` gets bars: a terminal with a width, and not under CI (``CI`` unset
+    or false)."""
     ci = os.environ.get("CI", "").strip().lower()
     if ci and ci not in ("0", "false", "no"):
         return False
     isatty = getattr(stream, "isatty", None)
-    return bool(isatty and isatty())
+    if not (isatty and isatty()):
+        return False
+    try:  # a terminal that reports no width (a bare pty) would show empty bars
+        return os.get_terminal_size(stream.fileno()).columns >= 20
+    except (AttributeError, OSError, ValueError):
+        return True
 
 
 def _eta(elapsed: float, done: int, total: int) -> str:
