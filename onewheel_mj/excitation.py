@@ -228,14 +228,21 @@ def road_bump(
 def chirp_road(
     duration: float, road_amplitude: float, f_start: float, f_end: float,
     support_stiffness: float, sample_dt: float = DEFAULT_SAMPLE_DT,
+    t_start: float = 0.0, sweep_time: float | None = None,
 ) -> Excitation:
-    """A linear sine sweep of the road input from ``f_start`` to ``f_end`` [Hz]."""
+    """A linear sine sweep of the road input from ``f_start`` to ``f_end`` [Hz].
+
+    The sweep starts at ``t_start`` (road zero before) and lasts ``sweep_time`` (default:
+    the rest of ``duration``); the frequency keeps rising at the same rate beyond it.
+    """
     for name, value in (("f_start", f_start), ("f_end", f_end)):
         if not (math.isfinite(value) and value > 0):
             raise ParameterError(f"chirp {name} must be > 0 Hz, got {value!r}")
     n = _grid(duration, sample_dt)
     t = np.arange(n) * sample_dt
-    phase = 2 * math.pi * (f_start * t + 0.5 * (f_end - f_start) / duration * t**2)
+    span = duration - t_start if sweep_time is None else sweep_time
+    tau = np.maximum(t - t_start, 0.0)
+    phase = 2 * math.pi * (f_start * tau + 0.5 * (f_end - f_start) / span * tau**2)
     road = road_amplitude * np.sin(phase)
     return Excitation(road * support_stiffness, sample_dt, support_stiffness,
                       f"chirp {f_start:g}-{f_end:g} Hz, road {road_amplitude * 1e3:g} mm")
@@ -246,3 +253,164 @@ def zero_force(duration: float, support_stiffness: float,
     """No excitation (for open-loop actuator tests)."""
     n = _grid(duration, sample_dt)
     return Excitation(np.zeros(n), sample_dt, support_stiffness, "none")
+
+
+# ------------------------------------------------------------------------ road profiles
+
+# ISO 8608:2016, Table 1: the geometric mean of the displacement PSD Gd(n0) at the
+# reference spatial frequency n0 = 0.1 cycle/m of each road class [m^3]. The classes are a
+# factor 4 apart (A 16e-6 ... H 262144e-6); the PSD falls as Gd(n) = Gd(n0) (n / n0)^-2.
+ISO8608_N0 = 0.1  # cycle/m
+ISO8608_CLASSES = {c: 16e-6 * 4.0**i for i, c in enumerate("ABCDEFGH")}
+ISO8608_BAND = (0.011, 2.83)  # cycle/m: the standard's spatial frequency range
+
+
+def iso8608_rms(road_class: str, n_min: float, n_max: float) -> float:
+    """The process RMS [m] of an ISO 8608 road between ``n_min`` and ``n_max`` [cycle/m]:
+    sqrt(int Gd(n0) (n/n0)^-2 dn) = sqrt(Gd(n0) n0^2 (1/n_min - 1/n_max))."""
+    gd = ISO8608_CLASSES[road_class]
+    return math.sqrt(gd * ISO8608_N0**2 * (1.0 / n_min - 1.0 / n_max))
+
+
+def iso8608_road(
+    duration: float, road_class: str, speed: float, seed: int, support_stiffness: float,
+    n_min: float = ISO8608_BAND[0], n_max: float = ISO8608_BAND[1],
+    max_frequency: float = RECORD_NYQUIST, sample_dt: float = DEFAULT_SAMPLE_DT,
+) -> Excitation:
+    """A random ISO 8608 road of class ``road_class`` driven at ``speed`` [m/s].
+
+    The vibrator plays w(t) = profile(v t). In time, the road's one-sided PSD is
+    Gd(f / v) / v = Gd(n0) n0^2 v / f^2 between f1 = v n_min and
+    f2 = min(v n_max, max_frequency). Gaussian white noise (``default_rng(seed)``) is
+    shaped in the frequency domain so that each FFT bin carries the PSD's exact
+    integral over the bin: the process variance is the formula of :func:`iso8608_rms`
+    (with n_max replaced by f2 / v), with no discretisation error.
+    """
+    if road_class not in ISO8608_CLASSES:
+        raise ParameterError(f"unknown ISO 8608 road class {road_class!r}; choose one of "
+                             f"{', '.join(ISO8608_CLASSES)}")
+    if not (math.isfinite(speed) and speed > 0):
+        raise ParameterError(f"vehicle speed must be a finite number > 0 m/s, got {speed!r}")
+    n = _grid(duration, sample_dt)
+    f1 = speed * n_min
+    f2 = min(speed * n_max, max_frequency)
+    if not f2 > f1:
+        raise ParameterError(
+            f"at {speed:g} m/s the road band {f1:.3g}-{speed * n_max:.3g} Hz lies above the "
+            f"{max_frequency:g} Hz limit: drive slower or lower n_min"
+        )
+    freqs = np.fft.rfftfreq(n, d=sample_dt)
+    df = freqs[1] - freqs[0]
+    lo = np.clip(freqs - 0.5 * df, f1, f2)
+    hi = np.clip(freqs + 0.5 * df, f1, f2)
+    # int_lo^hi Gd(n0) n0^2 v f^-2 df, zero where the bin lies outside [f1, f2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        power = np.where(hi > lo, ISO8608_CLASSES[road_class] * ISO8608_N0**2 * speed
+                         * (1.0 / lo - 1.0 / hi), 0.0)
+    power[0] = 0.0
+    if not np.any(power > 0):
+        raise ParameterError(f"a {duration:g} s record has no frequency bin inside the road "
+                             f"band {f1:.3g}-{f2:.3g} Hz: make it longer")
+    # irfft of unit white noise times g has variance sum(weights g^2) / n (weights 2 inside,
+    # 1 at DC and Nyquist): g^2 = n power / weight gives the variance sum(power).
+    weights = np.full(len(freqs), 2.0)
+    weights[0] = 1.0
+    if n % 2 == 0:
+        weights[-1] = 1.0
+    gain = np.sqrt(n * power / weights)
+    white = np.random.default_rng(int(seed)).standard_normal(n)
+    road = np.fft.irfft(np.fft.rfft(white) * gain, n=n)
+    return Excitation(road * support_stiffness, sample_dt, support_stiffness,
+                      f"ISO 8608 class {road_class} at {speed:g} m/s "
+                      f"({f1:.3g}-{f2:.3g} Hz), seed {seed}")
+
+
+def profile_road(
+    duration: float, abscissa: np.ndarray, displacement: np.ndarray, support_stiffness: float,
+    speed: float | None = None, description: str = "profile",
+    sample_dt: float = DEFAULT_SAMPLE_DT,
+) -> Excitation:
+    """A measured road: ``displacement`` [m] at ``abscissa`` (times [s], or distances [m]
+    driven at ``speed`` [m/s]), linearly interpolated onto the excitation grid.
+
+    The abscissa must be finite and strictly increasing and must cover ``[0, duration]``
+    (after division by the speed); a shorter profile is an error, not a silent hold.
+    """
+    x = np.asarray(abscissa, dtype=float)
+    w = np.asarray(displacement, dtype=float)
+    times = x if speed is None else x / speed
+    n = _grid(duration, sample_dt)
+    t = np.arange(n) * sample_dt
+    if times[0] > 1e-12 or times[-1] < t[-1] - 1e-9:
+        span = "s" if speed is None else f"s at {speed:g} m/s"
+        raise ParameterError(
+            f"{description} covers {times[0]:g}-{times[-1]:g} {span}; the run needs "
+            f"0-{t[-1]:g} s (settle + duration)"
+        )
+    return Excitation(np.interp(t, times, w) * support_stiffness, sample_dt,
+                      support_stiffness, description)
+
+
+PROFILE_COLUMNS = {"time": ("time", "t"), "distance": ("distance", "x")}
+
+
+def read_profile(path: str, speed: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The two columns of a measured road file: ``(abscissa, displacement)``.
+
+    A CSV file (comma-separated; ``#`` starts a comment line) of two columns: time [s] or
+    distance [m], and the road displacement [m]. An optional header names the first
+    column ``time`` (or ``t``) or ``distance`` (or ``x``), units in brackets allowed
+    (``time [s]``); without one, the first column is a time unless a ``speed`` is given.
+    A distance profile needs a speed, a time profile takes none. Every bad file raises one
+    :class:`ParameterError` naming the file, the line and what is wrong.
+    """
+    try:
+        with open(path, encoding="utf-8") as handle:
+            lines = handle.read().splitlines()
+    except OSError as exc:
+        raise ParameterError(f"road file {path!r}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ParameterError(f"road file {path!r} is not a text (CSV) file") from None
+    rows, kind, first = [], None, True
+    for number, line in enumerate(lines, start=1):
+        text = line.strip()
+        if not text or text.startswith("#"):
+            continue
+        cells = [c.strip() for c in text.split(",")]
+        if len(cells) != 2:
+            raise ParameterError(f"road file {path!r} line {number}: expected 2 columns "
+                                 f"(time or distance, displacement), got {len(cells)}")
+        try:
+            values = [float(c) for c in cells]
+        except ValueError:
+            if not first:
+                raise ParameterError(f"road file {path!r} line {number}: not a number: "
+                                     f"{text!r}") from None
+            name = cells[0].split("[")[0].split("(")[0].strip().lower()
+            kind = next((k for k, names in PROFILE_COLUMNS.items() if name in names), None)
+            if kind is None:
+                raise ParameterError(f"road file {path!r}: the first column must be named "
+                                     f"time or distance, got {cells[0]!r}") from None
+            first = False
+            continue
+        first = False
+        if not all(math.isfinite(v) for v in values):
+            raise ParameterError(f"road file {path!r} line {number}: values must be finite, "
+                                 f"got {text!r}")
+        rows.append(values)
+    kind = kind or ("time" if speed is None else "distance")
+    if kind == "distance" and speed is None:
+        raise ParameterError(f"road file {path!r} is a distance profile: give the vehicle "
+                             f"speed (--road-speed)")
+    if kind == "time" and speed is not None:
+        raise ParameterError(f"road file {path!r} is a time profile: a speed does not apply")
+    if len(rows) < 2:
+        raise ParameterError(f"road file {path!r} has {len(rows)} data row(s); it needs at "
+                             f"least 2")
+    data = np.asarray(rows)
+    if not np.all(np.diff(data[:, 0]) > 0):
+        bad = int(np.argmin(np.diff(data[:, 0]) > 0)) + 1
+        raise ParameterError(f"road file {path!r}: the {kind} column must increase strictly "
+                             f"(data row {bad + 1}: {data[bad, 0]!r} after "
+                             f"{data[bad - 1, 0]!r})")
+    return data[:, 0], data[:, 1]

@@ -208,7 +208,7 @@ def spec_from_args(args, method: str | None = None, options: dict | None = None)
     )
     road_rms = getattr(args, "road_rms", None)
     bandwidth = getattr(args, "bandwidth", _EXCITATION.bandwidth)
-    excitation = RandomExcitation(
+    excitation = road_from_args(args) or RandomExcitation(
         bandwidth=bandwidth[0] if isinstance(bandwidth, list) else bandwidth,
         road_rms=DEFAULT_ROAD_RMS if road_rms is None else road_rms,
         shape=getattr(args, "shape", _EXCITATION.shape),
@@ -242,3 +242,97 @@ def load_spec(path: str) -> RunSpec:
         return RunSpec.from_dict(data)
     except ParameterError as exc:
         raise ParameterError(f"--spec {path!r}: {exc}") from None
+
+
+# ------------------------------------------------------------------------------ roads
+
+# --road option -> (the road kinds that take it, the field of their spec class)
+ROAD_OPTIONS = {
+    "road_height": (("bump", "step"), "height"),
+    "road_length": (("bump",), "length"),
+    "road_start": (("bump", "step"), "start"),
+    "road_amplitude": (("sine", "chirp"), "amplitude"),
+    "road_frequency": (("sine",), "frequency"),
+    "road_f_start": (("chirp",), "f_start"),
+    "road_f_end": (("chirp",), "f_end"),
+    "road_class": (("iso8608",), "road_class"),
+    "road_speed": (("iso8608", "file"), "speed"),
+    "road_n_min": (("iso8608",), "n_min"),
+    "road_n_max": (("iso8608",), "n_max"),
+    "road_max_frequency": (("iso8608",), "max_frequency"),
+    "road_file": (("file",), "path"),
+}
+# The random road's own options, refused with another road when given.
+RANDOM_ONLY = {"bandwidth": "--bandwidth", "shape": "--shape", "order": "--order",
+               "road_rms": "--road-rms"}
+
+
+def add_road_options(p: argparse.ArgumentParser) -> None:
+    """``--road KIND`` and each road's parameters (defaults: the spec classes')."""
+    from onewheel_mj.excitation import ISO8608_CLASSES
+    from onewheel_mj.spec import EXCITATIONS
+
+    g = p.add_argument_group("road", "the road the vibrator plays (times count from the start "
+                             "of the record; see the README's Roads)")
+    g.add_argument("--road", choices=tuple(EXCITATIONS), default=None,
+                   help="random (default: the paper's band-limited noise), bump, step, sine, "
+                        "chirp, iso8608 (an ISO 8608 class at a speed), file (--road-file)")
+    d = {kind: cls() for kind, cls in EXCITATIONS.items() if kind != "file"}
+    g.add_argument("--road-height", type=float, metavar="M",
+                   help=f"bump/step height [m] (defaults: {d['bump'].height:g}, "
+                        f"{d['step'].height:g})")
+    g.add_argument("--road-length", type=float, metavar="S",
+                   help=f"bump length [s] (default: {d['bump'].length:g})")
+    g.add_argument("--road-start", type=float, metavar="S",
+                   help=f"bump/step start after the record begins [s] (default: "
+                        f"{d['bump'].start:g})")
+    g.add_argument("--road-amplitude", type=float, metavar="M",
+                   help=f"sine/chirp amplitude [m] (default: {d['sine'].amplitude:g})")
+    g.add_argument("--road-frequency", type=float, metavar="HZ",
+                   help=f"sine frequency [Hz] (default: {d['sine'].frequency:g})")
+    g.add_argument("--road-f-start", type=float, metavar="HZ",
+                   help=f"chirp start frequency [Hz] (default: {d['chirp'].f_start:g})")
+    g.add_argument("--road-f-end", type=float, metavar="HZ",
+                   help=f"chirp end frequency [Hz] (default: {d['chirp'].f_end:g})")
+    g.add_argument("--road-class", choices=tuple(ISO8608_CLASSES),
+                   help=f"ISO 8608 road class (default: {d['iso8608'].road_class})")
+    g.add_argument("--road-speed", type=float, metavar="M/S",
+                   help=f"vehicle speed [m/s]: iso8608 (default: {d['iso8608'].speed:g}), or "
+                        f"a distance profile's --road-file")
+    g.add_argument("--road-n-min", type=float, metavar="CYCLE/M",
+                   help=f"iso8608 lowest spatial frequency (default: {d['iso8608'].n_min:g})")
+    g.add_argument("--road-n-max", type=float, metavar="CYCLE/M",
+                   help=f"iso8608 highest spatial frequency (default: {d['iso8608'].n_max:g})")
+    g.add_argument("--road-max-frequency", type=float, metavar="HZ",
+                   help=f"iso8608 highest temporal frequency, <= 50 Hz (default: "
+                        f"{d['iso8608'].max_frequency:g})")
+    g.add_argument("--road-file", metavar="PROFILE.csv",
+                   help="a measured road: CSV of time,displacement [s, m] or "
+                        "distance,displacement [m, m] with --road-speed (implies --road file)")
+
+
+def road_from_args(args):
+    """The excitation spec of ``--road`` and its options, or None for the random road (then
+    the random options make it). An option the chosen road does not take is an error."""
+    road = getattr(args, "road", None)
+    if road is None and getattr(args, "road_file", None) is not None:
+        road = "file"
+    given = {dest: getattr(args, dest) for dest in ROAD_OPTIONS
+             if getattr(args, dest, None) is not None}
+    for dest in given:
+        kinds = ROAD_OPTIONS[dest][0]
+        if (road or "random") not in kinds:
+            raise ParameterError(f"--{dest.replace('_', '-')} applies to --road "
+                                 f"{' or '.join(kinds)}, not to {road or 'random'}")
+    if road in (None, "random"):
+        return None
+    for dest, flag in RANDOM_ONLY.items():
+        value = getattr(args, dest, None)
+        if isinstance(value, list):
+            value = value[0] if len(value) == 1 else value
+        default = None if dest == "road_rms" else getattr(_EXCITATION, dest)
+        if value is not None and value != default:
+            raise ParameterError(f"{flag} applies to --road random, not to {road}")
+    from onewheel_mj.spec import EXCITATIONS
+
+    return EXCITATIONS[road](**{ROAD_OPTIONS[dest][1]: value for dest, value in given.items()})

@@ -8,6 +8,7 @@ import sys
 from onewheel_mj.cli.args import (
     add_excitation_options,
     add_rig_options,
+    add_road_options,
     add_run_options,
     key_values,
     load_spec,
@@ -45,6 +46,7 @@ def add_subcommands(sub) -> None:
                    help="controller option, e.g. --option observer_sign=-1 (repeatable)")
     add_rig_options(p)
     add_excitation_options(p)
+    add_road_options(p)
     add_run_options(p)
     p.add_argument("--save", metavar="RUN.npz", help="write the recorded series (.npz)")
     p.add_argument("--json", metavar="OUT.json",

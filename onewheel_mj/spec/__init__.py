@@ -44,8 +44,14 @@ from onewheel_mj.spec.controller import (
 )
 from onewheel_mj.spec.excitations import (
     EXCITATIONS,
+    BumpExcitation,
+    ChirpExcitation,
     CustomExcitation,
+    FileExcitation,
+    Iso8608Excitation,
     RandomExcitation,
+    SineExcitation,
+    StepExcitation,
     excitation_from_dict,
 )
 from onewheel_mj.spec.model import (
@@ -80,4 +86,6 @@ __all__ = [
     "ObjectController", "RandomExcitation", "RunSpec", "as_controller", "check_solver",
     "controller_from_dict", "excitation_from_dict", "friction_from_dict", "model_from_dict",
     "resolve", "rig_from_dict", "samples", "validate_timestep",
+    "BumpExcitation", "ChirpExcitation", "FileExcitation", "Iso8608Excitation",
+    "SineExcitation", "StepExcitation",
 ]
