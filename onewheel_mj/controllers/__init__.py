@@ -10,11 +10,14 @@ from __future__ import annotations
 from onewheel_mj.controllers import methods as _methods  # noqa: F401  (fills METHODS)
 from onewheel_mj.controllers.base import Controller
 from onewheel_mj.controllers.registry import (
+    ENTRY_POINT_GROUP,
     METHODS,
     MethodInfo,
     PlotStyle,
     check_study_options,
+    load_plugins,
     make_controller,
+    method_from_object,
     method_info,
     method_style,
     methods_help,
@@ -23,9 +26,11 @@ from onewheel_mj.controllers.registry import (
     options_for,
     parse_options,
     register,
+    register_reference,
 )
 
 __all__ = [
+    "ENTRY_POINT_GROUP", "load_plugins", "method_from_object", "register_reference",
     "METHODS", "Controller", "MethodInfo", "PlotStyle", "check_study_options",
     "make_controller", "method_info", "method_style", "methods_help", "option_defaults",
     "option_names", "options_for", "parse_options", "register",

@@ -65,6 +65,7 @@ the options class (``None`` when the method has none). A plain factory
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import inspect
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -184,11 +185,114 @@ def register(
 
 
 def method_info(method: str) -> MethodInfo:
-    """The registered method ``method``; a :class:`ParameterError` naming the choices if none."""
+    """The registered method ``method``; a :class:`ParameterError` naming the choices if none.
+
+    A name not yet registered is looked up in the plug-ins (:func:`load_plugins`) and, when
+    it reads ``package.module:Object``, imported (:func:`register_reference`).
+    """
     info = METHODS.get(method)
+    if info is None and isinstance(method, str):
+        load_plugins()
+        info = METHODS.get(method)
+        if info is None and ":" in method:
+            info = register_reference(method)
     if info is None:
-        raise ParameterError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+        raise ParameterError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}, "
+                             f"or package.module:Class")
     return info
+
+
+# --------------------------------------------------------------------------- plug-ins
+
+# The entry-point group of controller plug-ins: ``name = package.module:Object`` in a
+# distribution's ``[project.entry-points."onewheel_mj.controllers"]``.
+ENTRY_POINT_GROUP = "onewheel_mj.controllers"
+_loaded_entry_points: set[tuple[str, str]] = set()
+
+
+def method_from_object(name: str, obj: Any) -> MethodInfo:
+    """A method made from a controller class or factory.
+
+    ``obj(params, key=default, ...)`` when its first parameter is named ``params`` (it
+    receives the :class:`RigParams`), else ``obj(key=default, ...)``; in both, the keyword
+    parameters are the method's options (``--option key=value``). Optional attributes of
+    ``obj``: ``summary`` (default: its docstring's first line), ``color`` and ``label``
+    (the plots').
+    """
+    if isinstance(obj, MethodInfo):
+        return dataclasses.replace(obj, name=name)
+    if not callable(obj):
+        raise ParameterError(f"method {name!r}: {obj!r} is not a controller class or factory")
+    try:
+        parameters = list(inspect.signature(obj).parameters.values())
+    except (TypeError, ValueError):
+        parameters = []
+    if parameters and parameters[0].name == "params":
+        info = MethodInfo.from_factory(name, obj)
+    else:
+        def factory(params, **options):
+            return obj(**options)
+
+        factory.__signature__ = inspect.Signature(
+            [inspect.Parameter("params", inspect.Parameter.POSITIONAL_OR_KEYWORD), *parameters])
+        info = MethodInfo.from_factory(name, factory)
+    doc = (inspect.getdoc(obj) or "").strip().splitlines()
+    summary = getattr(obj, "summary", None) or (doc[0] if doc else "")
+    style = PlotStyle(getattr(obj, "color", None), getattr(obj, "label", None) or name)
+    return dataclasses.replace(info, summary=str(summary), style=style)
+
+
+def _import_reference(reference: str) -> Any:
+    module_name, _, attribute = reference.partition(":")
+    if not (module_name and attribute):
+        raise ParameterError(f"method {reference!r}: a reference reads package.module:Class")
+    try:
+        obj = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ParameterError(f"method {reference!r}: cannot import {module_name!r} ({exc})"
+                             ) from None
+    for part in attribute.split("."):
+        if not hasattr(obj, part):
+            raise ParameterError(f"method {reference!r}: {module_name!r} has no {attribute!r}")
+        obj = getattr(obj, part)
+    return obj
+
+
+def register_reference(reference: str) -> MethodInfo:
+    """Register ``package.module:Object`` (a controller class or factory, see
+    :func:`method_from_object`) under that name, so that a spec naming it reruns."""
+    info = method_from_object(reference, _import_reference(reference))
+    METHODS[reference] = info
+    return info
+
+
+def load_plugins() -> list[str]:
+    """Register the controllers of the ``onewheel_mj.controllers`` entry points not yet
+    loaded; return their names. A plug-in that fails to load, or whose name is taken, is
+    skipped with a warning (a broken package must not break the command)."""
+    import importlib.metadata
+    import warnings
+
+    added = []
+    for entry in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
+        key = (entry.name, entry.value)
+        if key in _loaded_entry_points:
+            continue
+        _loaded_entry_points.add(key)
+        if entry.name in METHODS:
+            warnings.warn(f"controller plug-in {entry.name!r} ({entry.value}) is skipped: the "
+                          f"name is already registered", stacklevel=2)
+            continue
+        try:
+            obj = entry.load()
+            if entry.name not in METHODS:  # a module may register itself when imported
+                METHODS[entry.name] = method_from_object(entry.name, obj)
+        except Exception as exc:  # noqa: BLE001 - a third party's error, reported
+            warnings.warn(f"controller plug-in {entry.name!r} ({entry.value}) failed to load: "
+                          f"{type(exc).__name__}: {exc}", stacklevel=2)
+            continue
+        added.append(entry.name)
+    return added
 
 
 # --------------------------------------------------------------------------- options
@@ -361,7 +465,10 @@ def make_controller(method: str, params: RigParams | None = None, **options) -> 
 def options_for(method: str, options: dict) -> dict:
     """The subset of ``options`` that ``method`` accepts (for study-wide options)."""
     if method not in METHODS:
-        return {}
+        try:
+            method_info(method)  # a plug-in or package.module:Class
+        except ParameterError:
+            return {}
     names = set(option_names(method))
     return {k: v for k, v in options.items() if k in names}
 
@@ -376,7 +483,9 @@ def check_study_options(methods: list[str], options: dict) -> None:
 
 
 def methods_help() -> str:
-    """One line per method: name, summary and option keys (for ``--help``)."""
+    """One line per method: name, summary and option keys (for ``--help``), plug-ins
+    included."""
+    load_plugins()
     width = max(len(name) for name in METHODS)
     lines = []
     for name, info in METHODS.items():

@@ -1,0 +1,29 @@
+"""A user's own controller, as the README shows it: the module behind the plug-in tests
+(``--method plugin_controller:VelocityFeedback`` and an entry point)."""
+
+
+class VelocityFeedback:
+    """Velocity feedback: v = -gain z1' (a sky-hook damper in volts)."""
+
+    name = "velocity"
+    road_estimate = fuzzy_variable = float("nan")  # optional: what the logs plot
+
+    def __init__(self, gain: float = 3.0) -> None:  # V s/m; keyword arguments are options
+        if not gain >= 0:
+            raise ValueError(f"gain must be >= 0, got {gain!r}")
+        self.gain = gain
+        self.saturated = 0
+
+    def reset(self) -> None:  # called before every run
+        self.saturated = 0
+
+    def step(self, reading) -> float:  # every 10 ms: sensors S1-S7 -> valve voltage [V]
+        return -self.gain * reading.body_vel
+
+    def applied(self, voltage: float) -> None:  # optional: the voltage after saturation
+        self.saturated += abs(voltage) >= 10.0
+
+
+def with_params(params, gain: float = 3.0) -> VelocityFeedback:
+    """Velocity feedback scaled by the rig's actuator gain (a factory taking the rig)."""
+    return VelocityFeedback(gain * 77.0 / params.actuator.force_per_volt)
