@@ -34,6 +34,18 @@ def performance_index(
     return J_SCALE * float(np.mean(terms)) if np.size(terms) else float("nan")
 
 
+def stop_hits(susp_defl: np.ndarray, travel: float | None) -> tuple[int, int]:
+    """``(hits, samples)``: how often the suspension deflection reaches a bump stop at
+    +-``travel`` (entries into |z1 - z2| > travel, a record starting at a stop counting as
+    one) and on how many samples it is there. (0, 0) without stops (``travel`` None)."""
+    if travel is None:
+        return 0, 0
+    at = np.abs(np.asarray(susp_defl, dtype=float)) > travel
+    if not at.size:
+        return 0, 0
+    return int(at[0]) + int(np.count_nonzero(at[1:] & ~at[:-1])), int(np.count_nonzero(at))
+
+
 def summarize(series: dict[str, np.ndarray]) -> dict[str, float]:
     """RMS of each signal of the paper's table, and J, under :data:`RESULT_KEYS`."""
     out = {key: rms(series[key]) for key in RMS_KEYS}

@@ -35,7 +35,7 @@ from onewheel_mj.spec import (  # noqa: F401 (CONTROL_DT, MIN/MAX_TIMESTEP: re-e
     check_solver,
     validate_timestep,
 )
-from onewheel_mj.spec.model import check_variants
+from onewheel_mj.spec.model import check_travel, check_variants
 
 RIG_TAG = "onewheel_rig"
 RIG_MAGIC = 20040517.0
@@ -58,6 +58,10 @@ SOLVER_ENUMS = {"cone": ("mjtCone", "mjCONE_", ("elliptic", "pyramidal")),
                 "solver": ("mjtSolver", "mjSOL_", ("newton", "cg", "pgs"))}
 
 
+# Bump stops' constraint time constant [s] (a stiff rubber stop: 10 steps of 0.5 ms).
+STOP_TIMECONST = 0.005
+
+
 def model_path() -> str:
     """Filesystem path of the rig's MJCF (works from a checkout and from an installed wheel)."""
     return str(resources.files("onewheel_mj.models").joinpath("onewheel_rig.xml"))
@@ -76,8 +80,11 @@ class ModelOptions:
     # MuJoCo solver options, e.g. {"impratio": 100} or {"noslip_iterations": 10}; stored as
     # sorted (name, value) pairs so that the options stay hashable.
     solver: tuple = ()
+    # Suspension bump stops at +-susp_travel of z1 - z2 [m]; None: none (the paper's rig).
+    susp_travel: float | None = None
 
     def __post_init__(self) -> None:
+        check_travel(self.susp_travel)
         object.__setattr__(self, "solver", check_solver(self.solver))
         validate_timestep(self.timestep, self.params.actuator.dead_time)
         check_variants(self.integrator, self.spring, self.actuator)
@@ -87,7 +94,8 @@ class ModelOptions:
         """The options that compile the rig of a :class:`~onewheel_mj.spec.RunSpec`."""
         m = spec.model
         return cls(params=spec.rig, friction=m.friction, timestep=m.timestep, spring=m.spring,
-                   actuator=m.actuator, integrator=m.integrator, solver=m.solver)
+                   actuator=m.actuator, integrator=m.integrator, solver=m.solver,
+                   susp_travel=m.susp_travel)
 
 
 def build_spec(options: ModelOptions) -> mujoco.MjSpec:
@@ -112,6 +120,12 @@ def build_spec(options: ModelOptions) -> mujoco.MjSpec:
     susp.stiffness = _linear(p.susp_stiffness)
     susp.damping = _linear(p.susp_damping)
     spec.tendon("tyre").stiffness = _linear(p.tyre_stiffness)
+    if options.susp_travel is not None:
+        # Bump stops: a limit on the suspension tendon's length z1 - z2, a stiff soft
+        # constraint (MuJoCo wants timeconst >= 2 timesteps).
+        susp.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+        susp.range = np.array([-options.susp_travel, options.susp_travel])
+        susp.solref_limit = np.array([max(STOP_TIMECONST, 2 * options.timestep), 1.0])
 
     if options.spring == "native" and p.susp_extra_stiffness > 0:
         extra = spec.add_tendon()

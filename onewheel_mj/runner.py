@@ -26,7 +26,7 @@ from onewheel_mj.backends.base import Backend, Divergence, SimulationDiverged
 from onewheel_mj.controllers.base import Controller
 from onewheel_mj.excitation import Excitation
 from onewheel_mj.jsonio import atomic_file, write_json
-from onewheel_mj.metrics import RESULT_KEYS, summarize
+from onewheel_mj.metrics import RESULT_KEYS, stop_hits, summarize
 from onewheel_mj.model import ModelOptions
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
 from onewheel_mj.spec import (  # noqa: F401 (BACKENDS, DEFAULT_*, samples: re-exported)
@@ -91,6 +91,29 @@ class RunResult:
                             f"{self.divergence!r}")
 
     @property
+    def saturated_fraction(self) -> float:
+        """The fraction of recorded samples whose commanded voltage exceeded the valve's range
+        (0.0 for an empty record)."""
+        n = len(self.series.get("t", ()))
+        return self.saturated / n if n else 0.0
+
+    @property
+    def susp_travel(self) -> float | None:
+        """The bump stops' travel [m] of the run's model, or None (no stops)."""
+        return None if self.spec is None else self.spec.model.susp_travel
+
+    @property
+    def stop_hits(self) -> int:
+        """How often the suspension reached a bump stop in the record (0 without stops)."""
+        return stop_hits(self.series.get("susp_defl", ()), self.susp_travel)[0]
+
+    @property
+    def stop_fraction(self) -> float:
+        """The fraction of recorded samples with the suspension on a bump stop."""
+        n = len(self.series.get("t", ()))
+        return stop_hits(self.series.get("susp_defl", ()), self.susp_travel)[1] / n if n else 0.0
+
+    @property
     def diverged(self) -> str | None:
         """The divergence message if the run stopped early, or None."""
         return None if self.divergence is None else self.divergence.message
@@ -111,7 +134,10 @@ class RunResult:
         (``"spec"``), which ``onewheel run --spec FILE`` and :meth:`RunSpec.from_dict` read."""
         out = {key: self.rms[key] for key in RESULT_KEYS}
         divergence = None if self.divergence is None else self.divergence.to_dict()
-        out.update(saturated=self.saturated, diverged=self.diverged, divergence=divergence,
+        out.update(saturated=self.saturated, saturated_fraction=self.saturated_fraction,
+                   susp_travel=self.susp_travel, stop_hits=self.stop_hits,
+                   stop_fraction=self.stop_fraction,
+                   diverged=self.diverged, divergence=divergence,
                    wall_time=self.wall_time, meta=self.meta)
         if self.spec is not None:
             out["spec"] = self.spec.to_dict()

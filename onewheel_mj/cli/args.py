@@ -111,6 +111,9 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
                         "order for the passive rig, ~3x the cost)")
     p.add_argument("--callbacks", default=_MODEL.callbacks, choices=CALLBACK_IMPLEMENTATIONS,
                    help=f"MuJoCo callback implementation (default: {_MODEL.callbacks})")
+    p.add_argument("--susp-travel", type=float, default=None, metavar="M",
+                   help="suspension bump stops at +-M of z1 - z2 [m], MuJoCo only (default: "
+                        "none, the paper's rig)")
     p.add_argument("--set", action="append", metavar="PARAM=VALUE",
                    help="override a rig parameter, e.g. --set actuator.dead_time=0.012 "
                         "(repeatable)")
@@ -205,6 +208,7 @@ def spec_from_args(args, method: str | None = None, options: dict | None = None)
         integrator=getattr(args, "integrator", _MODEL.integrator),
         callbacks=getattr(args, "callbacks", _MODEL.callbacks),
         solver=key_values(getattr(args, "solver", None), "--solver"),
+        susp_travel=getattr(args, "susp_travel", None),
     )
     road_rms = getattr(args, "road_rms", None)
     bandwidth = getattr(args, "bandwidth", _EXCITATION.bandwidth)
@@ -216,9 +220,10 @@ def spec_from_args(args, method: str | None = None, options: dict | None = None)
     )
     backend = getattr(args, "backend", _RUN.backend)
     if backend != "mujoco":
-        for field in ("timestep", "integrator", "callbacks", "solver"):
+        for field in ("timestep", "integrator", "callbacks", "solver", "susp_travel"):
             if getattr(model, field) != getattr(_MODEL, field):
-                raise ParameterError(f"--{field} applies to --backend mujoco only, not to "
+                raise ParameterError(f"--{field.replace('_', '-')} applies to --backend mujoco "
+                                     f"only, not to "
                                      f"{backend!r}")
     return RunSpec(
         backend=backend, rig=params_from(args), model=model, excitation=excitation,

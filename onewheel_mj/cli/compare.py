@@ -12,6 +12,7 @@ from onewheel_mj.cli.args import (
     key_values,
     spec_from_args,
 )
+from onewheel_mj.cli.saturation import warn_saturation
 from onewheel_mj.jsonio import write_json
 from onewheel_mj.params import ParameterError
 
@@ -94,6 +95,8 @@ def cmd_compare(args) -> int:
         progress(f"[limits] creep at {level:g} N")
         result["limits"] = limits(level, args.contact_mu, spec=spec)
     print(format_compare(result))
+    warn_saturation((f"method {e['method']}, {e['name']}", e.get("saturated_fraction"))
+                    for e in result["variants"])
     if args.json:
         write_json(args.json, public(result))
         print(f"\nresults written to {args.json}")

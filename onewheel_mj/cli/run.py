@@ -15,6 +15,7 @@ from onewheel_mj.cli.args import (
     spec_from_args,
     writable_file,
 )
+from onewheel_mj.cli.saturation import warn_saturation
 from onewheel_mj.errors import EXIT_FAILED
 from onewheel_mj.params import ParameterError
 
@@ -144,6 +145,10 @@ def _print_run(result) -> None:
         n = len(result.series["t"])
         print(f"valve saturated on {result.saturated} of {n} samples "
               f"(+-{result.spec.rig.actuator.max_voltage:g} V)")
+    if result.susp_travel is not None:
+        print(f"bump stops (+-{result.susp_travel * 1e3:g} mm): {result.stop_hits} hits, "
+              f"{result.stop_fraction:.1%} of samples on a stop")
+    warn_saturation([("", result.saturated_fraction)])
 
 
 def cmd_replay(args) -> int:

@@ -14,6 +14,7 @@ from onewheel_mj.cli.args import (
     parse_value,
     spec_from_args,
 )
+from onewheel_mj.cli.saturation import warn_saturation
 from onewheel_mj.errors import EXIT_FAILED
 from onewheel_mj.jsonio import write_json
 from onewheel_mj.params import ParameterError
@@ -88,6 +89,8 @@ def cmd_reproduce(args) -> int:
     result = reproduce(spec, args.bandwidth, seeds, args.methods, options,
                        Progress(not args.quiet), keep_series=bool(args.plots), jobs=args.jobs)
     print(reproduce_report(public(result)))
+    warn_saturation((f"{key} Hz, method {m}", entry.get("saturated_fraction"))
+                    for key in result["calibration"] for m, entry in result[key].items())
     if args.json:
         write_json(args.json, public(result))
         print(f"\nresults written to {args.json}")
@@ -110,6 +113,12 @@ def cmd_sweep(args) -> int:
     result = sweep(spec, args.param, args.values, args.methods, args.seeds, options,
                    args.recalibrate, Progress(not args.quiet), jobs=args.jobs)
     print(format_sweep(result))
+    def text(value) -> str:
+        return f"{value:g}" if isinstance(value, int | float) else str(value)
+
+    warn_saturation((f"{args.param}={text(row['value'])}, method {m}", fraction)
+                    for row in result["rows"] for m, fraction in
+                    row.get("saturated_fraction", {}).items())
     if args.json:
         write_json(args.json, result)
         print(f"\nresults written to {args.json}")

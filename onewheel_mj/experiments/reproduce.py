@@ -23,6 +23,7 @@ from onewheel_mj.experiments.batch import (
     statistics,
 )
 from onewheel_mj.experiments.calibration import calibrate
+from onewheel_mj.experiments.limits import limit_counts
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.params import ParameterError
 from onewheel_mj.runner import check
@@ -130,7 +131,7 @@ def _method_entry(results: list, passive: list) -> dict:
     # Paired over seeds: each seed's ratio to A on the same excitation (see .stats).
     entry["paired_body_acc_ratio"] = stats.paired_ratio(per_seed(results)["body_acc"],
                                                         per_seed(passive)["body_acc"])
-    entry["saturated"] = int(sum(r.saturated for r in results))
+    entry.update(limit_counts(results))  # saturated (kept), saturated_fraction, stop_hits, ...
     return entry
 
 

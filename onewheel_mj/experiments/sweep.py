@@ -32,6 +32,7 @@ from onewheel_mj.experiments.batch import (
     statistics,
 )
 from onewheel_mj.experiments.calibration import calibrate
+from onewheel_mj.experiments.limits import limit_counts
 from onewheel_mj.params import ParameterError
 from onewheel_mj.runner import check
 from onewheel_mj.spec import RunSpec, resolve
@@ -107,12 +108,13 @@ def sweep(
             if recalibrate:
                 road_rms = calibrate(per_method["A"], seeds, progress=progress, label=label,
                                      jobs=jobs).road_rms
-            summary = {}
+            summary, limits = {}, {}
             for m in methods:
                 run_spec = per_method[m] if amplitude else per_method[m].replace(
                     road_rms=road_rms)
                 results = run_seeds(run_spec, seeds, progress, label, jobs=jobs)
                 summary[m] = statistics(results)
+                limits[m] = limit_counts(results)
         except StudyFailed as exc:  # keep the other values' rows
             rows.append({"value": value, "error": str(exc)})
             continue
@@ -124,6 +126,8 @@ def sweep(
             "spread": {m: summary[m][1] for m in methods},
             "ratio_to_A": {m: stats.ratio_of_means(mean[m], mean["A"], ("body_acc", "J"))
                            for m in methods},
+            **{key: {m: limits[m][key] for m in methods}
+               for key in ("saturated_fraction", "stop_hits", "stop_fraction")},
         })
     errors = [row["error"] for row in rows if "error" in row]
     bandwidth = getattr(spec.excitation, "bandwidth", None)

@@ -35,9 +35,9 @@ def format_compare(result: dict) -> str:
     keys = ("body_acc", "body_vel", "body_disp", "susp_defl", "tyre_defl", "force")
     head = (f"{'variant':<{w}}" + "".join(f"{LABELS[k]:>10}" for k in keys)
             + f"{'J':>8}{'diff z1':>9}{'diff z1' + chr(39) * 2:>10}"
-            + f"{'stick':>12}{'hold':>12}{'wall':>7}")
+            + f"{'stick':>12}{'hold':>12}{'wall':>7}{'sat':>8}")
     head2 = (f"{'':<{w}}" + "".join(f"{UNITS[k]:>10}" for k in keys)
-             + f"{'-':>8}{'%':>9}{'%':>10}{'% b/w':>12}{'% b/w':>12}{'s':>7}")
+             + f"{'-':>8}{'%':>9}{'%':>10}{'% b/w':>12}{'% b/w':>12}{'s':>7}{'%':>8}")
     for m in methods:
         lines += ["", f"Method {m}", head, head2]
         for name in names:
@@ -51,7 +51,8 @@ def format_compare(result: dict) -> str:
                 + f"{_pct(diff.get('body_acc')):>10}"
                 + f"{_pct(stick['body']) + '/' + _pct(stick['wheel']):>12}"
                 + f"{(_pct(hold['body']) + '/' + _pct(hold['wheel'])) if hold else '-':>12}"
-                + f"{e['wall_time']:>7.2f}")
+                + f"{e['wall_time']:>7.2f}"
+                + f"{_pct(e.get('saturated_fraction', 0.0)):>8}")
     twins = [n for n in names if by[(n, methods[0])]["diff_vs_coulomb"]]
     if twins:
         lines += ["", "contact against Coulomb at the same sliding force, same seed (series "

@@ -121,6 +121,7 @@ def reproduce_report(result: dict) -> str:
         if paper_table(bw):
             paired = {m: table[m]["paired_body_acc_ratio"] for m in done}
             report += "\n\n" + format_findings(done, mean, paper_table(bw), paired)
+        report += "\n\n" + format_limits(done, {m: table[m] for m in done})
         for m in methods:
             if m not in done:
                 report += f"\n  method {m}: {table[m]['error']}"
@@ -128,12 +129,26 @@ def reproduce_report(result: dict) -> str:
     return "\n\n".join(reports)
 
 
+def format_limits(methods: list[str], entries: dict[str, dict]) -> str:
+    """One line: the valve-saturated fraction of the samples per method, and the bump-stop
+    hits when any method hit a stop."""
+    line = "valve saturated: " + ", ".join(
+        f"{m} {entries[m].get('saturated_fraction', 0.0):.1%}" for m in methods)
+    if any(entries[m].get("stop_hits") for m in methods):
+        line += "; bump-stop hits: " + ", ".join(
+            f"{m} {entries[m]['stop_hits']}" for m in methods)
+    return line
+
+
 def format_sweep(result: dict) -> str:
     """The text table of :func:`onewheel_mj.experiments.sweep.sweep`'s result."""
     param, methods, rows = result["param"], result["methods"], result["rows"]
     head = f"{param:>22} {'A body_acc':>11}" + "".join(
         f"{m + '/A acc':>10}" for m in methods if m != "A") + "".join(
-        f"{'J ' + m:>9}" for m in methods)
+        f"{'J ' + m:>9}" for m in methods) + f"{'max sat':>11}"
+    stops = any(any(row.get("stop_hits", {}).values()) for row in rows if "error" not in row)
+    if stops:
+        head += f"{'stop hits':>11}"
     lines = [head]
     for row in rows:
         if "error" in row:
@@ -142,6 +157,12 @@ def format_sweep(result: dict) -> str:
         line = f"{_value(row['value']):>22} {row['mean']['A']['body_acc']:>11.4f}"
         line += "".join(f"{row['ratio_to_A'][m]['body_acc']:>10.3f}" for m in methods if m != "A")
         line += "".join(f"{row['mean'][m]['J']:>9.3f}" for m in methods)
+        sat = row.get("saturated_fraction", {})
+        worst = max(methods, key=lambda m: sat.get(m, 0.0))
+        top = sat.get(worst, 0.0)
+        line += f"{(worst + ' ' if top else '') + format(top, '.0%'):>11}"
+        if stops:
+            line += f"{max(row['stop_hits'].values()):>11}"
         lines.append(line)
     return "\n".join(lines)
 

@@ -90,6 +90,9 @@ class ModelSettings:
     spring: str = "callback"
     actuator: str = "callback"
     callbacks: str = "compiled"
+    # Suspension bump stops at +-susp_travel of z1 - z2 [m] (a tendon limit); None: none,
+    # the paper's rig (its travel is not given).
+    susp_travel: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.friction, FrictionConfig):
@@ -99,6 +102,14 @@ class ModelSettings:
         validate_timestep(self.timestep, CONTROL_DT)
         check_variants(self.integrator, self.spring, self.actuator)
         choice("callback implementation", self.callbacks, CALLBACK_IMPLEMENTATIONS)
+        check_travel(self.susp_travel)
+
+
+def check_travel(travel) -> None:
+    """The suspension travel: None (no bump stops) or a finite number > 0 m."""
+    if travel is not None and not (is_number(travel) and travel > 0):
+        raise ParameterError(f"susp_travel must be None (no bump stops) or a finite number "
+                             f"> 0 m, got {travel!r}")
 
 
 def friction_from_dict(data: dict) -> FrictionConfig:

@@ -11,6 +11,7 @@ import numpy as np
 from onewheel_mj.experiments import stats
 from onewheel_mj.experiments.batch import per_seed, statistics
 from onewheel_mj.experiments.compare.variants import Variant
+from onewheel_mj.experiments.limits import limit_counts
 from onewheel_mj.metrics import RESULT_KEYS, rms
 from onewheel_mj.params import RigParams, susp_spring_force
 from onewheel_mj.runner import RunResult
@@ -94,7 +95,7 @@ def summarise(results: list[RunResult], references: list[RunResult] | None, vari
                              {m: float(np.mean([h[m] for h in holds])) for m in MASSES}),
         "friction_peak": {m: float(np.max([p[m] for p in peaks])) for m in MASSES},
         "wall_time": float(np.mean([r.wall_time for r in results])),
-        "saturated": int(sum(r.saturated for r in results)),
+        **limit_counts(results),  # saturated, saturated_fraction, stop_hits, stop_fraction
         "body_acc_per_seed": [r.rms["body_acc"] for r in results],
     }
 
