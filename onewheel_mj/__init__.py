@@ -40,3 +40,9 @@ def __getattr__(name: str):
 
 def __dir__() -> list[str]:
     return sorted({*globals(), *_EXPORTS})
+
+
+# Gymnasium ids (onewheel/Random5Hz-v0, ...) once gymnasium is imported too; loads neither.
+from onewheel_mj.gym_registration import register_when_imported as _register_gym  # noqa: E402
+
+_register_gym()
