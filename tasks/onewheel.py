@@ -44,6 +44,12 @@ sine_sweep     linear chirp of the road, 0.5 -> 25 Hz over    20 s       0 s
                1.9 Hz and the wheel-hop mode near 10 Hz),
                amplitude sqrt(2) x 1.43 mm (the random
                road's RMS)
+iso8608        random ISO 8608 road, class A at 20 m/s        12 s       2 s
+               (``road_class`` A-H, ``speed``, ``n_min``,
+               ``n_max``, ``max_frequency``)
+road           any run-spec road (``excitation=``: a          12 s       2 s
+               measured road file, ISO 8608, bump, ...),
+               as ``onewheel run --road`` builds it
 ============== ============================================== ========== ==========
 
 .. [1] ``settle``: the start of an episode that :func:`onewheel_mj.tasks.run_policy`
@@ -161,6 +167,7 @@ params            RigParams()         rig parameters (``max_voltage`` sets the a
 observe_road      False               add the true road input ``road`` to observations
 settle            task's (see above)  unrecorded start for ``run_policy`` [s]
 reward_scale      7.633               ``J_ref`` of the reward
+susp_travel       None                suspension bump stops at +-travel [m] (None: none)
 environment_kwargs None               for ``control.Environment`` (``flat_observation``,
                                       ``legacy_step``); ``control_timestep`` may only be
                                       0.01
@@ -221,6 +228,7 @@ from onewheel_mj.tasks.physics import OBSERVATION_KEYS, Physics  # noqa: F401 (r
 from onewheel_mj import callbacks
 from onewheel_mj.excitation import (
     DEFAULT_FADE_IN,
+    ISO8608_BAND,
     Excitation,
     chirp_road,
     fade_for,
@@ -231,6 +239,7 @@ from onewheel_mj.model import CONTROL_DT, ModelOptions
 from onewheel_mj.paper import TABLE2_5HZ
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
 from onewheel_mj.runner import DEFAULT_DURATION, DEFAULT_ROAD_RMS, DEFAULT_SETTLE, samples
+from onewheel_mj.spec import CustomExcitation, Iso8608Excitation
 
 SUITE = containers.TaggedTasks()
 
@@ -296,6 +305,36 @@ class SineSweep:
 
     def make(self, duration: float, support_stiffness: float, seed: int) -> Excitation:
         return chirp_road(duration, self.amplitude, self.f_start, self.f_end, support_stiffness)
+
+
+@dataclass(frozen=True)
+class _EpisodeRun:
+    """What an excitation spec's ``build`` reads of a run spec, for one episode."""
+
+    settle: float
+    duration: float
+    seed: int
+    rig: object
+
+
+@dataclass(frozen=True)
+class SpecRoad:
+    """A road of the run spec (:data:`onewheel_mj.spec.EXCITATIONS`: ISO 8608, a road file,
+    ...) built exactly as :func:`onewheel_mj.run` builds it for a run with the episode's
+    ``settle`` and seed, so that a task and the runner see the same force."""
+
+    excitation: object
+    settle: float = 0.0
+
+    def make(self, duration: float, support_stiffness: float, seed: int) -> Excitation:
+        run = _EpisodeRun(self.settle, duration - CONTROL_DT - self.settle, seed,
+                          _Stiffness(support_stiffness))
+        return self.excitation.build(run)
+
+
+@dataclass(frozen=True)
+class _Stiffness:
+    support_stiffness: float
 
 
 # ------------------------------------------------------------------------------------ task
@@ -435,6 +474,7 @@ def _environment(
     observe_road: bool = False,
     reward_scale: float = REWARD_SCALE,
     environment_kwargs: dict | None = None,
+    susp_travel: float | None = None,
 ) -> RigEnvironment:
     task = OneWheel(excitation, time_limit, seed=seed, observe_road=observe_road, settle=settle,
                     reward_scale=reward_scale, random=random)
@@ -446,7 +486,8 @@ def _environment(
             f"{control_timestep!r}"
         )
     options = ModelOptions(params=params or RigParams(),
-                           friction=_friction(friction, friction_level, mu), timestep=timestep)
+                           friction=_friction(friction, friction_level, mu), timestep=timestep,
+                           susp_travel=susp_travel)
     probe = excitation.make(task.time_limit + CONTROL_DT, options.params.support_stiffness, 0)
     if not np.all(np.isfinite(probe.force_samples)):
         # e.g. an ideal band limit below the record's frequency resolution 1 / duration.
@@ -522,6 +563,30 @@ def sine_sweep(time_limit=DEFAULT_SWEEP_TIME_LIMIT, random=None, *, f_start=SWEE
     return _environment(SineSweep(f_start, f_end, amplitude), time_limit=time_limit,
                         settle=settle, random=random, environment_kwargs=environment_kwargs,
                         **options)
+
+
+@SUITE.add("random", "road")
+def iso8608(time_limit=DEFAULT_RANDOM_TIME_LIMIT, random=None, *, road_class="A", speed=20.0,
+            n_min=ISO8608_BAND[0], n_max=ISO8608_BAND[1], max_frequency=25.0,
+            settle=DEFAULT_SETTLE, environment_kwargs=None, **options) -> RigEnvironment:
+    """A random ISO 8608 road of class A-H at a vehicle speed [m/s] (``--road iso8608``)."""
+    road = Iso8608Excitation(road_class, speed, n_min, n_max, max_frequency)
+    return _environment(SpecRoad(road, settle), time_limit=time_limit, settle=settle,
+                        random=random, environment_kwargs=environment_kwargs, **options)
+
+
+@SUITE.add("road")
+def road(time_limit=DEFAULT_RANDOM_TIME_LIMIT, random=None, *, excitation=None,
+         settle=DEFAULT_SETTLE, environment_kwargs=None, **options) -> RigEnvironment:
+    """Any road of the run spec (``onewheel_mj.spec.EXCITATIONS``: a measured road file
+    ``FileExcitation("road.csv")``, ISO 8608, bump, step, sine, chirp, random), built as the
+    runner builds it; default: ISO 8608 class A at 20 m/s."""
+    excitation = Iso8608Excitation() if excitation is None else excitation
+    if not hasattr(excitation, "build") or isinstance(excitation, CustomExcitation):
+        raise ParameterError(f"excitation must be a run-spec excitation (onewheel_mj.spec."
+                             f"EXCITATIONS), got {type(excitation).__name__}")
+    return _environment(SpecRoad(excitation, settle), time_limit=time_limit, settle=settle,
+                        random=random, environment_kwargs=environment_kwargs, **options)
 
 
 ALL_TASKS = tuple(SUITE)

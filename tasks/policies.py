@@ -207,20 +207,22 @@ def episode_spec(env: control.Environment, controller: Controller | str, settle:
     same seed); the bump and the sine sweep as the episode's excitation object, which runs
     but cannot be rebuilt from a file.
     """
-    from onewheel_mj.tasks.onewheel import RandomRoad
+    from onewheel_mj.tasks.onewheel import RandomRoad, SpecRoad
 
     physics, task = env.physics, env.task
     options = physics.options
     road = task.excitation
     if isinstance(road, RandomRoad) and road.fade == fade_for(settle):
         excitation = RandomExcitation(road.bandwidth, road.road_rms, road.shape, road.order)
+    elif isinstance(road, SpecRoad) and road.settle == settle:
+        excitation = road.excitation
     else:
         excitation = CustomExcitation(physics.excitation)
     ctrl = as_controller(controller, method_options)
     model = ModelSettings(friction=options.friction, timestep=options.timestep,
                           integrator=options.integrator, solver=options.solver,
                           spring=options.spring, actuator=options.actuator,
-                          callbacks=physics._requested_impl)
+                          callbacks=physics._requested_impl, susp_travel=options.susp_travel)
     return RunSpec(backend="mujoco", rig=options.params, model=model, excitation=excitation,
                    controller=ctrl, settle=settle, duration=task.time_limit - settle,
                    seed=task.episode_seed)

@@ -214,3 +214,42 @@ def test_cli_road_runs_and_its_json_reruns_bit_for_bit(tmp_path, road_file, caps
 def test_cli_road_options_the_road_does_not_take_are_errors(argv, needle, capsys):
     assert main(["run", *argv, "--duration", "0.1"]) == 2
     assert needle in capsys.readouterr().err
+
+
+def _same_run(a, b):
+    return all(np.array_equal(a.series[k], b.series[k], equal_nan=True) for k in a.series)
+
+
+@pytest.mark.parametrize("task,kwargs", [
+    ("iso8608", {"road_class": "B", "speed": 15.0}),
+    ("road", {"excitation": SineExcitation(frequency=4.0)}),
+])
+def test_task_roads_match_the_runner_bit_for_bit_and_rerun_from_their_spec(task, kwargs):
+    from onewheel_mj import tasks
+
+    env = tasks.load(task, {"random": 2, "time_limit": 1.5, "settle": 0.5, **kwargs})
+    try:
+        result = tasks.run_policy(env, "D")
+    finally:
+        env.close()
+    assert result.spec.rebuildable
+    again = onewheel_mj.run(RunSpec.from_dict(json.loads(json.dumps(result.spec.to_dict()))))
+    assert _same_run(result, again) and np.ptp(result.series["road"]) > 0
+
+
+def test_the_road_task_plays_a_file_and_takes_bump_stops(road_file):
+    from onewheel_mj import tasks
+
+    env = tasks.load("road", {"excitation": FileExcitation(road_file), "time_limit": 1.2,
+                              "settle": 0.5, "susp_travel": 0.02})
+    try:
+        result = tasks.run_policy(env, "A")
+    finally:
+        env.close()
+    data = np.loadtxt(road_file, delimiter=",", skiprows=2)
+    t = result.series["t"]
+    assert np.max(np.abs(result.series["road"] - np.interp(t, data[:, 0], data[:, 1]))) < 1e-15
+    assert result.spec.model.susp_travel == 0.02 and result.stop_hits == 0
+    assert _same_run(result, onewheel_mj.run(result.spec))
+    with pytest.raises(ParameterError, match="run-spec excitation"):
+        tasks.load("road", {"excitation": "bump"})
