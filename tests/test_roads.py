@@ -253,3 +253,16 @@ def test_the_road_task_plays_a_file_and_takes_bump_stops(road_file):
     assert _same_run(result, onewheel_mj.run(result.spec))
     with pytest.raises(ParameterError, match="run-spec excitation"):
         tasks.load("road", {"excitation": "bump"})
+
+
+def test_a_sweep_runs_another_road_as_given_without_a_calibration():
+    from onewheel_mj.experiments.sweep import sweep
+
+    spec = RunSpec(settle=0.5, duration=1.0, excitation=Iso8608Excitation("B"))
+    lines = []
+    result = sweep(spec, "excitation.speed", [10.0, 30.0], ["A"], [0], progress=lines.append)
+    assert not any("calibrat" in line for line in lines) and len(lines) == 2
+    slow, fast = (row["mean"]["A"]["body_acc"] for row in result["rows"])
+    assert result["rows"][0]["road_rms"] is None and fast > slow  # rougher at speed
+    with pytest.raises(ParameterError, match="--recalibrate calibrates the random road"):
+        sweep(spec, "excitation.speed", [10.0], ["A"], [0], recalibrate=True)

@@ -8,6 +8,7 @@ import sys
 from onewheel_mj.cli.args import (
     add_excitation_options,
     add_rig_options,
+    add_road_options,
     add_study_options,
     check_outputs,
     key_values,
@@ -53,6 +54,7 @@ def add_subcommands(sub) -> None:
     p.add_argument("--values", nargs="+", required=True, type=parse_value,
                    help="values to run (numbers, or names for fields such as excitation.shape)")
     add_excitation_options(p)
+    add_road_options(p)
     add_rig_options(p)
     p.add_argument("--seeds", type=int, default=8, help="seeds per method (default: 8)")
     p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"],

@@ -86,6 +86,12 @@ def sweep(
         raise ParameterError(f"sweeping {param} needs a method that takes option "
                              f"{path.split('.', 1)[1]!r} among --methods")
     amplitude = path == "excitation.road_rms"  # the swept value is the amplitude itself
+    # Another road than the random one (bump, ISO 8608, a file) has no amplitude to
+    # calibrate: it runs as given.
+    calibrated = hasattr(spec.excitation, "road_rms")
+    if recalibrate and not calibrated:
+        raise ParameterError(f"--recalibrate calibrates the random road's amplitude; the "
+                             f"{spec.excitation.kind} road runs as given")
     if amplitude and recalibrate:
         raise ParameterError(f"{param} is the amplitude the calibration would set: sweep it "
                              f"without --recalibrate")
@@ -98,7 +104,7 @@ def sweep(
         except ParameterError as exc:
             raise ParameterError(f"{param}={value}: {exc}") from None
     road_rms = None
-    if not (recalibrate or amplitude):
+    if calibrated and not (recalibrate or amplitude):
         road_rms = calibrate(for_method(spec, "A", options), seeds, progress=progress,
                              label="[nominal] ", jobs=jobs).road_rms
     rows = []
@@ -110,8 +116,8 @@ def sweep(
                                      jobs=jobs).road_rms
             summary, limits = {}, {}
             for m in methods:
-                run_spec = per_method[m] if amplitude else per_method[m].replace(
-                    road_rms=road_rms)
+                run_spec = per_method[m] if amplitude or road_rms is None else \
+                    per_method[m].replace(road_rms=road_rms)
                 results = run_seeds(run_spec, seeds, progress, label, jobs=jobs)
                 summary[m] = statistics(results)
                 limits[m] = limit_counts(results)
