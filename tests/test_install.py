@@ -74,7 +74,6 @@ def test_the_two_quickstart_commands_in_one_venv_leave_a_working_cli_everywhere(
     elsewhere.mkdir()
     where = sh('python -c "import onewheel_mj; print(onewheel_mj.__file__)"', elsewhere)
     assert Path(where.strip()).resolve() == (source / "onewheel_mj" / "__init__.py").resolve()
-    if "--version" in sh("onewheel --help", elsewhere):
-        assert "0." in sh("onewheel --version", elsewhere)
+    assert sh("onewheel --version", elsewhere).startswith("onewheel-mj ")
     out = sh("onewheel run --duration 1 --settle 0.5", elsewhere)
     assert "body_acc" in out
