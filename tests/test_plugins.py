@@ -2,6 +2,7 @@
 entry points reach the runner, the CLI and the study workers."""
 
 import json
+import sys
 
 import numpy as np
 import pytest
@@ -105,3 +106,18 @@ def test_a_broken_entry_point_is_skipped_with_a_warning(tmp_path, monkeypatch):
     with pytest.warns(UserWarning, match="plug-in 'broken'.*failed to load"):
         load_plugins()
     assert "broken" not in METHODS
+
+
+def test_a_module_in_the_current_directory_runs_in_reproduce_and_compare(tmp_path, monkeypatch,
+                                                                         capsys):
+    """As `python -m` finds it (the onewheel script's sys.path does not hold the cwd)."""
+    (tmp_path / "mine_ctrl.py").write_text(
+        "from plugin_controller import VelocityFeedback as Mine\n")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "path", [p for p in sys.path if p not in ("", str(tmp_path))])
+    short = ["--seeds", "1", "--duration", "0.5", "--settle", "0.2", "--quiet"]
+    assert main(["reproduce", "--methods", "A", "mine_ctrl:Mine", "--bandwidth", "5",
+                 *short]) == 0
+    assert main(["compare", "--method", "mine_ctrl:Mine", "--friction-levels", "0",
+                 *short]) == 0
+    assert "Method mine_ctrl:Mine" in capsys.readouterr().out

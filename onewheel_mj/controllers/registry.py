@@ -67,6 +67,8 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import inspect
+import os
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -247,7 +249,16 @@ def _import_reference(reference: str) -> Any:
     if not (module_name and attribute):
         raise ParameterError(f"method {reference!r}: a reference reads package.module:Class")
     try:
-        obj = importlib.import_module(module_name)
+        try:
+            obj = importlib.import_module(module_name)
+        except ModuleNotFoundError as exc:
+            # As `python -m` does: a module in the current directory is found (the
+            # `onewheel` script's sys.path starts at its own bin directory).
+            cwd = os.getcwd()
+            if exc.name != module_name.split(".")[0] or cwd in sys.path:
+                raise
+            sys.path.insert(0, cwd)
+            obj = importlib.import_module(module_name)
     except ImportError as exc:
         raise ParameterError(f"method {reference!r}: cannot import {module_name!r} ({exc})"
                              ) from None

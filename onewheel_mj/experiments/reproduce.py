@@ -25,7 +25,6 @@ from onewheel_mj.experiments.batch import (
 from onewheel_mj.experiments.calibration import calibrate
 from onewheel_mj.experiments.limits import limit_counts
 from onewheel_mj.metrics import RESULT_KEYS
-from onewheel_mj.params import ParameterError
 from onewheel_mj.runner import check
 from onewheel_mj.spec import RandomExcitation, RunSpec
 
@@ -71,11 +70,10 @@ def reproduce(
     methods = list(methods)
     if "A" not in methods:
         methods = ["A", *methods]
-    from onewheel_mj.controllers import METHODS, check_study_options
+    from onewheel_mj.controllers import check_study_options, method_info
 
     for m in methods:
-        if m not in METHODS:
-            raise ParameterError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
+        method_info(m)  # a registered name, a plug-in or package.module:Class; else an error
     options = options or {}
     check_study_options(methods, options)
     for m in methods:  # every method's controller is built once before any run

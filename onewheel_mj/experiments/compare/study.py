@@ -108,14 +108,13 @@ def public(result: dict) -> dict:
 
 
 def _check_methods(methods) -> list[str]:
-    from onewheel_mj.controllers import METHODS
+    from onewheel_mj.controllers import method_info
 
     methods = list(dict.fromkeys(methods))
     if not methods:
         raise ParameterError("--method needs at least one method")
     for m in methods:
-        if m not in METHODS:
-            raise ParameterError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
+        method_info(m)  # a registered name, a plug-in or package.module:Class; else an error
     return methods
 
 
