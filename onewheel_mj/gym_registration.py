@@ -7,7 +7,6 @@ the first ``import gymnasium`` does (a one-shot import hook). The environment is
 
 from __future__ import annotations
 
-import importlib.abc
 import importlib.util
 import sys
 
@@ -30,7 +29,9 @@ def register_envs() -> None:
             gymnasium.register(env_id, entry_point=ENTRY_POINT, kwargs={"task": task})
 
 
-class _Loader(importlib.abc.Loader):
+# Duck-typed finder and loader (the import system needs only these methods): importing
+# importlib.abc would cost more than the rest of `import onewheel_mj`.
+class _Loader:
     """Gymnasium's own loader, then :func:`register_envs`."""
 
     def __init__(self, loader) -> None:
@@ -44,7 +45,7 @@ class _Loader(importlib.abc.Loader):
         register_envs()
 
 
-class _WhenImported(importlib.abc.MetaPathFinder):
+class _WhenImported:
     """Finds nothing itself; on the first import of gymnasium it wraps the real loader."""
 
     def find_spec(self, name, path, target=None):
