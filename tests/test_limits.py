@@ -83,7 +83,7 @@ def test_without_stops_a_steady_push_reaches_the_springs_static_deflection():
 
 def test_a_stop_holds_the_deflection_at_its_travel_and_its_hits_are_counted():
     """The stop is MuJoCo's soft limit constraint (5 ms time constant): against 770 - f(10 mm)
-    ~ 220 N it yields well under a millimetre (0.5 mm allowed)."""
+    ~ 530 N it yields a fraction of a millimetre (0.5 mm allowed)."""
     travel = 0.01
     spec = RunSpec(settle=0.5, duration=2.0, controller=PUSH,
                    model=ModelSettings(susp_travel=travel),
