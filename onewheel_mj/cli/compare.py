@@ -17,6 +17,7 @@ from onewheel_mj.cli.args import (
     spec_from_args,
     status,
 )
+from onewheel_mj.cli.saturation import warn_saturation
 from onewheel_mj.params import ParameterError
 
 # The study's defaults, as in onewheel_mj.experiments.compare (not imported here, so that
@@ -98,6 +99,8 @@ def cmd_compare(args) -> int:
         progress(f"[limits] creep at {level:g} N")
         result["limits"] = limits(level, args.contact_mu, spec=spec)
     print(format_compare(result), file=report_stream(args))
+    warn_saturation((f"method {e['method']}, {e['name']}", e.get("saturated_fraction"))
+                    for e in result["variants"])
     if args.json:
         from onewheel_mj.outputs import write_json
         from onewheel_mj.report.documents import compare_document

@@ -9,6 +9,7 @@ from onewheel_mj.cli.args import (
     add_excitation_options,
     add_quiet,
     add_rig_options,
+    add_road_options,
     add_run_options,
     key_values,
     load_spec,
@@ -18,6 +19,7 @@ from onewheel_mj.cli.args import (
     status,
     writable_file,
 )
+from onewheel_mj.cli.saturation import warn_saturation
 from onewheel_mj.errors import EXIT_FAILED
 from onewheel_mj.params import ParameterError
 
@@ -49,6 +51,7 @@ def add_subcommands(sub) -> None:
                    help="controller option, e.g. --option observer_sign=-1 (repeatable)")
     add_rig_options(p)
     add_excitation_options(p)
+    add_road_options(p)
     add_run_options(p)
     p.add_argument("--save", metavar="RUN.npz",
                    help="write the recorded series, by extension: .npz (numpy, with units and "
@@ -171,6 +174,10 @@ def _print_run(result, stream=None) -> None:
         n = len(result.series["t"])
         print(f"valve saturated on {result.saturated} of {n} samples "
               f"(+-{result.spec.rig.actuator.max_voltage:g} V)", file=stream)
+    if result.susp_travel is not None:
+        print(f"bump stops (+-{result.susp_travel * 1e3:g} mm): {result.stop_hits} hits, "
+              f"{result.stop_fraction:.1%} of samples on a stop", file=stream)
+    warn_saturation([("", result.saturated_fraction)])
 
 
 def cmd_replay(args) -> int:

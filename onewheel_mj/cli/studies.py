@@ -8,6 +8,7 @@ import sys
 from onewheel_mj.cli.args import (
     add_excitation_options,
     add_rig_options,
+    add_road_options,
     add_study_options,
     check_outputs,
     key_values,
@@ -18,6 +19,7 @@ from onewheel_mj.cli.args import (
     spec_from_args,
     status,
 )
+from onewheel_mj.cli.saturation import warn_saturation
 from onewheel_mj.errors import EXIT_FAILED
 from onewheel_mj.params import ParameterError
 
@@ -54,6 +56,7 @@ def add_subcommands(sub) -> None:
     p.add_argument("--values", nargs="+", required=True, type=parse_value,
                    help="values to run (numbers, or names for fields such as excitation.shape)")
     add_excitation_options(p)
+    add_road_options(p)
     add_rig_options(p)
     p.add_argument("--seeds", type=int, default=8, help="seeds per method (default: 8)")
     add_methods(p)
@@ -98,6 +101,8 @@ def cmd_reproduce(args) -> int:
     result = reproduce(spec, args.bandwidth, seeds, args.methods, options,
                        Progress(not args.quiet), keep_series=bool(args.plots), jobs=args.jobs)
     print(reproduce_report(public(result)), file=report_stream(args))
+    warn_saturation((f"{key} Hz, method {m}", entry.get("saturated_fraction"))
+                    for key in result["calibration"] for m, entry in result[key].items())
     if args.json:
         from onewheel_mj.outputs import write_json
         from onewheel_mj.report.documents import reproduce_document
@@ -123,6 +128,12 @@ def cmd_sweep(args) -> int:
     result = sweep(spec, args.param, args.values, args.methods, args.seeds, options,
                    args.recalibrate, Progress(not args.quiet), jobs=args.jobs)
     print(format_sweep(result), file=report_stream(args))
+    def text(value) -> str:
+        return f"{value:g}" if isinstance(value, int | float) else str(value)
+
+    warn_saturation((f"{args.param}={text(row['value'])}, method {m}", fraction)
+                    for row in result["rows"] for m, fraction in
+                    row.get("saturated_fraction", {}).items())
     if args.json:
         from onewheel_mj.outputs import write_json
         from onewheel_mj.report.documents import sweep_document

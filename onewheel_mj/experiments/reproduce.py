@@ -24,8 +24,8 @@ from onewheel_mj.experiments.batch import (
 )
 from onewheel_mj.experiments.calibration import calibrate
 from onewheel_mj.experiments.records import seed_values
+from onewheel_mj.experiments.limits import limit_counts
 from onewheel_mj.metrics import RESULT_KEYS
-from onewheel_mj.params import ParameterError
 from onewheel_mj.runner import check
 from onewheel_mj.spec import RandomExcitation, RunSpec
 
@@ -72,11 +72,10 @@ def reproduce(
     methods = list(methods)
     if "A" not in methods:
         methods = ["A", *methods]
-    from onewheel_mj.controllers import METHODS, check_study_options
+    from onewheel_mj.controllers import check_study_options, method_info
 
     for m in methods:
-        if m not in METHODS:
-            raise ParameterError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
+        method_info(m)  # a registered name, a plug-in or package.module:Class; else an error
     options = options or {}
     check_study_options(methods, options)
     for m in methods:  # every method's controller is built once before any run
@@ -132,8 +131,8 @@ def _method_entry(results: list, passive: list) -> dict:
     # Paired over seeds: each seed's ratio to A on the same excitation (see .stats).
     entry["paired_body_acc_ratio"] = stats.paired_ratio(per_seed(results)["body_acc"],
                                                         per_seed(passive)["body_acc"])
-    entry["saturated"] = int(sum(r.saturated for r in results))
     entry["per_seed"] = seed_values(results)
+    entry.update(limit_counts(results))  # saturated (kept), saturated_fraction, stop_hits, ...
     return entry
 
 

@@ -33,6 +33,7 @@ from onewheel_mj.experiments.batch import (
 )
 from onewheel_mj.experiments.calibration import calibrate
 from onewheel_mj.experiments.records import seed_values
+from onewheel_mj.experiments.limits import limit_counts
 from onewheel_mj.params import ParameterError
 from onewheel_mj.runner import check
 from onewheel_mj.spec import RunSpec, resolve
@@ -86,6 +87,12 @@ def sweep(
         raise ParameterError(f"sweeping {param} needs a method that takes option "
                              f"{path.split('.', 1)[1]!r} among --methods")
     amplitude = path == "excitation.road_rms"  # the swept value is the amplitude itself
+    # Another road than the random one (bump, ISO 8608, a file) has no amplitude to
+    # calibrate: it runs as given.
+    calibrated = hasattr(spec.excitation, "road_rms")
+    if recalibrate and not calibrated:
+        raise ParameterError(f"--recalibrate calibrates the random road's amplitude; the "
+                             f"{spec.excitation.kind} road runs as given")
     if amplitude and recalibrate:
         raise ParameterError(f"{param} is the amplitude the calibration would set: sweep it "
                              f"without --recalibrate")
@@ -98,7 +105,7 @@ def sweep(
         except ParameterError as exc:
             raise ParameterError(f"{param}={value}: {exc}") from None
     road_rms = None
-    if not (recalibrate or amplitude):
+    if calibrated and not (recalibrate or amplitude):
         road_rms = calibrate(for_method(spec, "A", options), seeds, progress=progress,
                              label="[nominal] ", jobs=jobs).road_rms
     rows = []
@@ -108,13 +115,14 @@ def sweep(
             if recalibrate:
                 road_rms = calibrate(per_method["A"], seeds, progress=progress, label=label,
                                      jobs=jobs).road_rms
-            summary, values = {}, {}
+            summary, values, limits = {}, {}, {}
             for m in methods:
-                run_spec = per_method[m] if amplitude else per_method[m].replace(
-                    road_rms=road_rms)
+                run_spec = per_method[m] if amplitude or road_rms is None else \
+                    per_method[m].replace(road_rms=road_rms)
                 results = run_seeds(run_spec, seeds, progress, label, jobs=jobs)
                 summary[m] = statistics(results)
                 values[m] = seed_values(results)
+                limits[m] = limit_counts(results)
         except StudyFailed as exc:  # keep the other values' rows
             rows.append({"value": value, "error": str(exc)})
             continue
@@ -127,6 +135,8 @@ def sweep(
             "ratio_to_A": {m: stats.ratio_of_means(mean[m], mean["A"], ("body_acc", "J"))
                            for m in methods},
             "per_seed": values,
+            **{key: {m: limits[m][key] for m in methods}
+               for key in ("saturated_fraction", "stop_hits", "stop_fraction")},
         })
     errors = [row["error"] for row in rows if "error" in row]
     bandwidth = getattr(spec.excitation, "bandwidth", None)
