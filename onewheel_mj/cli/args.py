@@ -144,8 +144,16 @@ def check_outputs(args) -> None:
     """Check ``--json`` and ``--plots`` of a study before it starts."""
     if getattr(args, "json", None):
         writable_file(args.json, "--json")
+    if getattr(args, "format", None) and not getattr(args, "plots", None):
+        raise ParameterError(f"--format {args.format} needs --plots DIR")
     if getattr(args, "plots", None):
         writable_dir(args.plots, "--plots")
+
+
+def add_format(p: argparse.ArgumentParser) -> None:
+    """``--format``: the figures' file format (the list is :data:`report.style.FORMATS`)."""
+    p.add_argument("--format", choices=("png", "pdf", "svg"), default=None,
+                   help="figure format: png (200 dpi, default), pdf or svg (vector)")
 
 
 def default_jobs() -> int:
@@ -169,7 +177,8 @@ def add_study_options(p: argparse.ArgumentParser, plots: str | None) -> None:
     add_jobs(p)
     p.add_argument("--json", metavar="OUT.json", help="write the results as JSON")
     if plots:
-        p.add_argument("--plots", metavar="DIR", help=f"write {plots} as PNG into DIR")
+        p.add_argument("--plots", metavar="DIR", help=f"write {plots} into DIR")
+        add_format(p)
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
 

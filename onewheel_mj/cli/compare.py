@@ -100,6 +100,6 @@ def cmd_compare(args) -> int:
     if args.plots:
         from onewheel_mj.report import compare_plots
 
-        written = compare_plots.write_figures(args.plots, result)
+        written = compare_plots.write_figures(args.plots, result, args.format or "png")
         print(f"{len(written)} figures written to {args.plots}")
     return 0

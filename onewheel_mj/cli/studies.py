@@ -58,7 +58,7 @@ def add_subcommands(sub) -> None:
                    help="methods to run (default: A B C D; A is always run)")
     p.add_argument("--recalibrate", action="store_true",
                    help="recalibrate the amplitude on A at every value (default: once, nominal)")
-    add_study_options(p, plots=None)
+    add_study_options(p, plots="the sweep's figure (RMS and ratio to A against the value)")
     p.set_defaults(func=cmd_sweep)
 
 
@@ -94,7 +94,7 @@ def cmd_reproduce(args) -> int:
     if args.plots:
         from onewheel_mj.report import plots
 
-        written = plots.paper_figures(args.plots, result, spec.rig)
+        written = plots.paper_figures(args.plots, result, spec.rig, args.format or "png")
         print(f"{len(written)} figures written to {args.plots}")
     return _exit_code(result, "part(s) of the study")
 
@@ -113,4 +113,9 @@ def cmd_sweep(args) -> int:
     if args.json:
         write_json(args.json, result)
         print(f"\nresults written to {args.json}")
+    if args.plots:
+        from onewheel_mj.report import sweep_plots
+
+        written = sweep_plots.write_figures(args.plots, result, args.format or "png")
+        print(f"{len(written)} figure(s) written to {args.plots}")
     return _exit_code(result, "value(s) of the sweep")

@@ -12,7 +12,7 @@ For each bandwidth:
 
 from __future__ import annotations
 
-from onewheel_mj.experiments import stats
+from onewheel_mj.experiments import spectra, stats
 from onewheel_mj.experiments.batch import (
     Progress,
     StudyFailed,
@@ -61,7 +61,9 @@ def reproduce(
         "saturated": n}}, "calibration": {"<bandwidth>": {...}}, "meta": {...}}``;
         bandwidth keys like "5.0" and "2.5". A method whose runs diverged has
         ``{"error": message}`` instead (and ``"errors"`` lists the messages); the other
-        methods' results are kept. With ``keep_series`` the first seed's RunResult per
+        methods' results are kept. ``"figures"`` holds, per bandwidth, what the figures
+        need (mean PSD over seeds per method, the observer's record:
+        :func:`.spectra.study_figures`). With ``keep_series`` the first seed's RunResult per
         method is under ``"_runs"`` (not JSON; for the plots).
     """
     spec = spec or RunSpec()
@@ -83,6 +85,7 @@ def reproduce(
         "seeds": seeds, "methods": methods, "options": options, "spec": spec.to_dict(),
     }}
     runs: dict = {}
+    figures: dict = {}  # what Figs. 6-9 need, JSON-ready (spectra.study_figures)
     diverged: list[str] = []
     for bw in bandwidths:
         key = f"{bw:.1f}"
@@ -113,6 +116,8 @@ def reproduce(
             table[m] = _method_entry(results[m], results["A"])
         out[key] = {m: table[m] for m in methods}
         runs[key] = {m: results[m][0] for m in results}
+        figures[key] = spectra.study_figures(results)
+    out["figures"] = figures
     if diverged:
         out["errors"] = diverged
     if keep_series:

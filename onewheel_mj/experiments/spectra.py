@@ -60,3 +60,13 @@ def observer_record(result, seconds: float = OBSERVER_SECONDS) -> dict:
     keep = t <= t[0] + seconds
     return {"seed": result.spec.seed, "t": t[keep], "road": road[keep],
             "road_hat": road_hat[keep], "error_ratio": ratio}
+
+
+def study_figures(results: dict[str, list]) -> dict:
+    """What a study's per-method figures need, from ``{method: [RunResult per seed]}``: the
+    mean body-acceleration PSD over seeds per method and, when Method D ran, the observer
+    record of its first seed."""
+    out: dict = {"psd": {m: psd_over_seeds(runs) for m, runs in results.items() if runs}}
+    if results.get("D"):
+        out["observer"] = observer_record(results["D"][0])
+    return out

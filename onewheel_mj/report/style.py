@@ -1,11 +1,12 @@
 """One plotting style for every figure of the project: colours, line styles, output
-formats (the Welch settings of every PSD are :mod:`onewheel_mj.experiments.spectra`'s) and the atomic figure writer.
+formats and the atomic figure writer (the Welch settings of every PSD are
+:mod:`onewheel_mj.experiments.spectra`'s).
 
 Two colour schemes that never share a colour:
 
 * **methods** keep the colour they were registered with (A black, B blue, C orange,
   D green, ...; :func:`method_color`), in every figure;
-* **friction levels and variants** take shades of one sequential map (``viridis``, dark to
+* **friction levels and variants** take shades of one sequential map (``magma``, dark to
   light with the level; :func:`level_colors`) and the friction *mode* a line style
   (:data:`MODE_LINESTYLE`), so a blue line is always Method B.
 
@@ -37,7 +38,7 @@ ODE_STYLE = dict(color="0.15", lw=2.6, alpha=0.35)
 NO_FRICTION_STYLE = dict(color="0.45", lw=1.0, ls="--")
 MODE_LINESTYLE = {"coulomb": "-", "contact": "--"}
 MODE_MARKER = {"coulomb": "o", "contact": "s"}
-LEVEL_CMAP = "viridis"
+LEVEL_CMAP = "magma"  # dark purple to rose: no tab10 method colour in it
 
 _FALLBACK = ("tab:purple", "tab:red", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 
@@ -62,8 +63,8 @@ def level_colors(levels) -> dict[float, tuple]:
     levels = sorted({float(x) for x in levels})
     cmap = plt.get_cmap(LEVEL_CMAP)
     if len(levels) == 1:
-        return {levels[0]: cmap(0.35)}
-    return {lv: cmap(0.1 + 0.75 * i / (len(levels) - 1)) for i, lv in enumerate(levels)}
+        return {levels[0]: cmap(0.45)}
+    return {lv: cmap(0.15 + 0.55 * i / (len(levels) - 1)) for i, lv in enumerate(levels)}
 
 
 def check_format(fmt: str) -> str:

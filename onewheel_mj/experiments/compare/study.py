@@ -31,6 +31,7 @@ from onewheel_mj.experiments.compare.variants import (
     make_variants,
     variant_spec,
 )
+from onewheel_mj.experiments.spectra import psd_over_seeds
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.params import ParameterError, RigParams
 from onewheel_mj.runner import RunResult, check
@@ -94,12 +95,21 @@ def compare(
            "meta": _meta(spec, methods, rows, seeds, mu, preloads, solver, calibrate,
                          stick_threshold, options)}
     out["meta"]["wall_time_total"] = wallclock.perf_counter() - started
+    # What the PSD figures need, JSON-ready: the mean PSD over seeds per method and variant.
+    out["figures"] = {"psd": {m: {v.name: _mean_psd(results[m][v.name]) for v in rows}
+                              for m in methods}}
     if keep_series:
         out["_series"] = {m: {v.name: results[m][v.name][0].series for v in rows}
                           for m in methods}
         out["_variants"] = rows
         out["_params"] = spec.rig
     return out
+
+
+def _mean_psd(runs: list[RunResult]) -> dict:
+    """The mean body-acceleration PSD over the runs (no spread: it would triple the file)."""
+    psd = psd_over_seeds(runs)
+    return {k: psd[k] for k in ("frequency_hz", "mean", "seeds", "welch")}
 
 
 def public(result: dict) -> dict:
