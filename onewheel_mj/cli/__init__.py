@@ -3,8 +3,10 @@ arguments or prints.
 
 Subcommands: ``run`` (one run), ``reproduce`` (the paper's experiment, Methods
 A-D against Table 2), ``sweep`` (sensitivity of A-D to any spec field),
-``compare`` (contact and Coulomb friction against the ideal ODE), ``replay``
-(open a Rerun recording). ``onewheel SUBCOMMAND --help`` lists the options.
+``compare`` (contact and Coulomb friction against the ideal ODE), ``freqresp``
+(frequency responses per method), ``plot`` (a study's figures from its JSON), ``render``
+(a picture or video of the rig), ``replay`` (open a Rerun recording).
+``onewheel SUBCOMMAND --help`` lists the options.
 Each subcommand lives in its own module here (:mod:`.run`, :mod:`.studies`,
 :mod:`.compare`); their shared option groups and input checks in :mod:`.args`.
 
@@ -23,7 +25,7 @@ from onewheel_mj.params import ParameterError
 
 def build_parser() -> argparse.ArgumentParser:
     from onewheel_mj import __version__
-    from onewheel_mj.cli import compare, run, studies
+    from onewheel_mj.cli import compare, freqresp, plot, render, run, studies
 
     parser = argparse.ArgumentParser(
         prog="onewheel",
@@ -34,6 +36,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_subcommands(sub)
     studies.add_subcommands(sub)
     compare.add_subcommand(sub)
+    freqresp.add_subcommand(sub)
+    plot.add_subcommand(sub)
+    render.add_subcommand(sub)
     return parser
 
 
@@ -41,6 +46,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # what was typed, for --spec
+    if getattr(args, "offscreen_gl", False):  # before MuJoCo is first imported (below)
+        import os
+
+        os.environ.setdefault("MUJOCO_GL", "egl")
     from onewheel_mj.experiments.batch import StudyFailed
 
     try:

@@ -5,12 +5,16 @@ Two estimates from simulated runs, and one analytic check:
 * **random**: the H1 estimator H = Pwy / Pww with the coherence
   |Pwy|^2 / (Pww Pyy), the auto- and cross-spectra summed over the seeds' Welch segments
   (one estimate from all seeds, not a mean of per-seed ratios);
-* **sweep**: the same estimator on one run under a linear sine sweep of the road
-  (:func:`onewheel_mj.excitation.chirp_road`, ``SWEEP_BAND``), deterministic;
+* **sweep**: one run under a linear sine sweep of the road over the record
+  (:func:`onewheel_mj.excitation.chirp_road`, :data:`SWEEP_BAND`), deterministic. A sweep
+  is not stationary, so Welch segments would mix transients into the estimate: its
+  spectra are taken over the whole record (one FFT, no window) and averaged in bands
+  of the random estimate's resolution, H1 and coherence then formed from the band
+  averages;
 * **analytic**: the linearised passive 3-DOF model (spring k1 about zero deflection, no
-  friction, no actuator) as a state space, evaluated by :func:`scipy.signal.freqresp`:
-  computed from the equations of motion, not from the simulation, as the passive
-  estimate's check.
+  friction, no actuator) as a state space, H(jw) = C (jw I - A)^-1 B + D solved at each
+  frequency: computed from the equations of motion (SPEC section 1), not from the
+  simulation, as the passive estimate's check.
 
 Magnitudes are |output / w| in SI units: (m/s^2)/m for body_acc, m/m for the deflections.
 """
@@ -20,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-from onewheel_mj.excitation import chirp_road
+from onewheel_mj.excitation import Excitation, chirp_road
 from onewheel_mj.experiments.batch import Progress, for_method, run_specs
 from onewheel_mj.params import ParameterError, RigParams
 from onewheel_mj.spec import CustomExcitation, RunSpec
@@ -33,6 +37,7 @@ LABELS = {"body_acc": "w -> z1''", "susp_defl": "w -> z1 - z2", "tyre_defl": "w 
 SAMPLE_RATE = 100.0  # Hz, the 10 ms record
 NPERSEG = 512  # 5.12 s segments: 0.195 Hz resolution, well inside the resonances' widths
 SWEEP_BAND = (0.5, 25.0)  # Hz, as the sine_sweep task
+SWEEP_SHARE = 0.8  # of the record swept; the rest at rest, so the response decays in it
 F_MAX = 25.0  # Hz kept in the result
 
 
@@ -90,14 +95,37 @@ def passive_state_space(params: RigParams) -> signal.StateSpace:
 
 
 def analytic_passive(params: RigParams, frequency_hz: np.ndarray) -> dict[str, np.ndarray]:
-    """Complex |output / w| of the linearised passive model at ``frequency_hz``, per output."""
+    """Complex output / w of the linearised passive model at ``frequency_hz``, per output."""
     system = passive_state_space(params)
-    out = {}
-    for i, key in enumerate(OUTPUTS):
-        sub = signal.StateSpace(system.A, system.B, system.C[i:i + 1], system.D[i:i + 1])
-        _, h = signal.freqresp(sub, w=2 * np.pi * np.asarray(frequency_hz))
-        out[key] = h
-    return out
+    a, b, c, d = system.A, system.B, system.C, system.D
+    eye = np.eye(a.shape[0])
+    h = np.array([c @ np.linalg.solve(2j * np.pi * f * eye - a, b) + d
+                  for f in np.asarray(frequency_hz, dtype=float)])[:, :, 0]
+    return {key: h[:, i] for i, key in enumerate(OUTPUTS)}
+
+
+def band_averaged(w: np.ndarray, y: np.ndarray, frequency_hz: np.ndarray) -> dict:
+    """H1 and coherence of one non-stationary record (a sweep): whole-record FFTs (no window:
+    a window would weight each frequency by the time the sweep passes it),
+    cross- and auto-spectra averaged over the fine bins within half a grid step of each
+    frequency of ``frequency_hz`` (a uniform grid)."""
+    w, y = np.asarray(w, dtype=float), np.asarray(y, dtype=float)
+    wf, yf = np.fft.rfft(w), np.fft.rfft(y)  # no window: the record starts at rest
+    fine = np.fft.rfftfreq(len(w), 1 / SAMPLE_RATE)
+    step = frequency_hz[1] - frequency_hz[0] if len(frequency_hz) > 1 else fine[-1]
+    response = np.full(len(frequency_hz), np.nan, dtype=complex)
+    coherence = np.full(len(frequency_hz), np.nan)
+    for k, f in enumerate(frequency_hz):
+        band = np.abs(fine - f) <= step / 2
+        if not band.any():
+            continue
+        sww = np.mean(np.abs(wf[band]) ** 2)
+        syy = np.mean(np.abs(yf[band]) ** 2)
+        swy = np.mean(np.conj(wf[band]) * yf[band])
+        if sww > 0 and syy > 0:
+            response[k] = swy / sww
+            coherence[k] = np.abs(swy) ** 2 / (sww * syy)
+    return {"response": response, "coherence": coherence}
 
 
 def _curves(estimate_per_output: dict) -> dict:
@@ -118,11 +146,21 @@ def _estimate(results: list, keep: np.ndarray) -> tuple[dict, int]:
 
 def sweep_spec(spec: RunSpec) -> RunSpec:
     """``spec`` under a linear sine sweep of the road over :data:`SWEEP_BAND` during the
-    record (settling time at zero), with the random excitation's process RMS as RMS."""
+    record's first :data:`SWEEP_SHARE` (no road input while settling, none after: the
+    response dies out inside the record, so that whole-record spectra hold all of it), with
+    the random excitation's process RMS as its RMS."""
     amplitude = np.sqrt(2.0) * spec.excitation.road_rms
-    chirp = chirp_road(spec.settle + spec.duration, amplitude, *SWEEP_BAND,
-                       spec.rig.support_stiffness)
-    return spec.replace(excitation=CustomExcitation(chirp))
+    sweep_time = SWEEP_SHARE * spec.duration
+    chirp = chirp_road(sweep_time, amplitude, *SWEEP_BAND, spec.rig.support_stiffness)
+    dt = chirp.sample_dt
+    n_lead = int(round(spec.settle / dt))
+    n_total = int(round((spec.settle + spec.duration) / dt)) + 1
+    force = np.concatenate([np.zeros(n_lead), chirp.force_samples,
+                            np.zeros(max(n_total - n_lead - len(chirp.force_samples), 1))])
+    sweep = Excitation(force, chirp.sample_dt, chirp.support_stiffness,
+                       f"{chirp.description} over {sweep_time:g} s, after {spec.settle:g} s "
+                       f"at rest, then at rest")
+    return spec.replace(excitation=CustomExcitation(sweep))
 
 
 def freqresp(spec: RunSpec | None = None, methods=("A", "B", "C", "D"), seeds=(0, 1, 2, 3),
@@ -169,8 +207,11 @@ def freqresp(spec: RunSpec | None = None, methods=("A", "B", "C", "D"), seeds=(0
     if sweep:
         sweep_results = run_specs([sweep_spec(for_method(spec, m, options)) for m in methods],
                                   progress, "[sweep] ", jobs=jobs)
-        out["sweep"] = {"band_hz": list(SWEEP_BAND), "methods": {
-            m: _estimate([r], keep)[0] for m, r in zip(methods, sweep_results, strict=True)}}
+        out["sweep"] = {"band_hz": list(SWEEP_BAND), "estimator": "H1 from whole-record "
+                        "FFTs, band-averaged to frequency_hz", "methods": {
+            m: _curves({key: band_averaged(r.series["road"], r.series[key], f[keep])
+                        for key in OUTPUTS})
+            for m, r in zip(methods, sweep_results, strict=True)}}
     analytic = analytic_passive(spec.rig, f[keep])
     out["analytic"] = {key: {"magnitude": np.abs(h), "phase_deg": np.degrees(np.angle(h))}
                        for key, h in analytic.items()}

@@ -1,0 +1,83 @@
+"""``onewheel freqresp``: each method's frequency responses w -> z1'', z1 - z2, z2 - w from
+random runs (H1 with coherence over the seeds) and a sine sweep, with the linearised
+passive model's analytic curve."""
+
+from __future__ import annotations
+
+from onewheel_mj.cli.args import (
+    add_excitation_options,
+    add_rig_options,
+    add_road_rms,
+    add_study_options,
+    check_outputs,
+    key_values,
+    spec_from_args,
+)
+from onewheel_mj.jsonio import write_json
+from onewheel_mj.params import ParameterError
+
+DEFAULT_BANDWIDTH = 20.0  # Hz: a frequency response wants a broad band, not the paper's 5 Hz
+DEFAULT_SEEDS = 4
+
+
+def add_subcommand(sub) -> None:
+    p = sub.add_parser(
+        "freqresp", help="transmissibility w -> z1'', z1 - z2, z2 - w per method",
+        description="Estimate each method's frequency responses from random runs (H1 "
+                    "estimator with coherence, spectra summed over the seeds) and from a "
+                    "sine sweep of the road, beside the linearised passive 3-DOF model's "
+                    "analytic curves; magnitudes |output / w| in SI units.")
+    add_excitation_options(p)
+    for action in p._actions:  # the same option as run's, with this command's default
+        if action.dest == "bandwidth":
+            action.default = DEFAULT_BANDWIDTH
+            action.help = (f"random excitation band limit [Hz] (default: {DEFAULT_BANDWIDTH:g}"
+                           f" here, broad enough for the wheel-hop resonance)")
+    add_rig_options(p)
+    add_road_rms(p)
+    p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS,
+                   help=f"random runs (seeds 0..N-1) per method (default: {DEFAULT_SEEDS})")
+    p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"],
+                   help="methods (default: A B C D)")
+    p.add_argument("--no-sweep", action="store_true", help="skip the sine-sweep estimate")
+    add_study_options(p, plots="the frequency-response figure")
+    p.set_defaults(func=cmd_freqresp)
+
+
+def cmd_freqresp(args) -> int:
+    from onewheel_mj.experiments.batch import Progress
+    from onewheel_mj.experiments.freqresp import OUTPUTS, freqresp
+
+    if args.seeds < 1:
+        raise ParameterError(f"--seeds must be >= 1, got {args.seeds}")
+    check_outputs(args)
+    spec = spec_from_args(args, method="A", options={})
+    options = key_values(args.option, "--option")
+    result = freqresp(spec, args.methods, list(range(args.seeds)), options,
+                      Progress(not args.quiet), jobs=args.jobs, sweep=not args.no_sweep)
+    print(summary(result, OUTPUTS))
+    if args.json:
+        write_json(args.json, result)
+        print(f"\nresults written to {args.json}")
+    if args.plots:
+        from onewheel_mj.report import freqresp_plots
+
+        written = freqresp_plots.write_figures(args.plots, result, args.format or "png")
+        print(f"{len(written)} figure(s) written to {args.plots}")
+    return 0
+
+
+def summary(result: dict, outputs) -> str:
+    """Peak magnitude and its frequency per method and output (random estimate)."""
+    import numpy as np
+
+    f = np.asarray(result["frequency_hz"])
+    lines = [f"{'method':<8}" + "".join(f"{key + ' peak':>28}" for key in outputs)]
+    for m, curves in result["methods"].items():
+        cells = []
+        for key in outputs:
+            mag = np.asarray(curves[key]["magnitude"], dtype=float)
+            k = int(np.nanargmax(mag))
+            cells.append(f"{mag[k]:>10.4g} {result['units'][key]:<9} at {f[k]:5.2f} Hz")
+        lines.append(f"{m:<8}" + "".join(f"{c:>28}" for c in cells))
+    return "\n".join(lines)

@@ -1,0 +1,151 @@
+"""Pictures of the rig: MuJoCo's own offscreen renderer on the MJCF (``MUJOCO_GL=egl``
+renders without a display), a still of the rig or the frames of a run replayed from its
+record, written as PNG, GIF (Pillow) or MP4 (the optional ``video`` extra: imageio with
+its ffmpeg).
+
+The record is replayed, not re-simulated: each frame sets the three slide joints to the
+recorded z1, z2, z3 (times ``scale``, the displacements being millimetres on a 1 m rig)
+and runs ``mj_forward``, so the picture is the run that the numbers describe.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+
+from onewheel_mj.errors import ParameterError
+from onewheel_mj.jsonio import atomic_file
+
+DEFAULT_SCALE = 20.0  # displacements drawn x20: 3 mm RMS becomes 6 cm, visible at 1 m
+DEFAULT_CAMERA = "oblique"
+# A free camera framing the whole rig from the front left and a little above; "front" and
+# "side" are the MJCF's own cameras.
+OBLIQUE = dict(lookat=(0.0, 0.0, 0.45), distance=1.75, azimuth=125.0, elevation=-14.0)
+CAMERAS = ("oblique", "front", "side")
+DEFAULT_SIZE = (960, 720)
+JOINTS = {"body_z": "body_disp", "wheel_z": "wheel_disp", "table_z": "table_disp"}
+VIDEO_SUFFIXES = (".gif", ".mp4")
+
+
+class RenderUnavailable(RuntimeError):
+    """MuJoCo's offscreen renderer cannot start in this process; the message says why."""
+
+
+def _gl() -> None:
+    """Ask for EGL; it only takes effect if MuJoCo is not imported yet."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def check_size(width: int, height: int) -> None:
+    """The offscreen buffer of the MJCF is 1280 x 720; larger frames are refused."""
+    for name, value, limit in (("--width", width, 1280), ("--height", height, 720)):
+        if not (isinstance(value, int) and 16 <= value <= limit):
+            raise ParameterError(f"{name} must be an integer in 16..{limit}, got {value!r}")
+
+
+class RigRenderer:
+    """An offscreen renderer of the rig's MJCF from one of its cameras."""
+
+    def __init__(self, params=None, camera: str = DEFAULT_CAMERA,
+                 size: tuple[int, int] = DEFAULT_SIZE) -> None:
+        _gl()
+        import mujoco
+
+        from onewheel_mj.model import build_model
+
+        check_size(*size)
+        self.mujoco = mujoco
+        self.model = build_model(params=params) if params is not None else build_model()
+        if camera not in CAMERAS:
+            raise ParameterError(f"--camera {camera!r}: choose from {', '.join(CAMERAS)}")
+        if camera == "oblique":
+            self.camera = mujoco.MjvCamera()
+            self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+            self.camera.lookat[:] = OBLIQUE["lookat"]
+            for key in ("distance", "azimuth", "elevation"):
+                setattr(self.camera, key, OBLIQUE[key])
+        else:
+            self.camera = camera
+        self.data = mujoco.MjData(self.model)
+        self.qpos_index = {j: self.model.joint(j).qposadr[0] for j in JOINTS}
+        try:
+            self.renderer = mujoco.Renderer(self.model, height=size[1], width=size[0])
+        except Exception as exc:  # no OpenGL context: MUJOCO_GL was not set before import
+            raise RenderUnavailable(
+                f"MuJoCo cannot render here ({type(exc).__name__}): set MUJOCO_GL=egl (or "
+                f"osmesa) before MuJoCo is imported") from exc
+
+    def frame(self, displacements: dict[str, float] | None = None,
+              scale: float = DEFAULT_SCALE) -> np.ndarray:
+        """An RGB frame (height, width, 3) with the joints at ``scale`` times the given
+        displacements (``body_disp``, ``wheel_disp``, ``table_disp`` [m]; none: at rest)."""
+        self.data.qpos[:] = self.model.qpos0
+        for joint, key in JOINTS.items():
+            if displacements is not None:
+                self.data.qpos[self.qpos_index[joint]] += scale * float(displacements[key])
+        self.mujoco.mj_forward(self.model, self.data)
+        self.renderer.update_scene(self.data, camera=self.camera)
+        return self.renderer.render().copy()
+
+    def replay(self, series: dict, scale: float = DEFAULT_SCALE, fps: float = 25.0,
+               seconds: float | None = None) -> Iterator[np.ndarray]:
+        """Frames of a recorded run at ``fps`` (the record is at 100 Hz)."""
+        t = np.asarray(series["t"], dtype=float)
+        step = max(1, int(round(100.0 / fps)))
+        stop = len(t) if seconds is None else int(np.searchsorted(t, t[0] + seconds))
+        for k in range(0, stop, step):
+            yield self.frame({key: series[key][k] for key in JOINTS.values()}, scale)
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+def write_png(path: str | Path, frame: np.ndarray) -> Path:
+    """Write one frame as PNG, atomically."""
+    from PIL import Image
+
+    path = Path(path)
+    with atomic_file(path) as tmp:
+        Image.fromarray(frame).save(tmp, format="PNG")
+    return path
+
+
+def write_video(path: str | Path, frames, fps: float) -> tuple[Path, int]:
+    """Write ``frames`` as GIF (Pillow) or MP4 (imageio + ffmpeg), atomically; returns the
+    path and the number of frames."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in VIDEO_SUFFIXES:
+        raise ParameterError(f"--video {str(path)!r}: the name must end in .gif or .mp4")
+    frames = list(frames)
+    with atomic_file(path) as tmp:
+        if suffix == ".gif":
+            from PIL import Image
+
+            images = [Image.fromarray(f).convert("P", palette=Image.Palette.ADAPTIVE)
+                      for f in frames]
+            images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                           duration=int(round(1000 / fps)), loop=0)
+        else:
+            import imageio.v2 as imageio
+
+            with imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps,
+                                    codec="libx264", macro_block_size=8) as writer:
+                for f in frames:
+                    writer.append_data(f)
+    return path, len(frames)
+
+
+def video_available(suffix: str) -> str | None:
+    """None if videos ending in ``suffix`` can be written here, else why not."""
+    if suffix.lower() != ".mp4":
+        return None
+    try:
+        import imageio  # noqa: F401
+        import imageio_ffmpeg  # noqa: F401
+    except ImportError:
+        return "an .mp4 needs the video extra: pip install 'onewheel-mj[video]' (or use .gif)"
+    return None
