@@ -68,16 +68,23 @@ def cmd_freqresp(args) -> int:
 
 
 def summary(result: dict, outputs) -> str:
-    """Peak magnitude and its frequency per method and output (random estimate)."""
+    """Peak magnitude and its frequency per method and output (random estimate, over the
+    bins where its coherence is at least 0.9)."""
     import numpy as np
 
     f = np.asarray(result["frequency_hz"])
-    lines = [f"{'method':<8}" + "".join(f"{key + ' peak':>28}" for key in outputs)]
+    lines = [f"{'method':<8}" + "".join(f"{key + ' peak (coherence >= 0.9)':>36}"
+                                        for key in outputs)]
     for m, curves in result["methods"].items():
         cells = []
         for key in outputs:
             mag = np.asarray(curves[key]["magnitude"], dtype=float)
+            mag = np.where(np.asarray(curves[key]["coherence"], dtype=float) >= 0.9, mag,
+                           np.nan)
+            if np.all(np.isnan(mag)):
+                cells.append("no coherent bin")
+                continue
             k = int(np.nanargmax(mag))
             cells.append(f"{mag[k]:>10.4g} {result['units'][key]:<9} at {f[k]:5.2f} Hz")
-        lines.append(f"{m:<8}" + "".join(f"{c:>28}" for c in cells))
+        lines.append(f"{m:<8}" + "".join(f"{c:>36}" for c in cells))
     return "\n".join(lines)

@@ -1,6 +1,7 @@
 """The figure of ``onewheel freqresp``: |w -> z1''|, |w -> z1 - z2|, |w -> z2 - w| per method
-(random H1 estimate solid, sine sweep dashed, the linearised passive model's analytic curve
-dotted) above the random estimate's coherence; drawn from the result's JSON alone."""
+(random H1 estimate solid where its coherence reaches :data:`MIN_COHERENCE`, sine sweep
+dashed, the linearised passive model's analytic curve dotted) above the random estimate's
+coherence; drawn from the result's JSON alone."""
 
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ from onewheel_mj.report.style import (  # noqa: E402
 TITLES = {"body_acc": "body acceleration  |w -> z1''|",
           "susp_defl": "suspension deflection  |w -> z1 - z2|",
           "tyre_defl": "tyre deflection  |w -> z2 - w|"}
+MIN_COHERENCE = 0.5  # the random estimate is drawn only where the coherence reaches it
 UNITS = {"body_acc": "[(m/s\N{SUPERSCRIPT TWO})/m]", "susp_defl": "[m/m]", "tyre_defl": "[m/m]"}
 
 
@@ -36,7 +38,9 @@ def fig_freqresp(result: dict, path: Path) -> Path:
         ax, cax = axes[0, col], axes[1, col]
         for m, curves in result["methods"].items():
             color = method_color(m)
-            ax.loglog(f, np.asarray(curves[key]["magnitude"], dtype=float), color=color,
+            magnitude = np.asarray(curves[key]["magnitude"], dtype=float)
+            coherent = np.asarray(curves[key]["coherence"], dtype=float) >= MIN_COHERENCE
+            ax.loglog(f, np.where(coherent, magnitude, np.nan), color=color,
                       lw=1.4, label=f"{method_label(m)}, random (H1)")
             cax.semilogx(f, np.asarray(curves[key]["coherence"], dtype=float), color=color,
                          lw=1.0)
@@ -46,7 +50,9 @@ def fig_freqresp(result: dict, path: Path) -> Path:
                           lw=0.9, ls="--", label=f"{method_label(m)}, sine sweep")
         if "analytic" in result:
             ax.loglog(f, np.asarray(result["analytic"][key]["magnitude"], dtype=float),
-                      color="0.35", lw=2.2, ls=":", label="linearised passive model (analytic)")
+                      color="0.35", lw=2.2, ls=":",
+                      label="linearised passive model (analytic; k1 only,\n"
+                            "the rig stiffens beyond the soft zone)")
         ax.set(title=TITLES[key], ylabel=f"|output / w| {UNITS[key]}")
         cax.set(xlabel="frequency [Hz]", ylabel="coherence [-]", ylim=(0, 1.05),
                 xlim=(max(f[0], 0.3), f[-1]))
@@ -56,7 +62,8 @@ def fig_freqresp(result: dict, path: Path) -> Path:
     bw = (meta.get("spec", {}).get("excitation") or {}).get("bandwidth")
     fig.suptitle(f"Frequency responses per method: random road"
                  f"{f' to {bw:g} Hz' if bw else ''}, {len(meta.get('seeds', []))} seeds "
-                 f"(H1, Welch {meta.get('welch', {}).get('nperseg', '?')} samples, Hann, 50%); "
+                 f"(H1, Welch {meta.get('welch', {}).get('nperseg', '?')} samples, Hann, 50%; "
+                 f"drawn where coherence >= {MIN_COHERENCE:g}); "
                  f"sweep {'-'.join(f'{x:g}' for x in result.get('sweep', {}).get('band_hz', []))}"
                  f" Hz", fontsize=11)
     return save_figure(fig, path)
