@@ -6,6 +6,7 @@ import math
 
 EXIT_BAD_INPUT = 2  # ParameterError: one line naming the bad value, before any work
 EXIT_FAILED = 3  # a run diverged or a study failed; what was recorded is still written
+EXIT_WRITE_FAILED = 1  # an output (e.g. a Rerun recording) could not be written completely
 
 
 class ParameterError(ValueError):
@@ -27,6 +28,11 @@ def check_nonnegative(owner: str, name: str, value: float) -> None:
     """Raise :class:`ParameterError` naming ``owner.name`` unless ``value`` is finite and >= 0."""
     if not (is_number(value) and value >= 0):
         raise ParameterError(f"{owner}.{name} must be a finite number >= 0, got {value!r}")
+
+
+class RecordingIncomplete(RuntimeError):
+    """A Rerun recording could not be written completely (flush failed or timed out, or the
+    file does not verify); no file is left under the target's name."""
 
 
 class RerunUnavailable(RuntimeError):

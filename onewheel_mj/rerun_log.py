@@ -31,11 +31,16 @@ settling run starts at 2.00 s; one row per 10 ms sample):
 ``rig/<body>/<geom>``           the body's geoms from the MJCF (boxes, cylinders, capsules,
                                 spheres), static, in the body's frame (``rig/body/body_block``,
                                 ``rig/wheel/tyre``, ``rig/table/table_plate``, ...)
-``rig/springs/support``         coil (LineStrips3D) ground_anchor -> table_bottom: support spring K
-``rig/springs/tyre``            coil table_top -> wheel_bottom: tyre air spring k2'
+``rig/springs/support``         coil ground_anchor -> table_bottom: support spring K
 ``rig/springs/suspension``      coil wheel_top -> body_bottom: suspension springs k1 (+ k1')
-``rig/actuator/cylinder``       pneumatic cylinder wheel_top -> body_bottom: barrel (on the body)
-                                and rod (on the wheel), two LineStrips3D
+``rig/springs/tyre``            the tyre's air spring k2' as a solid cylinder (bellows) filling
+                                table_top -> wheel_bottom, so the wheel stands on the table
+``rig/springs/<spring>``        each spring's shape is logged once (static, unit length along
+                                +z) and moved by a Transform3D per sample: translation = its
+                                lower site, scale z = the sites' distance (Rerun's MJCF/URDF
+                                loaders' way: geometry once, then transforms)
+``rig/body/cylinder_barrel``    pneumatic cylinder: barrel fixed to the body and rod fixed to
+``rig/wheel/cylinder_rod``      the wheel (static, they move with their bodies)
 ``rig/actuator/force``          Arrows3D beside the body (+u) and beside the wheel (-u),
                                 length = ``force_arrow_scale`` [m/N] * u
 ``signals/body_acc``            z1'' [m/s^2]   (Scalars; SeriesLines styling, static)
@@ -53,9 +58,17 @@ settling run starts at 2.00 s; one row per 10 ms sample):
 
 Samples that are NaN (``road_hat`` without an observer, ``fuzzy_s`` without a
 fuzzy controller) are not logged, so ``road/w_hat`` and ``controller/s`` exist
-only for methods that produce them. The drawing is at true scale by default
-(the displacements are millimetres on a 1 m rig); ``displacement_scale``
-exaggerates them and is stated in the 3D view's name and in ``run/metadata``.
+only for methods that produce them. The displacements are millimetres on a 1 m
+rig, 1-2 pixels at true scale: the drawing multiplies them by
+``displacement_scale`` (default :data:`DEFAULT_DISPLACEMENT_SCALE`, ``--rerun-scale``),
+stated in the 3D view's name and in ``run/metadata``.
+
+The file is written atomically: the sink writes a temporary file beside the target, which
+:meth:`RerunRecorder.close` flushes with a bounded wait, verifies with ``rerun rrd verify``
+and renames into place; a recording that is not fully written raises
+:class:`RecordingIncomplete` and leaves no file under the target's name.
+:class:`StudyRecorder` writes the runs of a study into one recording, each method and seed
+in its own subtree, with a blueprint overlaying the methods' body acceleration.
 """
 
 from __future__ import annotations
@@ -77,7 +90,10 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from onewheel_mj.errors import RerunUnavailable  # noqa: F401 (raised here, re-exported)
+from onewheel_mj.errors import (  # noqa: F401 (raised here, re-exported)
+    RecordingIncomplete,
+    RerunUnavailable,
+)
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.model import ModelOptions, build_model
 from onewheel_mj.params import ParameterError
@@ -86,7 +102,10 @@ TIMELINE = "sim_time"
 DEFAULT_BATCH = 50  # samples per send_columns batch in on_record (0.5 s of simulated time)
 DEFAULT_FORCE_ARROW_SCALE = 2e-3  # m/N: 77 N (1 V, settled) draws a 15 cm arrow; 26 N RMS ~ 5 cm
 DEFAULT_GRPC_PORT = 9876
+DEFAULT_DISPLACEMENT_SCALE = 20.0  # the largest displacements (~7 mm) drawn as ~15 cm
+DEFAULT_FLUSH_TIMEOUT = 30.0  # s: the longest close() waits for the file to be written
 METADATA_ENTITY = "run/metadata"
+
 
 
 @dataclass(frozen=True)
@@ -125,16 +144,25 @@ class Coil:
     lower: str
     upper: str
     radius: float  # m, coil radius (drawing only)
-    turns: int
+    turns: int  # 0: a solid cylinder (the tyre's air spring), not a coil
     color: tuple[int, int, int]
+
+    def shape(self):
+        """The spring at unit length along +z from its lower site, logged once."""
+        if self.turns == 0:
+            return rr.Cylinders3D(lengths=[1.0], radii=[self.radius], centers=[[0, 0, 0.5]],
+                                  colors=[self.color], fill_mode=rr.components.FillMode.Solid)
+        unit = _helix(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]), self.radius, self.turns)
+        return rr.LineStrips3D(unit, radii=[0.004], colors=[self.color])
 
 
 COILS = (
     Coil("rig/springs/support", "ground_anchor", "table_bottom", 0.06, 6, (90, 160, 230)),
-    Coil("rig/springs/tyre", "table_top", "wheel_bottom", 0.035, 4, (120, 120, 120)),
+    Coil("rig/springs/tyre", "table_top", "wheel_bottom", 0.07, 0, (45, 45, 45)),
     Coil("rig/springs/suspension", "wheel_top", "body_bottom", 0.07, 8, (60, 200, 90)),
 )
-CYLINDER_ENTITY = "rig/actuator/cylinder"
+BARREL_ENTITY = "rig/body/cylinder_barrel"
+ROD_ENTITY = "rig/wheel/cylinder_rod"
 CYLINDER_SITES = ("wheel_top", "body_bottom")  # rod end on the wheel, barrel end on the body
 CYLINDER_OVERLAP = 0.6  # barrel and rod each span this fraction of the rest gap
 FORCE_ENTITY = "rig/actuator/force"
@@ -197,6 +225,57 @@ def rerun_executable() -> str:
     )
 
 
+def _temp_beside(path: Path) -> Path:
+    """A new temporary file name beside ``path`` (created empty, as atomic_file does)."""
+    import tempfile
+
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    return Path(tmp)
+
+
+def verify_recording(path: str | os.PathLike, timeout: float = 60.0) -> str | None:
+    """None if ``path`` is a complete, loadable recording (``rerun rrd verify``), else one
+    line saying why not."""
+    p = Path(path)
+    if not p.is_file():
+        return "no such file"
+    if p.stat().st_size == 0:
+        return "the file is empty"
+    try:
+        done = subprocess.run([rerun_executable(), "rrd", "verify", str(p)],
+                              capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return f"rerun rrd verify did not finish within {timeout:g} s"
+    except OSError as exc:
+        return f"cannot run rerun rrd verify: {exc.strerror}"
+    text = (done.stdout + done.stderr).strip()
+    if done.returncode != 0 or "1 file verified without error" not in text:
+        lines = [ln for ln in text.splitlines() if ln.strip()]
+        why = next((ln for ln in lines if "rrd" in ln.lower() and ":" in ln),
+                   lines[-1] if lines else f"exit code {done.returncode}")
+        return f"not a valid Rerun recording ({why.strip()})"
+    return None
+
+
+def rrd_print(path: str | os.PathLike, verbose: int = 0, timeout: float = 60.0) -> str:
+    """The text of ``rerun rrd print`` (``-v`` repeated ``verbose`` times) of a recording:
+    Rerun's own reading of the file, for checks and tests."""
+    flags = ["-" + "v" * verbose] if verbose else []
+    done = subprocess.run([rerun_executable(), "rrd", "print", *flags, str(path)],
+                          capture_output=True, text=True, timeout=timeout, check=True)
+    return done.stdout
+
+
+def rrd_entities(path: str | os.PathLike) -> set[str]:
+    """The entity paths of a recording's data and blueprint stores, as Rerun reads them."""
+    out = set()
+    for line in rrd_print(path).splitlines():
+        if line.startswith("Chunk(") and " - /" in line:
+            out.add(line.split(" - ", 1)[1].split(" - ", 1)[0].strip())
+    return out
+
+
 def _require_display(what: str) -> None:
     if sys.platform.startswith("linux") and not (
         os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
@@ -213,12 +292,16 @@ def replay(path: str | os.PathLike, *, wait: bool = False, executable: str | Non
 
     Returns the viewer's :class:`subprocess.Popen` (``wait=False``) or its exit
     code (``wait=True``). Raises :class:`ParameterError` if the file does not
-    exist and :class:`RerunUnavailable` if the viewer cannot be started.
+    exist or is not a complete recording (``rerun rrd verify``, before any viewer
+    starts) and :class:`RerunUnavailable` if the viewer cannot be started.
     """
     p = Path(path).expanduser()
     if not p.is_file():
         raise ParameterError(f"cannot replay {str(path)!r}: no such file")
     exe = executable or rerun_executable()
+    problem = verify_recording(p)
+    if problem is not None:
+        raise ParameterError(f"cannot replay {str(path)!r}: {problem}")
     _require_display("the Rerun viewer")
     try:
         proc = subprocess.Popen([exe, str(p)])
@@ -387,7 +470,8 @@ class RerunRecorder:
         Rerun's application id and the recording's display name (default:
         ``"method M, seed S"`` once :meth:`log_result` sees the run).
     displacement_scale : float
-        Factor on z1, z2, z3 in the 3D drawing only (default 1, true scale).
+        Factor on z1, z2, z3 in the 3D drawing only (default
+        :data:`DEFAULT_DISPLACEMENT_SCALE`; 1 is true scale).
     force_arrow_scale : float
         Length of the force arrows per newton [m/N] (default 2 mm/N).
     batch : int
@@ -402,9 +486,10 @@ class RerunRecorder:
         application_id: str = "onewheel_mj",
         recording_name: str | None = None,
         *,
-        displacement_scale: float = 1.0,
+        displacement_scale: float = DEFAULT_DISPLACEMENT_SCALE,
         force_arrow_scale: float = DEFAULT_FORCE_ARROW_SCALE,
         batch: int = DEFAULT_BATCH,
+        flush_timeout: float = DEFAULT_FLUSH_TIMEOUT,
     ) -> None:
         for name, value in (("displacement_scale", displacement_scale),
                             ("force_arrow_scale", force_arrow_scale)):
@@ -429,10 +514,13 @@ class RerunRecorder:
         self._last_t: float | None = None
         self._closed = False
 
+        self.flush_timeout = float(flush_timeout)
+        self._tmp_path: Path | None = None
         self.rec = rr.RecordingStream(application_id)  # neither global nor thread default
         sinks = []
         if self.save_path is not None:
-            sinks.append(rr.FileSink(str(self.save_path)))
+            self._tmp_path = _temp_beside(self.save_path)
+            sinks.append(rr.FileSink(str(self._tmp_path)))
         if live is not False:
             self.live_url = self._open_live(live)
             sinks.append(rr.GrpcSink(self.live_url))
@@ -494,11 +582,12 @@ class RerunRecorder:
         for entity, arch in self.drawing.geoms:
             rec.log(entity, arch, static=True)
         for coil in COILS:
-            rec.log(coil.entity, rr.LineStrips3D.from_fields(radii=[0.004], colors=[coil.color]),
-                    static=True)
-        rec.log(CYLINDER_ENTITY, rr.LineStrips3D.from_fields(
-            radii=[0.02, 0.008], colors=[[200, 200, 210], [240, 240, 240]],
-            labels=["cylinder (on body)", "rod (on wheel)"], show_labels=False), static=True)
+            rec.log(coil.entity, coil.shape(), static=True)
+        barrel, rod = self._cylinder()
+        rec.log(BARREL_ENTITY, rr.LineStrips3D([barrel], radii=[0.02],
+                                               colors=[[200, 200, 210]]), static=True)
+        rec.log(ROD_ENTITY, rr.LineStrips3D([rod], radii=[0.008], colors=[[240, 240, 240]]),
+                static=True)
         rec.log(FORCE_ENTITY, rr.Arrows3D.from_fields(
             radii=[0.012, 0.012], colors=[[255, 60, 40], [255, 160, 40]],
             labels=["+u on body", "-u on wheel"]), static=True)
@@ -590,14 +679,13 @@ class RerunRecorder:
             pos = np.repeat(self.drawing.rest[body][None, :], n, axis=0)
             pos[:, 2] += scale * np.asarray(series[key][rows], dtype=float)
             rec.send_columns(f"rig/{body}", times, rr.Transform3D.columns(translation=pos))
-        sites = {name: self.drawing.site_positions(name, series, rows, scale)
-                 for name in {c.lower for c in COILS} | {c.upper for c in COILS}
-                 | set(CYLINDER_SITES)}
-        for coil in COILS:
-            strips = _helix(sites[coil.lower], sites[coil.upper], coil.radius, coil.turns)
-            rec.send_columns(coil.entity, times, rr.LineStrips3D.columns(strips=strips))
-        rec.send_columns(CYLINDER_ENTITY, times,
-                         rr.LineStrips3D.columns(strips=self._cylinder(sites)).partition([2] * n))
+        for coil in COILS:  # geometry logged once: only the spring's transform per sample
+            lower = self.drawing.site_positions(coil.lower, series, rows, scale)
+            upper = self.drawing.site_positions(coil.upper, series, rows, scale)
+            stretch = np.ones((n, 3))
+            stretch[:, 2] = np.maximum(upper[:, 2] - lower[:, 2], 1e-4)
+            rec.send_columns(coil.entity, times,
+                             rr.Transform3D.columns(translation=lower, scale=stretch))
         force = np.asarray(series["force"][rows], dtype=float) * self.force_arrow_scale
         origins = np.empty((n, 2, 3))
         origins[:, 0] = self.drawing.site_positions("body_imu", series, rows, scale)
@@ -610,17 +698,16 @@ class RerunRecorder:
         self._sent = b
         self._last_t = float(series["t"][b - 1])
 
-    def _cylinder(self, sites: dict) -> np.ndarray:
-        """Barrel from the body end down, rod from the wheel end up: (2n, 2, 3) strips."""
-        rod_end, barrel_end = (sites[name] for name in CYLINDER_SITES)
-        rest_gap = (self.drawing.site_rest[CYLINDER_SITES[1]]
-                    - self.drawing.site_rest[CYLINDER_SITES[0]])
-        reach = CYLINDER_OVERLAP * rest_gap
-        n = len(rod_end)
-        strips = np.empty((n, 2, 2, 3))
-        strips[:, 0, 0], strips[:, 0, 1] = barrel_end, barrel_end - reach
-        strips[:, 1, 0], strips[:, 1, 1] = rod_end, rod_end + reach
-        return strips.reshape(2 * n, 2, 3)
+    def _cylinder(self) -> tuple[np.ndarray, np.ndarray]:
+        """Barrel from the body end down (in the body's frame) and rod from the wheel end up
+        (in the wheel's frame): two (2, 3) strips."""
+        rod_site, barrel_site = CYLINDER_SITES
+        d = self.drawing
+        reach = CYLINDER_OVERLAP * (d.site_rest[barrel_site] - d.site_rest[rod_site])
+        barrel_end = d.site_rest[barrel_site] - d.rest["body"]
+        rod_end = d.site_rest[rod_site] - d.rest["wheel"]
+        return (np.stack([barrel_end, barrel_end - reach]),
+                np.stack([rod_end, rod_end + reach]))
 
     def _summary_markdown(self, result) -> str:
         meta = dict(result.meta or {})
@@ -648,18 +735,42 @@ class RerunRecorder:
 
     # -- teardown
 
-    def close(self, timeout: float = 10.0) -> None:
-        """Send what is buffered, flush, and close the sinks (the .rrd is complete afterwards)."""
+    def close(self, timeout: float | None = None) -> None:
+        """Send what is buffered, flush (waiting at most ``timeout`` s, default
+        ``flush_timeout``), close the sinks, then verify the file and rename it into place.
+
+        Raises :class:`RecordingIncomplete` (no file left under the target's name) if the
+        flush failed or timed out or the file does not verify. A live viewer that went away
+        only warns: the file is what must not be lost.
+        """
         if self._closed:
             return
         self._closed = True
+        timeout = self.flush_timeout if timeout is None else float(timeout)
+        flush_error = None
         try:
             self.flush()
             self.rec.flush(timeout_sec=timeout)
-        except RuntimeError as exc:  # a live viewer that went away must not lose the file
+        except Exception as exc:  # noqa: BLE001 (Rerun raises plain exceptions)
+            # A live viewer that went away fails the flush too: the file decides below.
+            flush_error = str(exc)
             warnings.warn(f"Rerun flush failed: {exc}", stacklevel=2)
         finally:
             self.rec.disconnect()
+        if self._tmp_path is None:
+            return
+        tmp, target = self._tmp_path, self.save_path
+        try:
+            problem = verify_recording(tmp)
+            if problem is not None:
+                if flush_error:
+                    problem += f"; the flush (at most {timeout:g} s) failed: {flush_error}"
+                raise RecordingIncomplete(f"the Rerun recording {str(target)!r} was not "
+                                          f"written completely: {problem}")
+            os.replace(tmp, target)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
 
     @property
     def samples_sent(self) -> int:
@@ -669,5 +780,11 @@ class RerunRecorder:
     def __enter__(self) -> RerunRecorder:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, exc_type, *exc) -> None:
+        if exc_type is not None and not self._closed:  # the run failed: write nothing
+            self._closed = True
+            self.rec.disconnect()
+            if self._tmp_path is not None and self._tmp_path.exists():
+                self._tmp_path.unlink()
+            return
         self.close()

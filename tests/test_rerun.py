@@ -41,12 +41,14 @@ STATIC_ENTITIES = (
     "rig", "rig/world/floor", "rig/world/pole_left", "rig/world/pole_right",
     "rig/table/table_plate", "rig/wheel/tyre", "rig/wheel/wheel_carriage",
     "rig/body/body_block", "rig/body/body_carriage", "run/metadata",
+    "rig/body/cylinder_barrel", "rig/wheel/cylinder_rod", "rig/springs/support",
+    "rig/springs/tyre", "rig/springs/suspension",
 )
-MOVING_ENTITIES = {  # entity -> its time-varying component
+MOVING_ENTITIES = {  # entity -> its time-varying component: transforms, and the force
     "rig/table": "Transform3D:translation", "rig/wheel": "Transform3D:translation",
-    "rig/body": "Transform3D:translation", "rig/springs/support": "LineStrips3D:strips",
-    "rig/springs/tyre": "LineStrips3D:strips", "rig/springs/suspension": "LineStrips3D:strips",
-    "rig/actuator/cylinder": "LineStrips3D:strips", "rig/actuator/force": "Arrows3D:vectors",
+    "rig/body": "Transform3D:translation", "rig/springs/support": "Transform3D:scale",
+    "rig/springs/tyre": "Transform3D:scale", "rig/springs/suspension": "Transform3D:scale",
+    "rig/actuator/force": "Arrows3D:vectors",
 }
 
 
@@ -207,16 +209,28 @@ def test_springs_and_cylinder_end_on_their_sites_and_arrows_show_the_force(tmp_p
     owner = {"ground_anchor": None, "table_top": "table_disp", "table_bottom": "table_disp",
              "wheel_bottom": "wheel_disp", "wheel_top": "wheel_disp", "body_bottom": "body_disp"}
     for coil in COILS:
-        _, strips = rec.column(coil.entity, "LineStrips3D:strips")
-        first = np.array([strip[0, 0] for strip in strips])  # one strip per row
-        last = np.array([strip[0, -1] for strip in strips])
-        np.testing.assert_allclose(first, site(coil.lower, owner[coil.lower]), atol=F32_ATOL)
-        np.testing.assert_allclose(last, site(coil.upper, owner[coil.upper]), atol=F32_ATOL)
-    _, cyl = rec.column("rig/actuator/cylinder", "LineStrips3D:strips")
-    barrel_top = np.array([c[0, 0] for c in cyl])  # strips: barrel, rod
-    rod_bottom = np.array([c[1, 0] for c in cyl])
-    np.testing.assert_allclose(barrel_top, site("body_bottom", "body_disp"), atol=F32_ATOL)
-    np.testing.assert_allclose(rod_bottom, site("wheel_top", "wheel_disp"), atol=F32_ATOL)
+        # The spring's unit shape (0..1 along z) is static; its transform per sample puts the
+        # lower end on the lower site and stretches z to the upper site.
+        _, moves = rec.column(coil.entity, "Transform3D:translation")
+        _, stretch = rec.column(coil.entity, "Transform3D:scale")
+        lower = np.array([m.reshape(3) for m in moves])
+        length = np.array([x.reshape(3) for x in stretch])
+        np.testing.assert_allclose(lower, site(coil.lower, owner[coil.lower]), atol=F32_ATOL)
+        upper = site(coil.upper, owner[coil.upper])
+        np.testing.assert_allclose(lower[:, 2] + length[:, 2], upper[:, 2], atol=2 * F32_ATOL)
+        np.testing.assert_array_equal(length[:, :2], 1.0)
+        assert coil.entity in rec.static  # the geometry, once
+    body_rest, wheel_rest = model.body("body").pos, model.body("wheel").pos
+    barrel = np.asarray(rec.static_value("rig/body/cylinder_barrel", "LineStrips3D:strips")[0])
+    rod = np.asarray(rec.static_value("rig/wheel/cylinder_rod", "LineStrips3D:strips")[0])
+    np.testing.assert_allclose(barrel[0] + body_rest, data_site["body_bottom"], atol=F32_ATOL)
+    np.testing.assert_allclose(rod[0] + wheel_rest, data_site["wheel_top"], atol=F32_ATOL)
+    # The tyre's air spring fills the gap between table and wheel at rest.
+    assert rerun_log.COILS[1].entity == "rig/springs/tyre"
+    tyre_scale = np.array([x.reshape(3) for x in rec.column("rig/springs/tyre",
+                                                            "Transform3D:scale")[1]])
+    gap = data_site["wheel_bottom"][2] - data_site["table_top"][2]
+    assert abs(np.median(tyre_scale[:, 2]) - gap) < 0.02 * gap
     _, vectors = rec.column("rig/actuator/force", "Arrows3D:vectors")
     v = np.array([x.reshape(2, 3) for x in vectors])
     k = rerun_log.DEFAULT_FORCE_ARROW_SCALE
@@ -457,9 +471,58 @@ def test_replay_without_a_rerun_executable_says_how_to_get_one(tmp_path, monkeyp
         replay(path)
 
 
-def test_replay_runs_the_viewer_on_the_file(tmp_path, monkeypatch):
+def test_replay_of_a_corrupt_or_truncated_file_is_refused_before_any_viewer(tmp_path, model,
+                                                                           capsys):
+    from onewheel_mj.cli import main
+
+    good = tmp_path / "run.rrd"
+    record(good, model, "at_end")
+    truncated = tmp_path / "truncated.rrd"
+    truncated.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+    garbage = tmp_path / "garbage.rrd"
+    garbage.write_bytes(b"not a recording\n")
+    for path in (truncated, garbage, tmp_path / "empty.rrd"):
+        path.touch()
+        with pytest.raises(ParameterError, match="cannot replay"):
+            replay(path, executable="/nonexistent/viewer")  # never started
+        assert main(["replay", str(path)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and str(path) in err[0], err
+
+
+def test_a_recording_not_fully_written_is_an_error_and_leaves_no_file(tmp_path, model,
+                                                                      monkeypatch):
+    """A flush that times out and a file that then does not verify (as a full disk leaves
+    it): RecordingIncomplete naming both, the previous file untouched, no temporary left."""
     path = tmp_path / "run.rrd"
-    path.write_bytes(b"")
+    path.write_bytes(b"the previous file")
+    rec = RerunRecorder(model, save_path=path)
+    rec.log_result(onewheel_mj.run(**SHORT))
+
+    def stuck(**kwargs):
+        raise RuntimeError(f"timed out after {kwargs.get('timeout_sec')} s")
+
+    monkeypatch.setattr(rec.rec, "flush", stuck)
+    monkeypatch.setattr(rerun_log, "verify_recording", lambda p: "missing RRD footer")
+    with pytest.warns(UserWarning, match="flush failed"), \
+            pytest.raises(rerun_log.RecordingIncomplete, match="footer.*timed out after 0.5"):
+        rec.close(timeout=0.5)
+    assert path.read_bytes() == b"the previous file"  # left as it was
+    assert [p.name for p in tmp_path.iterdir()] == ["run.rrd"]  # no temporary file left
+
+
+def test_the_file_appears_only_when_complete(tmp_path, model):
+    path = tmp_path / "run.rrd"
+    with RerunRecorder(model, save_path=path) as rec:
+        rec.log_result(onewheel_mj.run(**SHORT))
+        assert not path.exists()  # written beside it until close() verifies it
+    assert verify(path).returncode == 0
+    assert [p.name for p in tmp_path.iterdir()] == ["run.rrd"]
+
+
+def test_replay_runs_the_viewer_on_the_file(tmp_path, monkeypatch, model):
+    path = tmp_path / "run.rrd"
+    record(path, model, "at_end")
     log = tmp_path / "argv.txt"
     fake = tmp_path / "fake_rerun"
     fake.write_text(f'#!/bin/sh\necho "$@" > {log}\n')

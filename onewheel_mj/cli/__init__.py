@@ -10,7 +10,8 @@ A-D against Table 2), ``sweep`` (sensitivity of A-D to any spec field),
 Each subcommand lives in its own module here (:mod:`.run`, :mod:`.studies`,
 :mod:`.compare`); their shared option groups and input checks in :mod:`.args`.
 
-Exit codes: 0 success, 2 bad input (one line naming the bad value),
+Exit codes: 0 success, 1 an output could not be written completely (one line),
+2 bad input (one line naming the bad value),
 3 the simulation diverged or a study failed (what was recorded is still written).
 """
 
@@ -19,7 +20,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-from onewheel_mj.errors import EXIT_BAD_INPUT, EXIT_FAILED, RerunUnavailable
+from onewheel_mj.errors import (
+    EXIT_BAD_INPUT,
+    EXIT_FAILED,
+    EXIT_WRITE_FAILED,
+    RecordingIncomplete,
+    RerunUnavailable,
+)
 from onewheel_mj.params import ParameterError
 
 
@@ -63,6 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     except RerunUnavailable as exc:
         print(f"onewheel: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except RecordingIncomplete as exc:
+        print(f"onewheel: error: {exc}", file=sys.stderr)
+        return EXIT_WRITE_FAILED
     except KeyboardInterrupt:
         print("onewheel: interrupted", file=sys.stderr)
         return 130
