@@ -231,7 +231,26 @@ def _temp_beside(path: Path) -> Path:
 
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # as open() would create it, not mkstemp's 0600
     return Path(tmp)
+
+
+def _publish(tmp: Path, target: Path, flush_error: str | None, timeout: float) -> None:
+    """Verify the written temporary file and rename it to ``target``; else remove it and
+    raise :class:`RecordingIncomplete`."""
+    try:
+        problem = verify_recording(tmp)
+        if problem is not None:
+            if flush_error:
+                problem += f"; the flush (at most {timeout:g} s) failed: {flush_error}"
+            raise RecordingIncomplete(f"the Rerun recording {str(target)!r} was not "
+                                      f"written completely: {problem}")
+        os.replace(tmp, target)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
 
 
 def verify_recording(path: str | os.PathLike, timeout: float = 60.0) -> str | None:
@@ -757,20 +776,8 @@ class RerunRecorder:
             warnings.warn(f"Rerun flush failed: {exc}", stacklevel=2)
         finally:
             self.rec.disconnect()
-        if self._tmp_path is None:
-            return
-        tmp, target = self._tmp_path, self.save_path
-        try:
-            problem = verify_recording(tmp)
-            if problem is not None:
-                if flush_error:
-                    problem += f"; the flush (at most {timeout:g} s) failed: {flush_error}"
-                raise RecordingIncomplete(f"the Rerun recording {str(target)!r} was not "
-                                          f"written completely: {problem}")
-            os.replace(tmp, target)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
+        if self._tmp_path is not None:
+            _publish(self._tmp_path, self.save_path, flush_error, timeout)
 
     @property
     def samples_sent(self) -> int:
@@ -785,6 +792,126 @@ class RerunRecorder:
             self._closed = True
             self.rec.disconnect()
             if self._tmp_path is not None and self._tmp_path.exists():
+                self._tmp_path.unlink()
+            return
+        self.close()
+
+
+# --------------------------------------------------------------------------- studies
+
+STUDY_SIGNALS = ("body_acc", "susp_defl", "tyre_defl", "force", "valve_voltage", "road",
+                 "road_hat")
+
+
+def _method_rgb(method: str) -> list[int]:
+    """The method's plot colour (its registered matplotlib colour) as RGB."""
+    from matplotlib.colors import to_rgb
+
+    from onewheel_mj.controllers.registry import method_style
+
+    color = method_style(method).color or "0.5"
+    return [int(round(255 * c)) for c in to_rgb(color)]
+
+
+def run_entity(group: str, method: str, seed: int) -> str:
+    """The subtree of one run of a study: ``runs/<group>/<method>/seed<k>``."""
+    return f"runs/{group}/{method}/seed{seed}"
+
+
+class StudyRecorder:
+    """The runs of a study (``reproduce``: each bandwidth, method and seed) in one recording,
+    each run in its own subtree ``runs/<group>/<method>/seed<k>/signals/<signal>``, with a
+    blueprint overlaying the methods' body acceleration per group (first seed), a view per
+    group and method with every seed, and the study's summary as a document.
+
+    The file is written like :class:`RerunRecorder`'s: beside the target, flushed with a
+    bounded wait, verified and renamed on :meth:`close`.
+    """
+
+    def __init__(self, save_path: str | os.PathLike, study: str = "study",
+                 application_id: str = "onewheel_mj", *,
+                 flush_timeout: float = DEFAULT_FLUSH_TIMEOUT) -> None:
+        self.save_path = check_output_path(save_path)
+        self.study = study
+        self.flush_timeout = float(flush_timeout)
+        self._tmp_path = _temp_beside(self.save_path)
+        self.rec = rr.RecordingStream(application_id)
+        self.rec.set_sinks(rr.FileSink(str(self._tmp_path)))
+        self.rec.send_recording_name(study)
+        self.runs: dict[str, dict[str, list[int]]] = {}  # group -> method -> seeds
+        self._closed = False
+
+    def log_run(self, result, group: str, method: str, seed: int) -> None:
+        """Log one run's signals under :func:`run_entity`."""
+        base = run_entity(group, method, seed)
+        t = np.asarray(result.series["t"], dtype=float)
+        color = _method_rgb(method)
+        labels = {s.key: s.label for s in SIGNALS}
+        for key in STUDY_SIGNALS:
+            values = np.asarray(result.series.get(key, np.full(len(t), np.nan)), dtype=float)
+            finite = np.isfinite(values)
+            if not finite.any():
+                continue
+            entity = f"{base}/signals/{key}"
+            self.rec.log(entity, rr.SeriesLines(names=f"{method}, seed {seed}: "
+                                                f"{labels.get(key, key)}",
+                                                colors=[color], widths=1.2), static=True)
+            self.rec.send_columns(entity, [_time_column(t[finite])],
+                                  rr.Scalars.columns(scalars=values[finite]))
+        self.runs.setdefault(group, {}).setdefault(method, []).append(int(seed))
+
+    def log_summary(self, markdown: str) -> None:
+        """The study's result as a static markdown document (``study/summary``)."""
+        self.rec.log("study/summary", rr.TextDocument(markdown,
+                                                      media_type=rr.MediaType.MARKDOWN),
+                     static=True)
+
+    def blueprint(self) -> rrb.Blueprint:
+        """Per group: body acceleration of every method's first seed overlaid, then one view
+        per method with all its seeds."""
+        tabs = []
+        for group, methods in self.runs.items():
+            first = [f"+ /{run_entity(group, m, seeds[0])}/signals/body_acc"
+                     for m, seeds in methods.items()]
+            overlay = rrb.TimeSeriesView(
+                origin="/", contents=first,
+                name=f"body acceleration z1'' [m/s²], {group}: "
+                     f"{', '.join(methods)} (seed {next(iter(methods.values()))[0]})")
+            per_method = [rrb.TimeSeriesView(
+                origin="/", contents=[f"+ /runs/{group}/{m}/**/signals/body_acc"],
+                name=f"{m}: body acceleration [m/s²], seeds {seeds[0]}-{seeds[-1]}")
+                for m, seeds in methods.items()]
+            tabs.append(rrb.Vertical(overlay, rrb.Grid(*per_method), row_shares=[2, 2],
+                                     name=f"{self.study} {group}"))
+        docs = rrb.TextDocumentView(origin="study/summary", name="summary")
+        return rrb.Blueprint(rrb.Horizontal(rrb.Tabs(*tabs), docs, column_shares=[4, 1]),
+                             rrb.TimePanel(timeline=TIMELINE))
+
+    def close(self, timeout: float | None = None) -> None:
+        """Send the blueprint, flush (bounded), verify and rename the file into place."""
+        if self._closed:
+            return
+        self._closed = True
+        timeout = self.flush_timeout if timeout is None else float(timeout)
+        flush_error = None
+        try:
+            if self.runs:
+                self.rec.send_blueprint(self.blueprint(), make_active=True, make_default=True)
+            self.rec.flush(timeout_sec=timeout)
+        except Exception as exc:  # noqa: BLE001
+            flush_error = str(exc)
+        finally:
+            self.rec.disconnect()
+        _publish(self._tmp_path, self.save_path, flush_error, timeout)
+
+    def __enter__(self) -> StudyRecorder:
+        return self
+
+    def __exit__(self, exc_type, *exc) -> None:
+        if exc_type is not None and not self._closed:
+            self._closed = True
+            self.rec.disconnect()
+            if self._tmp_path.exists():
                 self._tmp_path.unlink()
             return
         self.close()

@@ -19,7 +19,7 @@ from onewheel_mj.params import ParameterError
 
 # The options of `run` that do not describe the run itself; every other one does, and
 # --spec FILE gives those all at once.
-OUTPUT_OPTIONS = ("help", "spec", "save", "json", "rerun_save", "rerun_live")
+OUTPUT_OPTIONS = ("help", "spec", "save", "json", "rerun_save", "rerun_live", "rerun_scale")
 
 
 def add_subcommands(sub) -> None:
@@ -54,12 +54,38 @@ def add_subcommands(sub) -> None:
                    help="stream to a Rerun viewer while the run goes: spawns one (needs a "
                         "display) or, given a URL such as rerun+http://127.0.0.1:9876/proxy, "
                         "streams to a running viewer")
+    add_rerun_scale(p)
     p.set_defaults(func=cmd_run, parser=p)
 
     p = sub.add_parser("replay", help="open a Rerun recording",
                        description="Open a Rerun recording (.rrd) in the Rerun viewer.")
     p.add_argument("path", help="the .rrd file")
     p.set_defaults(func=cmd_replay)
+
+
+RERUN_SCALE_DEFAULT = 20.0  # rerun_log.DEFAULT_DISPLACEMENT_SCALE (not imported: no Rerun here)
+
+
+def add_rerun_scale(p: argparse.ArgumentParser) -> None:
+    """``--rerun-scale N``: the factor on the displacements in the Rerun 3D view."""
+    p.add_argument("--rerun-scale", type=float, default=None, metavar="N",
+                   help=f"factor on the displacements in the Rerun 3D view, stated in its "
+                        f"title (default: {RERUN_SCALE_DEFAULT:g}; 1 is true scale, "
+                        f"millimetres on a 1 m rig)")
+
+
+def rerun_scale(args) -> float:
+    """The ``--rerun-scale`` of ``args`` (checked), or the default; an error without a
+    Rerun output."""
+    scale = getattr(args, "rerun_scale", None)
+    if scale is None:
+        return RERUN_SCALE_DEFAULT
+    if not (getattr(args, "rerun_save", None) or getattr(args, "rerun_live", None)):
+        raise ParameterError("--rerun-scale applies to a Rerun recording (--rerun-save or "
+                             "--rerun-live)")
+    if not (scale > 0 and scale < 1e4):
+        raise ParameterError(f"--rerun-scale must be in (0, 1e4), got {scale:g}")
+    return float(scale)
 
 
 def run_spec(args: argparse.Namespace):
@@ -91,6 +117,7 @@ def cmd_run(args) -> int:
     from onewheel_mj.runner import check
 
     spec = check(run_spec(args))
+    scale = rerun_scale(args)
     for flag, path in (("--save", args.save), ("--json", args.json)):
         if path:
             writable_file(path, flag)
@@ -105,7 +132,7 @@ def cmd_run(args) -> int:
     on_record = None
     if args.rerun_live:
         recorder = rerun_log.RerunRecorder(model_options, save_path=args.rerun_save,
-                                           live=args.rerun_live)
+                                           live=args.rerun_live, displacement_scale=scale)
         on_record = recorder.on_record
     try:
         result = onewheel_mj.run(spec, on_record=on_record)
@@ -115,7 +142,8 @@ def cmd_run(args) -> int:
         if recorder is not None:
             recorder.close()
     if args.rerun_save and not args.rerun_live:
-        with rerun_log.RerunRecorder(model_options, save_path=args.rerun_save) as rec:
+        with rerun_log.RerunRecorder(model_options, save_path=args.rerun_save,
+                                     displacement_scale=scale) as rec:
             rec.log_result(result)
     _print_run(result)
     if args.save:

@@ -37,6 +37,9 @@ def add_subcommands(sub) -> None:
     p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"],
                    help="methods to run (default: A B C D; A is always run)")
     add_study_options(p, plots="the paper's figures")
+    p.add_argument("--rerun-save", metavar="RUNS.rrd",
+                   help="write every run (each bandwidth, method and seed its own subtree) "
+                        "to one Rerun recording, its layout overlaying the methods")
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser(
@@ -83,11 +86,18 @@ def cmd_reproduce(args) -> int:
         raise ParameterError(f"--seeds must be >= 1, got {seeds}")
     check_bandwidths(args.bandwidth)
     check_outputs(args)
+    if args.rerun_save:
+        from onewheel_mj import rerun_log
+
+        rerun_log.check_output_path(args.rerun_save)
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")
     result = reproduce(spec, args.bandwidth, seeds, args.methods, options,
-                       Progress(not args.quiet), keep_series=bool(args.plots), jobs=args.jobs)
+                       Progress(not args.quiet), keep_series=bool(args.plots or args.rerun_save),
+                       jobs=args.jobs)
     print(reproduce_report(public(result)))
+    if args.rerun_save:
+        _record_study(args.rerun_save, result, reproduce_report(public(result)))
     if args.json:
         write_json(args.json, public(result))
         print(f"\nresults written to {args.json}")
@@ -97,6 +107,20 @@ def cmd_reproduce(args) -> int:
         written = plots.paper_figures(args.plots, result, spec.rig, args.format or "png")
         print(f"{len(written)} figures written to {args.plots}")
     return _exit_code(result, "part(s) of the study")
+
+
+def _record_study(path: str, result: dict, report: str) -> None:
+    """Every run of a reproduce result into one Rerun recording."""
+    from onewheel_mj import rerun_log
+
+    seeds = result["meta"]["seeds"]
+    with rerun_log.StudyRecorder(path, study="reproduce") as rec:
+        for key, by_method in result["_all_runs"].items():
+            for method, runs in by_method.items():
+                for seed, run in zip(seeds, runs, strict=True):
+                    rec.log_run(run, f"{key}Hz", method, seed)
+        rec.log_summary("# onewheel reproduce\n\n```\n" + report + "\n```\n")
+    print(f"recording of every run written to {path}")
 
 
 def cmd_sweep(args) -> int:

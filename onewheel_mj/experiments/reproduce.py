@@ -85,6 +85,7 @@ def reproduce(
         "seeds": seeds, "methods": methods, "options": options, "spec": spec.to_dict(),
     }}
     runs: dict = {}
+    all_runs: dict = {}  # every seed's RunResult per method (keep_series; a recording)
     figures: dict = {}  # what Figs. 6-9 need, JSON-ready (spectra.study_figures)
     diverged: list[str] = []
     for bw in bandwidths:
@@ -116,12 +117,14 @@ def reproduce(
             table[m] = _method_entry(results[m], results["A"])
         out[key] = {m: table[m] for m in methods}
         runs[key] = {m: results[m][0] for m in results}
+        all_runs[key] = results
         figures[key] = spectra.study_figures(results)
     out["figures"] = figures
     if diverged:
         out["errors"] = diverged
     if keep_series:
         out["_runs"] = runs
+        out["_all_runs"] = all_runs
     return out
 
 
