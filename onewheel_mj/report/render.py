@@ -10,7 +10,9 @@ and runs ``mj_forward``, so the picture is the run that the numbers describe.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -121,7 +123,7 @@ def write_video(path: str | Path, frames, fps: float) -> tuple[Path, int]:
     if suffix not in VIDEO_SUFFIXES:
         raise ParameterError(f"--video {str(path)!r}: the name must end in .gif or .mp4")
     frames = list(frames)
-    with atomic_file(path) as tmp:
+    with _atomic_same_suffix(path) as tmp:
         if suffix == ".gif":
             from PIL import Image
 
@@ -137,6 +139,24 @@ def write_video(path: str | Path, frames, fps: float) -> tuple[Path, int]:
                 for f in frames:
                     writer.append_data(f)
     return path, len(frames)
+
+
+@contextlib.contextmanager
+def _atomic_same_suffix(path: Path) -> Iterator[Path]:
+    """Like :func:`onewheel_mj.jsonio.atomic_file`, but the temporary name keeps the target's
+    suffix (the video writer chooses its format by it)."""
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix,
+                                dir=path.parent or ".")
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        yield tmp
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
 
 
 def video_available(suffix: str) -> str | None:
