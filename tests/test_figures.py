@@ -201,3 +201,12 @@ def test_render_writes_a_picture_and_a_gif(tmp_path):
         assert len(np.unique(np.asarray(image.convert("L")))) > 20  # not a blank frame
     with Image.open(gif) as video:
         assert video.size == (320, 240) and video.n_frames == 10  # 0.4 s at 25 fps
+
+
+def test_rerun_scale_default_is_the_recorders_and_needs_a_recording(capsys):
+    from onewheel_mj import rerun_log
+    from onewheel_mj.cli.run import RERUN_SCALE_DEFAULT
+
+    assert RERUN_SCALE_DEFAULT == rerun_log.DEFAULT_DISPLACEMENT_SCALE
+    assert main(["run", "--rerun-scale", "5"]) == 2
+    assert "--rerun-save" in capsys.readouterr().err

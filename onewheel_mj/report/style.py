@@ -63,8 +63,8 @@ def level_colors(levels) -> dict[float, tuple]:
     levels = sorted({float(x) for x in levels})
     cmap = plt.get_cmap(LEVEL_CMAP)
     if len(levels) == 1:
-        return {levels[0]: cmap(0.45)}
-    return {lv: cmap(0.15 + 0.55 * i / (len(levels) - 1)) for i, lv in enumerate(levels)}
+        return {levels[0]: cmap(0.4)}
+    return {lv: cmap(0.1 + 0.5 * i / (len(levels) - 1)) for i, lv in enumerate(levels)}
 
 
 def check_format(fmt: str) -> str:
