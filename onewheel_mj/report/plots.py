@@ -31,6 +31,7 @@ from onewheel_mj.report.style import (  # noqa: E402
     DEFAULT_FORMAT,
     WELCH_NOTE,
     figure_path,
+    level_colors,
     method_color,
     method_label,
     save_figure,
@@ -153,8 +154,10 @@ def fig_membership(path: Path) -> Path:
     fuzzy = FuzzyReasoner(FuzzyParams())
     s = np.linspace(-2, 2, 401)
     fig, ax = plt.subplots(figsize=(6.5, 4))
-    for rule in fuzzy.params.rules:
-        ax.plot(s, rule.membership(s), label=f"set {rule.label}")
+    rules = fuzzy.params.rules
+    shades = level_colors(range(len(rules)))  # not the methods' colours
+    for i, rule in enumerate(rules):
+        ax.plot(s, rule.membership(s), color=shades[float(i)], label=f"set {rule.label}")
     ax.set(xlabel="normalised fuzzy input s [-]", ylabel="membership grade [-]",
            title="Fig. 5: membership functions and u_f(s)")
     ax2 = ax.twinx()

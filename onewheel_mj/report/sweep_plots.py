@@ -42,7 +42,7 @@ def fig_sweep(result: dict, path: Path) -> Path:
                      color=color, label=label)
     ax2.axhline(1.0, color="k", lw=0.8, label="ratio = 1 (as passive)")
     for ax in (ax1, ax2):
-        ax.set_xlabel(result["param"])
+        ax.set_xlabel(f"{result['param']} (SI units, as the spec holds it)")
         if not numeric:
             ax.set_xticks(x, [str(v) for v in values])
         ax.grid(alpha=0.3)
