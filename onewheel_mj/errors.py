@@ -38,3 +38,8 @@ class RerunUnavailable(RuntimeError):
 class OutputError(RuntimeError):
     """An output file could not be written (disk full, I/O error); the message names the file
     and the reason. The previous file under that name, if any, is left as it was."""
+
+
+class RecordingIncomplete(OutputError):
+    """A Rerun recording could not be written completely (flush failed or timed out, or the
+    file does not verify); no file is left under the target's name."""

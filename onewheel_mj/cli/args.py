@@ -173,6 +173,8 @@ def check_outputs(args, **more: str | None) -> None:
     outputs = {"--json": getattr(args, "json", None), **more}
     if outputs["--json"] is not None:
         writable_file(outputs["--json"], "--json", stdout=True)
+    if getattr(args, "format", None) and not getattr(args, "plots", None):
+        raise ParameterError(f"--format {args.format} needs --plots DIR")
     if getattr(args, "plots", None) is not None:
         writable_dir(args.plots, "--plots")
     distinct_outputs(outputs)
@@ -224,6 +226,12 @@ def add_alias(p: argparse.ArgumentParser, old: str, new: str, dest: str, **kwarg
                    default=argparse.SUPPRESS, **kwargs)
 
 
+def add_format(p: argparse.ArgumentParser) -> None:
+    """``--format``: the figures' file format (the list is :data:`report.style.FORMATS`)."""
+    p.add_argument("--format", choices=("png", "pdf", "svg"), default=None,
+                   help="figure format: png (200 dpi, default), pdf or svg (vector)")
+
+
 def default_jobs() -> int:
     """Worker processes for many-run studies: the machine's cores, at most 4."""
     return max(1, min(4, os.cpu_count() or 1))
@@ -247,7 +255,8 @@ def add_study_options(p: argparse.ArgumentParser, plots: str | None) -> None:
                    help="write the results as JSON (the study document, docs/study.schema.json;"
                         " '-': stdout)")
     if plots:
-        p.add_argument("--plots", metavar="DIR", help=f"write {plots} as PNG into DIR")
+        p.add_argument("--plots", metavar="DIR", help=f"write {plots} into DIR")
+        add_format(p)
     add_quiet(p)
 
 

@@ -110,6 +110,7 @@ def cmd_compare(args) -> int:
     if args.plots:
         from onewheel_mj.report import compare_plots
 
-        written = compare_plots.write_figures(make_dir(args.plots, "--plots"), result)
+        written = compare_plots.write_figures(make_dir(args.plots, "--plots"), result,
+                                              args.format or "png")
         status(args, f"{len(written)} figures written to {args.plots}")
     return 0

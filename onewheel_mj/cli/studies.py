@@ -41,6 +41,9 @@ def add_subcommands(sub) -> None:
                    help=f"a quick setting ({QUICK_SEEDS} seeds) for a first look")
     add_methods(p)
     add_study_options(p, plots="the paper's figures")
+    p.add_argument("--rerun-save", metavar="RUNS.rrd",
+                   help="write every run (each bandwidth, method and seed its own subtree) "
+                        "to one Rerun recording, its layout overlaying the methods")
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser(
@@ -62,7 +65,7 @@ def add_subcommands(sub) -> None:
     add_methods(p)
     p.add_argument("--recalibrate", action="store_true",
                    help="recalibrate the amplitude on A at every value (default: once, nominal)")
-    add_study_options(p, plots=None)
+    add_study_options(p, plots="the sweep's figure (RMS and ratio to A against the value)")
     p.set_defaults(func=cmd_sweep)
 
 
@@ -95,14 +98,21 @@ def cmd_reproduce(args) -> int:
     if seeds < 1:
         raise ParameterError(f"--seeds must be >= 1, got {seeds}")
     check_bandwidths(args.bandwidth)
+    if args.rerun_save:
+        from onewheel_mj import rerun_log
+
+        rerun_log.check_output_path(args.rerun_save)
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")
-    check_outputs(args)
+    check_outputs(args, **{"--rerun-save": args.rerun_save})
     result = reproduce(spec, args.bandwidth, seeds, args.methods, options,
-                       Progress(not args.quiet), keep_series=bool(args.plots), jobs=args.jobs)
+                       Progress(not args.quiet), keep_series=bool(args.plots or args.rerun_save),
+                       jobs=args.jobs)
     print(reproduce_report(public(result)), file=report_stream(args))
     warn_saturation((f"{key} Hz, method {m}", entry.get("saturated_fraction"))
                     for key in result["calibration"] for m, entry in result[key].items())
+    if args.rerun_save:
+        _record_study(args.rerun_save, result, reproduce_report(public(result)))
     if args.json:
         from onewheel_mj.outputs import write_json
         from onewheel_mj.report.documents import reproduce_document
@@ -112,9 +122,24 @@ def cmd_reproduce(args) -> int:
     if args.plots:
         from onewheel_mj.report import plots
 
-        written = plots.paper_figures(make_dir(args.plots, "--plots"), result, spec.rig)
+        written = plots.paper_figures(make_dir(args.plots, "--plots"), result, spec.rig,
+                                      args.format or "png")
         status(args, f"{len(written)} figures written to {args.plots}")
     return _exit_code(result, "part(s) of the study")
+
+
+def _record_study(path: str, result: dict, report: str) -> None:
+    """Every run of a reproduce result into one Rerun recording."""
+    from onewheel_mj import rerun_log
+
+    seeds = result["meta"]["seeds"]
+    with rerun_log.StudyRecorder(path, study="reproduce") as rec:
+        for key, by_method in result["_all_runs"].items():
+            for method, runs in by_method.items():
+                for seed, run in zip(seeds, runs, strict=True):
+                    rec.log_run(run, f"{key}Hz", method, seed)
+        rec.log_summary("# onewheel reproduce\n\n```\n" + report + "\n```\n")
+    print(f"recording of every run written to {path}")
 
 
 def cmd_sweep(args) -> int:
@@ -140,4 +165,10 @@ def cmd_sweep(args) -> int:
 
         write_json(args.json, sweep_document(result))
         status(args, f"results written to {shown(args.json)}")
+    if args.plots:
+        from onewheel_mj.report import sweep_plots
+
+        written = sweep_plots.write_figures(make_dir(args.plots, "--plots"), result,
+                                            args.format or "png")
+        status(args, f"{len(written)} figure(s) written to {args.plots}")
     return _exit_code(result, "value(s) of the sweep")

@@ -32,8 +32,8 @@ from onewheel_mj.experiments.batch import (
     statistics,
 )
 from onewheel_mj.experiments.calibration import calibrate
-from onewheel_mj.experiments.records import seed_values
 from onewheel_mj.experiments.limits import limit_counts
+from onewheel_mj.experiments.records import seed_values
 from onewheel_mj.params import ParameterError
 from onewheel_mj.runner import check
 from onewheel_mj.spec import RunSpec, resolve

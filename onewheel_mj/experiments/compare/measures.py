@@ -11,8 +11,8 @@ import numpy as np
 from onewheel_mj.experiments import stats
 from onewheel_mj.experiments.batch import per_seed, statistics
 from onewheel_mj.experiments.compare.variants import Variant
-from onewheel_mj.experiments.records import seed_values
 from onewheel_mj.experiments.limits import limit_counts
+from onewheel_mj.experiments.records import seed_values
 from onewheel_mj.metrics import RESULT_KEYS, rms
 from onewheel_mj.params import RigParams, susp_spring_force
 from onewheel_mj.runner import RunResult
