@@ -453,3 +453,47 @@ def test_compiled_callbacks_cache_in_the_user_cache_not_in_the_package():
     assert not list(package_cache.glob("compiled._make_pyfuncs*.nb*"))
     user_cache = Path(compiled.cache_dir())
     assert list(user_cache.glob("*/compiled._make_pyfuncs*.nbi"))
+
+
+
+def _valve_episode(rig, seed: int) -> np.ndarray:
+    """wheel_acc over 60 control steps of seeded random valve voltages from rest."""
+    rng = np.random.default_rng(seed)
+    rig.reset()
+    out = []
+    for _ in range(60):
+        rig.set_valve_voltage(rng.uniform(-8.0, 8.0))
+        rig.step()
+        out.append(rig.sensor("wheel_acc"))
+    return np.array(out)
+
+
+def test_python_callbacks_in_two_threads_equal_sequential_stepping():
+    """Two rigs with the Python callbacks stepped at once in two threads (MuJoCo releases
+    the GIL while stepping, so their callbacks interleave) give the sequential trajectories
+    bit for bit: the callbacks keep no state of their own between calls."""
+    import threading
+
+    from onewheel_mj.backends.mujoco_rig import MujocoRig
+    from onewheel_mj.excitation import random_road
+    from onewheel_mj.model import ModelOptions
+
+    seeds = (1, 2)
+    with callbacks.installed("python"):
+        rigs = [MujocoRig(random_road(1.0, 5.0, 1.43e-3, s, 1e5), ModelOptions()) for s in seeds]
+        sequential = [_valve_episode(rig, s) for rig, s in zip(rigs, seeds, strict=True)]
+        for _ in range(5):
+            threaded: dict[int, np.ndarray] = {}
+            barrier = threading.Barrier(len(rigs))
+
+            def work(i: int, barrier=barrier, threaded=threaded) -> None:
+                barrier.wait()
+                threaded[i] = _valve_episode(rigs[i], seeds[i])
+
+            threads = [threading.Thread(target=work, args=(i,)) for i in range(len(rigs))]
+            for t in threads:
+                t.start()
+            for t in threads:
+                t.join()
+            for i in range(len(rigs)):
+                assert np.array_equal(threaded[i], sequential[i]), f"rig {i}"

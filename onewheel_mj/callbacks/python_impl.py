@@ -80,9 +80,6 @@ def passive(m: mujoco.MjModel, d: mujoco.MjData) -> None:
     d.qfrc_passive[wheel] += force
 
 
-_ctrl_buf = np.zeros(1)
-
-
 def act_dyn(m: mujoco.MjModel, d: mujoco.MjData, actuator_id: int) -> float:
     """mjcb_act_dyn: valve/pressure dynamics 900/(s^2+30s+900) of the cylinder.
 
@@ -96,7 +93,9 @@ def act_dyn(m: mujoco.MjModel, d: mujoco.MjData, actuator_id: int) -> float:
     tag = _rig_tag(m)
     if tag is None or actuator_id != int(tag[TAG_CYL_ACT]):
         return 0.0
-    v = float(mujoco.mj_readCtrl(m, d, actuator_id, d.time, _ctrl_buf, 0)[0])
+    # A buffer of this call's own (rigs stepped in several threads run this callback
+    # concurrently); zero-order hold returns the history entry itself and leaves it unused.
+    v = float(mujoco.mj_readCtrl(m, d, actuator_id, d.time, np.zeros(1), 0)[0])
     lo, hi = m.actuator_ctrlrange[actuator_id]
     v = min(max(v, lo), hi)
     adr = m.actuator_actadr[actuator_id]
