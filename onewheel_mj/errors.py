@@ -3,6 +3,7 @@ heavy (``ParameterError``, exit 2, is also importable from :mod:`onewheel_mj.par
 the exit codes, and the number checks whose failure is a ParameterError."""
 
 import math
+import numbers
 
 EXIT_BAD_INPUT = 2  # ParameterError: one line naming the bad value, before any work
 EXIT_FAILED = 3  # a run diverged or a study failed; what was recorded is still written
@@ -13,20 +14,46 @@ class ParameterError(ValueError):
 
 
 def is_number(value: object) -> bool:
-    """A finite int or float (a bool is not a number here)."""
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    """A finite real number: int, float or a numpy scalar of either (a bool is not a number
+    here, nor numpy's)."""
+    return (isinstance(value, numbers.Real) and not isinstance(value, bool)
+            and type(value).__name__ != "bool" and math.isfinite(value))
 
 
-def check_positive(owner: str, name: str, value: float) -> None:
-    """Raise :class:`ParameterError` naming ``owner.name`` unless ``value`` is finite and > 0."""
+def is_integer(value: object) -> bool:
+    """An int or a numpy integer (a bool is not an integer here)."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool) \
+        and type(value).__name__ != "bool"
+
+
+def check_positive(owner: str, name: str, value: float, upper: float | None = None) -> float:
+    """``value`` as a float; :class:`ParameterError` naming ``owner.name`` unless it is
+    finite and > 0 (and <= ``upper`` if given)."""
     if not (is_number(value) and value > 0):
         raise ParameterError(f"{owner}.{name} must be a finite number > 0, got {value!r}")
+    if upper is not None and value > upper:
+        raise ParameterError(f"{owner}.{name} must be at most {upper:g}, got {value!r}")
+    return float(value)
 
 
-def check_nonnegative(owner: str, name: str, value: float) -> None:
-    """Raise :class:`ParameterError` naming ``owner.name`` unless ``value`` is finite and >= 0."""
+def check_nonnegative(owner: str, name: str, value: float, upper: float | None = None) -> float:
+    """``value`` as a float; :class:`ParameterError` naming ``owner.name`` unless it is
+    finite and >= 0 (and <= ``upper`` if given)."""
     if not (is_number(value) and value >= 0):
         raise ParameterError(f"{owner}.{name} must be a finite number >= 0, got {value!r}")
+    if upper is not None and value > upper:
+        raise ParameterError(f"{owner}.{name} must be at most {upper:g}, got {value!r}")
+    return float(value)
+
+
+def check_count(name: str, value: object, upper: int, why: str = "") -> int:
+    """``value`` as an int; :class:`ParameterError` naming ``name`` unless it is an integer
+    in [1, upper] (``why`` says where the bound comes from)."""
+    if not (is_integer(value) and value >= 1):
+        raise ParameterError(f"{name} must be an integer >= 1, got {value!r}")
+    if value > upper:
+        raise ParameterError(f"{name} must be at most {upper}{why}, got {value!r}")
+    return int(value)
 
 
 class RerunUnavailable(RuntimeError):

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from onewheel_mj.errors import is_number
 from onewheel_mj.params import ParameterError
 
 SHAPES = ("ideal", "butterworth")
@@ -141,8 +142,8 @@ def band_limited_noise(
     expected_var = float(np.sum(weights * gain**2) / n)
     if expected_var <= 0.0:
         raise ParameterError(
-            f"a {duration:g} s record has no frequency bin inside the {bandwidth:g} Hz band "
-            f"(resolution {1.0 / (n * sample_dt):.3g} Hz): make it longer"
+            f"bandwidth {bandwidth:g} Hz: a {duration:g} s record has no frequency bin inside "
+            f"the band (resolution {1.0 / (n * sample_dt):.3g} Hz): make it longer"
         )
     force = shaped / math.sqrt(expected_var) * road_rms * support_stiffness
     return Excitation(
@@ -231,8 +232,13 @@ def chirp_road(
 ) -> Excitation:
     """A linear sine sweep of the road input from ``f_start`` to ``f_end`` [Hz]."""
     for name, value in (("f_start", f_start), ("f_end", f_end)):
-        if not (math.isfinite(value) and value > 0):
-            raise ParameterError(f"chirp {name} must be > 0 Hz, got {value!r}")
+        # Below the 10 ms record's Nyquist frequency: a faster road is not what is observed.
+        if not (is_number(value) and 0 < value < RECORD_NYQUIST):
+            raise ParameterError(f"chirp {name} must be > 0 Hz and below the record's Nyquist "
+                                 f"frequency {RECORD_NYQUIST:g} Hz, got {value!r}")
+    if not is_number(road_amplitude):
+        raise ParameterError(f"chirp amplitude must be a finite number [m], got "
+                             f"{road_amplitude!r}")
     n = _grid(duration, sample_dt)
     t = np.arange(n) * sample_dt
     phase = 2 * math.pi * (f_start * t + 0.5 * (f_end - f_start) / duration * t**2)

@@ -15,6 +15,13 @@ import numpy as np
 from onewheel_mj.errors import ParameterError, check_nonnegative, check_positive
 from onewheel_mj.friction import FRICTION_MODES, FrictionConfig
 
+# Bounds of our own (README, Reliability): a mass below a gram is no
+# part of a quarter-car rig (and far lighter ones stop MuJoCo's compile, whose limit is
+# 1e-15 kg); the valve's dead time sizes MuJoCo's ctrl history buffer (dead_time / timestep
+# samples), and a second is 28 times the paper's 35 ms.
+MIN_MASS = 1e-3  # kg
+MAX_DEAD_TIME = 1.0  # s
+
 __all__ = [
     "FRICTION_MODES", "ActuatorParams", "FrictionConfig", "ParameterError", "RigParams",
     "parameter_names", "susp_spring_force",
@@ -35,9 +42,10 @@ class ActuatorParams:
     max_voltage: float = 10.0  # V; valve saturation, symmetric (our documented choice)
 
     def __post_init__(self) -> None:
-        check_nonnegative("ActuatorParams", "dead_time", self.dead_time)
+        _set(self, "dead_time",
+             check_nonnegative("ActuatorParams", "dead_time", self.dead_time, MAX_DEAD_TIME))
         for name in ("natural_freq", "damping_ratio", "force_per_volt", "max_voltage"):
-            check_positive("ActuatorParams", name, getattr(self, name))
+            _set(self, name, check_positive("ActuatorParams", name, getattr(self, name)))
 
 
 @dataclass(frozen=True)
@@ -62,17 +70,15 @@ class RigParams:
     actuator: ActuatorParams = field(default_factory=ActuatorParams)
 
     def __post_init__(self) -> None:
-        for name in (
-            "body_mass",
-            "wheel_mass",
-            "table_mass",
-            "susp_stiffness",
-            "tyre_stiffness",
-            "support_stiffness",
-        ):
-            check_positive("RigParams", name, getattr(self, name))
+        for name in ("body_mass", "wheel_mass", "table_mass"):
+            value = _set(self, name, check_positive("RigParams", name, getattr(self, name)))
+            if value < MIN_MASS:
+                raise ParameterError(f"RigParams.{name} must be at least {MIN_MASS:g} kg, got "
+                                     f"{getattr(self, name)!r}")
+        for name in ("susp_stiffness", "tyre_stiffness", "support_stiffness"):
+            _set(self, name, check_positive("RigParams", name, getattr(self, name)))
         for name in ("susp_extra_stiffness", "soft_zone", "susp_damping"):
-            check_nonnegative("RigParams", name, getattr(self, name))
+            _set(self, name, check_nonnegative("RigParams", name, getattr(self, name)))
         if not isinstance(self.actuator, ActuatorParams):
             raise ParameterError(
                 f"RigParams.actuator must be an ActuatorParams, got {type(self.actuator).__name__}"
@@ -98,7 +104,11 @@ class RigParams:
             raise ParameterError(
                 f"unknown parameter {unknown[0]!r}; known: {', '.join(parameter_names())}"
             )
-        actuator = dataclasses.replace(self.actuator, **actuator_changes)
+        actuator = rig_changes.pop("actuator", self.actuator)
+        if not isinstance(actuator, ActuatorParams):
+            raise ParameterError(f"actuator must be an ActuatorParams (or set actuator.NAME), "
+                                 f"got {actuator!r}")
+        actuator = dataclasses.replace(actuator, **actuator_changes)
         return dataclasses.replace(self, actuator=actuator, **rig_changes)
 
 
@@ -111,6 +121,12 @@ def susp_spring_force(params: RigParams, susp_defl):
     k1, k1x, a = params.susp_stiffness, params.susp_extra_stiffness, params.soft_zone
     extra = np.where(d > a, k1x * (d - a), np.where(d < -a, k1x * (d + a), 0.0))
     return k1 * d + extra
+
+
+def _set(obj: object, name: str, value: float) -> float:
+    """Store a checked value on a frozen dataclass (numpy scalars become plain floats)."""
+    object.__setattr__(obj, name, value)
+    return value
 
 
 def _field_names(cls: type) -> list[str]:

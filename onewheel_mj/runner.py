@@ -340,6 +340,8 @@ def spec_from_kwargs(
                                  "a FrictionConfig carries its own forces")
     else:
         friction = friction_modes.from_options(friction, friction_level, mu)
+    if params is not None and not isinstance(params, RigParams):
+        raise ParameterError(f"params must be a RigParams, got {params!r}")
     controller = as_controller(method, method_options)
     model = ModelSettings(friction=friction, callbacks=callbacks_impl, **model_fields)
     exc = (CustomExcitation(excitation) if excitation is not None

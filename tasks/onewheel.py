@@ -208,6 +208,7 @@ steps as :class:`~onewheel_mj.backends.mujoco_rig.MujocoRig` does.
 from __future__ import annotations
 
 import collections
+import inspect
 import math
 from dataclasses import dataclass
 
@@ -219,6 +220,8 @@ from dm_env import specs
 from onewheel_mj.tasks.physics import OBSERVATION_KEYS, Physics  # noqa: F401 (re-exported)
 
 from onewheel_mj import callbacks
+from onewheel_mj import friction as friction_modes
+from onewheel_mj.errors import is_number
 from onewheel_mj.excitation import (
     DEFAULT_FADE_IN,
     Excitation,
@@ -231,6 +234,12 @@ from onewheel_mj.model import CONTROL_DT, ModelOptions
 from onewheel_mj.paper import TABLE2_5HZ
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
 from onewheel_mj.runner import DEFAULT_DURATION, DEFAULT_ROAD_RMS, DEFAULT_SETTLE, samples
+from onewheel_mj.spec import (
+    CALLBACK_IMPLEMENTATIONS,
+    RandomExcitation,
+    check_run_length,
+    check_seed,
+)
 
 SUITE = containers.TaggedTasks()
 
@@ -331,11 +340,11 @@ class OneWheel(base.Task):
         self.n_steps = samples(time_limit, "time_limit")
         if self.n_steps < 1:
             raise ParameterError("time_limit must be at least 10 ms")
+        check_run_length(time_limit, "time_limit")
         samples(settle, "settle")  # a multiple of 10 ms; run_policy checks it against the length
-        if seed is not None and not (isinstance(seed, int | np.integer) and seed >= 0):
-            raise ParameterError(f"seed must be None or an integer >= 0, got {seed!r}")
-        if not (isinstance(reward_scale, int | float) and math.isfinite(reward_scale)
-                and reward_scale > 0):
+        if seed is not None:
+            seed = check_seed(seed, "seed (None or an integer)")
+        if not (is_number(reward_scale) and reward_scale > 0):
             raise ParameterError(f"reward_scale must be a finite number > 0, got {reward_scale!r}")
         self.excitation = excitation
         self.time_limit = float(time_limit)
@@ -405,18 +414,47 @@ class OneWheel(base.Task):
 
 class RigEnvironment(control.Environment):
     """``control.Environment`` whose :meth:`close` frees the Physics (and so releases the
-    rig's callbacks). The environment must not be used after ``close()``."""
+    rig's callbacks). After ``close()``, ``reset`` and ``step`` raise a RuntimeError that
+    says so."""
+
+    _closed = False
 
     def close(self) -> None:
+        self._closed = True
         physics = getattr(self, "_physics", None)
         if physics is not None:
             physics.free()
 
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RuntimeError("this onewheel environment is closed: load a new one")
 
-def _friction(friction, friction_level: float, mu: float) -> FrictionConfig:
+    def reset(self):
+        self._check_open()
+        return super().reset()
+
+    def step(self, action):
+        self._check_open()
+        return super().step(action)
+
+
+def _friction(friction, friction_level: float | None, mu: float | None) -> FrictionConfig:
+    """The friction mode, as the runner's keywords give it: a level without a mode that has
+    friction, or ``mu`` without the contact mode, is an error."""
     if isinstance(friction, FrictionConfig):
+        if friction_level is not None or mu is not None:
+            raise ParameterError("friction_level and mu describe a friction mode by name; a "
+                                 "FrictionConfig carries its own forces")
         return friction
-    return FrictionConfig.from_level(friction, friction_level, mu=mu)
+    return friction_modes.from_options(friction, friction_level, mu)
+
+
+def _random_road(bandwidth: float, road_rms, shape, order, settle) -> RandomRoad:
+    """The random road of a task, its options checked as a run spec checks them."""
+    checked = RandomExcitation(bandwidth, road_rms, shape, 4 if order is None else order)
+    samples(settle, "settle")
+    return RandomRoad(bandwidth, checked.road_rms, checked.shape, checked.order,
+                      fade_for(settle))
 
 
 def _environment(
@@ -427,8 +465,8 @@ def _environment(
     random=None,
     seed: int | None = None,
     friction="none",
-    friction_level: float = 0.0,
-    mu: float = 0.3,
+    friction_level: float | None = None,
+    mu: float | None = None,
     timestep: float = 5e-4,
     callbacks_impl: str = callbacks.DEFAULT_IMPLEMENTATION,
     params: RigParams | None = None,
@@ -438,6 +476,14 @@ def _environment(
 ) -> RigEnvironment:
     task = OneWheel(excitation, time_limit, seed=seed, observe_road=observe_road, settle=settle,
                     reward_scale=reward_scale, random=random)
+    if params is not None and not isinstance(params, RigParams):
+        raise ParameterError(f"params must be a RigParams, got {params!r}")
+    if callbacks_impl not in CALLBACK_IMPLEMENTATIONS:
+        raise ParameterError(f"unknown callbacks implementation (callbacks_impl) "
+                             f"{callbacks_impl!r}; choose one of "
+                             f"{', '.join(CALLBACK_IMPLEMENTATIONS)}")
+    if environment_kwargs is not None and not isinstance(environment_kwargs, dict):
+        raise ParameterError(f"environment_kwargs must be a dict, got {environment_kwargs!r}")
     env_kwargs = dict(environment_kwargs or {})
     control_timestep = env_kwargs.pop("control_timestep", CONTROL_DT)
     if not math.isclose(control_timestep, CONTROL_DT, rel_tol=0.0, abs_tol=1e-12):
@@ -474,10 +520,10 @@ def _environment(
 
 @SUITE.add("random", "paper")
 def random_5hz(time_limit=DEFAULT_RANDOM_TIME_LIMIT, random=None, *, road_rms=DEFAULT_ROAD_RMS,
-               shape="ideal", order=4, settle=DEFAULT_SETTLE, environment_kwargs=None,
+               shape="ideal", order=None, settle=DEFAULT_SETTLE, environment_kwargs=None,
                **options) -> RigEnvironment:
     """Band-limited (5 Hz) random road, the paper's main experiment."""
-    return _environment(RandomRoad(5.0, road_rms, shape, order, fade_for(settle)),
+    return _environment(_random_road(5.0, road_rms, shape, order, settle),
                         time_limit=time_limit,
                         settle=settle, random=random, environment_kwargs=environment_kwargs,
                         **options)
@@ -485,10 +531,10 @@ def random_5hz(time_limit=DEFAULT_RANDOM_TIME_LIMIT, random=None, *, road_rms=DE
 
 @SUITE.add("random", "paper")
 def random_2p5hz(time_limit=DEFAULT_RANDOM_TIME_LIMIT, random=None, *, road_rms=DEFAULT_ROAD_RMS,
-                 shape="ideal", order=4, settle=DEFAULT_SETTLE, environment_kwargs=None,
+                 shape="ideal", order=None, settle=DEFAULT_SETTLE, environment_kwargs=None,
                  **options) -> RigEnvironment:
     """Band-limited (2.5 Hz) random road, the paper's robustness test."""
-    return _environment(RandomRoad(2.5, road_rms, shape, order, fade_for(settle)),
+    return _environment(_random_road(2.5, road_rms, shape, order, settle),
                         time_limit=time_limit,
                         settle=settle, random=random, environment_kwargs=environment_kwargs,
                         **options)
@@ -499,12 +545,16 @@ def bump(time_limit=DEFAULT_BUMP_TIME_LIMIT, random=None, *, height=DEFAULT_BUMP
          length=DEFAULT_BUMP_LENGTH, start=None, settle=0.0, environment_kwargs=None,
          **options) -> RigEnvironment:
     """A single raised-cosine road bump."""
-    latest = BUMP_START_RANGE[1] if start is None else start
-    if not (math.isfinite(height) and math.isfinite(length) and length > 0):
-        raise ParameterError(f"bump height and length must be finite, length > 0; got "
-                             f"{height!r}, {length!r}")
-    if start is not None and not (math.isfinite(start) and start >= 0):
+    if not is_number(height):
+        raise ParameterError(f"bump height must be a finite number [m], got {height!r}")
+    if not (is_number(length) and length > 0):
+        raise ParameterError(f"bump length must be a finite number > 0 s, got {length!r}")
+    if start is not None and not (is_number(start) and start >= 0):
         raise ParameterError(f"bump start must be None or a time >= 0 s, got {start!r}")
+    latest = BUMP_START_RANGE[1] if start is None else start
+    if not is_number(time_limit):
+        raise ParameterError(f"time_limit must be a finite number of seconds, got "
+                             f"{time_limit!r}")
     if latest + length > time_limit:
         raise ParameterError(
             f"the bump (starting up to {latest} s, {length} s long) must end within "
@@ -527,6 +577,14 @@ def sine_sweep(time_limit=DEFAULT_SWEEP_TIME_LIMIT, random=None, *, f_start=SWEE
 ALL_TASKS = tuple(SUITE)
 
 
+def _task_arguments(task) -> set[str]:
+    """The keyword arguments a task function takes: its own and the environment's."""
+    def named(fn) -> set[str]:
+        return {n for n, p in inspect.signature(fn).parameters.items()
+                if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+    return (named(task) | named(_environment)) - {"excitation"}
+
+
 def load(task_name: str, task_kwargs: dict | None = None,
          environment_kwargs: dict | None = None) -> RigEnvironment:
     """The environment of task ``task_name`` (one of :data:`ALL_TASKS`), dm-control suite style.
@@ -538,7 +596,14 @@ def load(task_name: str, task_kwargs: dict | None = None,
         raise ParameterError(
             f"unknown onewheel task {task_name!r}; choose one of {', '.join(ALL_TASKS)}"
         )
+    if task_kwargs is not None and not isinstance(task_kwargs, dict):
+        raise ParameterError(f"task_kwargs must be a dict, got {task_kwargs!r}")
     task_kwargs = dict(task_kwargs or {})
+    known = _task_arguments(SUITE[task_name])
+    unknown = sorted(str(k) for k in task_kwargs if k not in known)
+    if unknown:
+        raise ParameterError(f"task {task_name!r} has no argument {unknown[0]!r}; known: "
+                             f"{', '.join(sorted(known))}")
     if environment_kwargs is not None:
         task_kwargs["environment_kwargs"] = environment_kwargs
     return SUITE[task_name](**task_kwargs)

@@ -7,9 +7,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 from pathlib import Path
 
 from onewheel_mj import friction
+from onewheel_mj.errors import check_count
 from onewheel_mj.excitation import SHAPES
 from onewheel_mj.params import FRICTION_MODES, FrictionConfig, ParameterError, RigParams
 from onewheel_mj.spec import (
@@ -64,11 +66,18 @@ def parse_value(text: str):
 def key_values(items: list[str] | None, what: str) -> dict:
     out = {}
     for item in items or []:
-        if "=" not in item:
+        if "=" not in item or not item.split("=", 1)[0].strip():
             raise ParameterError(f"{what} {item!r} must look like NAME=VALUE")
         key, value = item.split("=", 1)
         out[key.strip()] = parse_value(value.strip())
     return out
+
+
+def output_path(text: str) -> str:
+    """argparse type of an output file or folder: not empty (an empty name was ignored)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"an output path must not be empty, got {text!r}")
+    return text
 
 
 def params_from(args) -> RigParams:
@@ -130,8 +139,9 @@ def add_excitation_options(p: argparse.ArgumentParser, bandwidth_nargs: str | No
                         f"{_RUN.settle:g})")
     p.add_argument("--shape", default=_EXCITATION.shape, choices=SHAPES,
                    help="excitation spectrum shape (default: ideal band limit)")
-    p.add_argument("--order", type=int, default=_EXCITATION.order,
-                   help=f"Butterworth order (default: {_EXCITATION.order})")
+    p.add_argument("--order", type=int, default=None,
+                   help=f"Butterworth order, with --shape butterworth (default: "
+                        f"{_EXCITATION.order})")
 
 
 def add_road_rms(p: argparse.ArgumentParser) -> None:
@@ -148,6 +158,31 @@ def check_outputs(args) -> None:
         writable_dir(args.plots, "--plots")
 
 
+# Seeds per study at most: every method runs on every seed (reproduce: 4 methods x 12 s of
+# simulated time per seed and bandwidth); 1000 seeds are hours, 100000 were days and 50 GB.
+MAX_SEEDS = 1000
+MAX_JOBS = 256  # a typo guard; workers are also capped at the cores and at the runs
+
+
+def check_study_args(args, seeds: int) -> int:
+    """The checks every study shares, before any work: ``seeds`` (returned as an int),
+    ``--jobs`` (None becomes :func:`default_jobs`; more than the machine's cores is cut
+    to them, with a line on stderr) and the output paths."""
+    seeds = check_count("--seeds", seeds, MAX_SEEDS,
+                        " (every method runs on every seed)")
+    if args.jobs is None:
+        args.jobs = default_jobs()
+    else:
+        args.jobs = check_count("--jobs", args.jobs, MAX_JOBS)
+        cores = os.cpu_count() or 1
+        if args.jobs > cores:
+            print(f"onewheel: --jobs {args.jobs} is more than this machine's {cores} cores; "
+                  f"using {cores}", file=sys.stderr)
+            args.jobs = cores
+    check_outputs(args)
+    return seeds
+
+
 def default_jobs() -> int:
     """Worker processes for many-run studies: the machine's cores, at most 4."""
     return max(1, min(4, os.cpu_count() or 1))
@@ -155,7 +190,7 @@ def default_jobs() -> int:
 
 def add_jobs(p: argparse.ArgumentParser) -> None:
     """``--jobs``: worker processes for a study (results do not depend on it)."""
-    p.add_argument("--jobs", type=int, default=default_jobs(),
+    p.add_argument("--jobs", type=int, default=None,
                    help=f"worker processes; results do not depend on it (default: "
                         f"{default_jobs()}, this machine's cores up to 4)")
 
@@ -167,9 +202,11 @@ def add_study_options(p: argparse.ArgumentParser, plots: str | None) -> None:
                    help="controller option for every method that takes it, e.g. "
                         "observer_sign=-1 (repeatable)")
     add_jobs(p)
-    p.add_argument("--json", metavar="OUT.json", help="write the results as JSON")
+    p.add_argument("--json", metavar="OUT.json", type=output_path,
+                   help="write the results as JSON")
     if plots:
-        p.add_argument("--plots", metavar="DIR", help=f"write {plots} as PNG into DIR")
+        p.add_argument("--plots", metavar="DIR", type=output_path,
+                       help=f"write {plots} as PNG into DIR")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
 
@@ -199,6 +236,17 @@ def spec_from_args(args, method: str | None = None, options: dict | None = None)
     method = method if method is not None else getattr(args, "method", "A")
     if options is None:
         options = key_values(getattr(args, "option", None), "--option")
+    backend = getattr(args, "backend", _RUN.backend)
+    if backend != "mujoco":  # before the values are checked: the option itself is the error
+        for field in ("timestep", "integrator", "callbacks"):
+            if getattr(args, field, getattr(_MODEL, field)) != getattr(_MODEL, field):
+                raise ParameterError(f"--{field} applies to --backend mujoco only, not to "
+                                     f"{backend!r}")
+    shape = getattr(args, "shape", _EXCITATION.shape)
+    order = getattr(args, "order", None)
+    if order is not None and shape != "butterworth":
+        raise ParameterError(f"--order {order} applies to --shape butterworth only, not to "
+                             f"--shape {shape}")
     model = ModelSettings(
         friction=friction_from(args),
         timestep=getattr(args, "timestep", _MODEL.timestep),
@@ -211,10 +259,9 @@ def spec_from_args(args, method: str | None = None, options: dict | None = None)
     excitation = RandomExcitation(
         bandwidth=bandwidth[0] if isinstance(bandwidth, list) else bandwidth,
         road_rms=DEFAULT_ROAD_RMS if road_rms is None else road_rms,
-        shape=getattr(args, "shape", _EXCITATION.shape),
-        order=getattr(args, "order", _EXCITATION.order),
+        shape=shape,
+        order=_EXCITATION.order if order is None else order,
     )
-    backend = getattr(args, "backend", _RUN.backend)
     if backend != "mujoco":
         for field in ("timestep", "integrator", "callbacks", "solver"):
             if getattr(model, field) != getattr(_MODEL, field):

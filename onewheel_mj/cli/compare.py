@@ -8,12 +8,11 @@ from onewheel_mj.cli.args import (
     add_model_options,
     add_road_rms,
     add_study_options,
-    check_outputs,
+    check_study_args,
     key_values,
     spec_from_args,
 )
 from onewheel_mj.jsonio import write_json
-from onewheel_mj.params import ParameterError
 
 # The study's defaults, as in onewheel_mj.experiments.compare (not imported here, so that
 # `onewheel --help` does not load MuJoCo).
@@ -73,15 +72,14 @@ def cmd_compare(args) -> int:
     )
     from onewheel_mj.report.compare_tables import format_compare
 
-    if args.seeds < 1:
-        raise ParameterError(f"--seeds must be >= 1, got {args.seeds}")
+    args.seeds = check_study_args(args, args.seeds)
+    check_number(args.stick_threshold, "--stick-threshold [m/s]", strict=True)
     for level in args.friction_levels:
         check_number(level, "--friction-levels: a friction level [N]")
     check_number(args.contact_mu, "--mu", strict=True)
     for p in args.preload or []:
         check_number(p, "--preload [N]")
     solver = check_solver(key_values(args.solver, "--solver"))
-    check_outputs(args)
     # The rows set backend, friction and solver; the base spec carries the rest.
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")

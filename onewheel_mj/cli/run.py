@@ -11,6 +11,7 @@ from onewheel_mj.cli.args import (
     add_run_options,
     key_values,
     load_spec,
+    output_path,
     spec_from_args,
     writable_file,
 )
@@ -46,10 +47,12 @@ def add_subcommands(sub) -> None:
     add_rig_options(p)
     add_excitation_options(p)
     add_run_options(p)
-    p.add_argument("--save", metavar="RUN.npz", help="write the recorded series (.npz)")
-    p.add_argument("--json", metavar="OUT.json",
+    p.add_argument("--save", metavar="RUN.npz", type=output_path,
+                   help="write the recorded series (.npz)")
+    p.add_argument("--json", metavar="OUT.json", type=output_path,
                    help="write RMS values, J and the run's spec (.json)")
-    p.add_argument("--rerun-save", metavar="RUN.rrd", help="write a Rerun recording")
+    p.add_argument("--rerun-save", metavar="RUN.rrd", type=output_path,
+                   help="write a Rerun recording")
     p.add_argument("--rerun-live", nargs="?", const=True, default=None, metavar="URL",
                    help="stream to a Rerun viewer while the run goes: spawns one (needs a "
                         "display) or, given a URL such as rerun+http://127.0.0.1:9876/proxy, "

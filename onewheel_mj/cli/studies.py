@@ -9,14 +9,13 @@ from onewheel_mj.cli.args import (
     add_excitation_options,
     add_rig_options,
     add_study_options,
-    check_outputs,
+    check_study_args,
     key_values,
     parse_value,
     spec_from_args,
 )
 from onewheel_mj.errors import EXIT_FAILED
 from onewheel_mj.jsonio import write_json
-from onewheel_mj.params import ParameterError
 
 QUICK_SEEDS = 8
 DEFAULT_SEEDS = 16
@@ -79,10 +78,8 @@ def cmd_reproduce(args) -> int:
 
     seeds = args.seeds if args.seeds is not None else (QUICK_SEEDS if args.quick
                                                        else DEFAULT_SEEDS)
-    if seeds < 1:
-        raise ParameterError(f"--seeds must be >= 1, got {seeds}")
+    seeds = check_study_args(args, seeds)
     check_bandwidths(args.bandwidth)
-    check_outputs(args)
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")
     result = reproduce(spec, args.bandwidth, seeds, args.methods, options,
@@ -104,7 +101,7 @@ def cmd_sweep(args) -> int:
     from onewheel_mj.experiments.sweep import sweep
     from onewheel_mj.report.tables import format_sweep
 
-    check_outputs(args)
+    args.seeds = check_study_args(args, args.seeds)
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")
     result = sweep(spec, args.param, args.values, args.methods, args.seeds, options,

@@ -21,7 +21,7 @@ each value as given, without a calibration.
 
 from __future__ import annotations
 
-from onewheel_mj.controllers import check_study_options, options_for
+from onewheel_mj.controllers import check_study_options, method_info, options_for
 from onewheel_mj.experiments import stats
 from onewheel_mj.experiments.batch import (
     Progress,
@@ -79,6 +79,8 @@ def sweep(
     seeds = check_seeds(seeds)
     methods = list(methods) if "A" in methods else ["A", *methods]
     options = options or {}
+    for m in methods:
+        method_info(m)  # an unknown name first, before what the methods take
     check_study_options(methods, options)
     if path.startswith("controller.") and not any(
             _takes(m, path.split(".", 1)[1]) for m in methods):

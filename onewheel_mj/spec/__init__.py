@@ -34,6 +34,10 @@ from onewheel_mj.spec.common import (
     DEFAULT_DURATION,
     DEFAULT_ROAD_RMS,
     DEFAULT_SETTLE,
+    MAX_RUN_SECONDS,
+    MAX_SEED,
+    check_run_length,
+    check_seed,
     samples,
 )
 from onewheel_mj.spec.controller import (
@@ -75,9 +79,11 @@ from onewheel_mj.spec.run import (
 __all__ = [
     "ACTUATORS", "ALIASES", "BACKENDS", "CALLBACK_IMPLEMENTATIONS", "CONTROL_DT",
     "DEFAULT_DURATION", "DEFAULT_ROAD_RMS", "DEFAULT_SETTLE", "EXCITATIONS", "INTEGRATORS",
-    "MAX_TIMESTEP", "MIN_TIMESTEP", "SCHEMA", "SCHEMA_VERSION", "SOLVER_CHOICES",
+    "MAX_RUN_SECONDS", "MAX_SEED", "MAX_TIMESTEP", "MIN_TIMESTEP", "SCHEMA", "SCHEMA_VERSION",
+    "SOLVER_CHOICES",
     "SOLVER_OPTIONS", "SPRINGS", "ControllerSpec", "CustomExcitation", "ModelSettings",
-    "ObjectController", "RandomExcitation", "RunSpec", "as_controller", "check_solver",
+    "ObjectController", "RandomExcitation", "RunSpec", "as_controller", "check_run_length",
+    "check_seed", "check_solver",
     "controller_from_dict", "excitation_from_dict", "friction_from_dict", "model_from_dict",
     "resolve", "rig_from_dict", "samples", "validate_timestep",
 ]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from onewheel_mj.errors import ParameterError, is_number
+from onewheel_mj.errors import ParameterError, is_integer, is_number
 from onewheel_mj.friction import FrictionConfig
 
 CONTROL_DT = 0.01  # s; the paper's 10 ms sampling
@@ -17,6 +17,11 @@ BACKENDS = ("mujoco", "ode", "ode2")
 DEFAULT_ROAD_RMS = 1.43e-3
 DEFAULT_SETTLE = 2.0  # s, not recorded
 DEFAULT_DURATION = 10.0  # s, recorded
+# Longest run (settle + duration, or an episode) [s]: an hour of simulated time holds the
+# excitation on its 1 ms grid (3.6 M samples, ~30 MB with its FFT) and takes minutes; a
+# longer one is a mistyped number more often than a plan (1e9 s asked for 7 TiB).
+MAX_RUN_SECONDS = 3600.0
+MAX_SEED = 2**63 - 1  # seeds fit an int64 (numpy, and JSON readers beyond Python)
 
 
 def choice(what: str, value: object, choices: tuple[str, ...]) -> None:
@@ -32,6 +37,21 @@ def samples(seconds: float, what: str) -> int:
     if abs(n * CONTROL_DT - seconds) > 1e-9:
         raise ParameterError(f"{what} must be a multiple of 10 ms, got {seconds!r}")
     return int(n)
+
+
+def check_run_length(seconds: float, what: str) -> None:
+    """:class:`ParameterError` if a run of ``seconds`` exceeds :data:`MAX_RUN_SECONDS`."""
+    if seconds > MAX_RUN_SECONDS:
+        raise ParameterError(
+            f"{what} must be at most {MAX_RUN_SECONDS:g} s, got {seconds!r} (one run's "
+            f"excitation takes {seconds * 1e3 * 8 * 3 / 2**30:.3g} GiB of memory)")
+
+
+def check_seed(seed: object, what: str = "seed") -> int:
+    """``seed`` as an int: an integer in [0, :data:`MAX_SEED`] (numpy integers accepted)."""
+    if not (is_integer(seed) and 0 <= seed <= MAX_SEED):
+        raise ParameterError(f"{what} must be an integer >= 0 (at most 2**63 - 1), got {seed!r}")
+    return int(seed)
 
 
 def plain(obj: Any) -> Any:

@@ -116,6 +116,9 @@ def controller_from_dict(data: dict) -> ControllerSpec:
 def as_controller(value: Any, options: dict | None = None) -> ControllerSpec | ObjectController:
     """A controller spec from a method name, a ControllerSpec, or a controller object;
     ``options`` (the method's options) only with a name."""
+    if options is not None and not isinstance(options, dict):
+        raise ParameterError(f"method_options must be a dict of option names and values, got "
+                             f"{options!r}")
     if options:
         if not isinstance(value, str | ControllerSpec):
             raise ParameterError("method_options apply to a method given by name, not to a "

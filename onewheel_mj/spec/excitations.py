@@ -14,9 +14,12 @@ from onewheel_mj.spec.common import (
     DEFAULT_ROAD_RMS,
     build,
     choice,
+    is_integer,
     is_number,
     json_object,
 )
+
+DEFAULT_ORDER = 4  # Butterworth order of the "butterworth" shape
 
 
 @dataclass(frozen=True)
@@ -32,7 +35,7 @@ class RandomExcitation:
     bandwidth: float = 5.0
     road_rms: float = DEFAULT_ROAD_RMS
     shape: str = "ideal"
-    order: int = 4
+    order: int = DEFAULT_ORDER
 
     def __post_init__(self) -> None:
         if not (is_number(self.bandwidth) and 0 < self.bandwidth < RECORD_NYQUIST):
@@ -43,9 +46,14 @@ class RandomExcitation:
         if not (is_number(self.road_rms) and self.road_rms > 0):
             raise ParameterError(f"road_rms must be a finite number > 0 m, got {self.road_rms!r}")
         choice("excitation shape", self.shape, SHAPES)
-        if not (isinstance(self.order, int) and not isinstance(self.order, bool)
-                and self.order >= 1):
+        if not (is_integer(self.order) and self.order >= 1):
             raise ParameterError(f"Butterworth order must be an integer >= 1, got {self.order!r}")
+        if self.shape != "butterworth" and self.order != DEFAULT_ORDER:
+            raise ParameterError(f"order {self.order!r} applies to shape 'butterworth' only, "
+                                 f"not to shape {self.shape!r}")
+        object.__setattr__(self, "order", int(self.order))
+        object.__setattr__(self, "bandwidth", float(self.bandwidth))
+        object.__setattr__(self, "road_rms", float(self.road_rms))
 
     def build(self, spec: Any) -> Excitation:
         """The :class:`~onewheel_mj.excitation.Excitation` of the run of ``spec`` (a

@@ -55,12 +55,14 @@ def validate_timestep(timestep: float, dead_time: float) -> None:
         raise ParameterError(
             f"timestep must be between {MIN_TIMESTEP} and {MAX_TIMESTEP} s, got {timestep!r}"
         )
-    for what, span in (("the 10 ms control step", CONTROL_DT), ("the dead time", dead_time)):
-        ratio = span / timestep
-        if abs(ratio - round(ratio)) > 1e-6:
-            raise ParameterError(
-                f"timestep {timestep!r} s must divide {what} ({span!r} s) into whole steps"
-            )
+    ratio = CONTROL_DT / timestep
+    if abs(ratio - round(ratio)) > 1e-6:
+        raise ParameterError(f"timestep {timestep!r} s must divide the 10 ms control step "
+                             f"into whole steps")
+    ratio = dead_time / timestep
+    if abs(ratio - round(ratio)) > 1e-6:
+        raise ParameterError(f"actuator.dead_time {dead_time!r} s must be a whole number of "
+                             f"timesteps ({timestep!r} s)")
 
 
 def check_variants(integrator: str, spring: str, actuator: str) -> None:

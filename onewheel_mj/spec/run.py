@@ -14,6 +14,8 @@ from onewheel_mj.spec.common import (
     DEFAULT_DURATION,
     DEFAULT_SETTLE,
     build,
+    check_run_length,
+    check_seed,
     choice,
     json_object,
     plain,
@@ -98,8 +100,10 @@ class RunSpec:
         samples(self.settle, "settle")
         if samples(self.duration, "duration") == 0:
             raise ParameterError("duration must be at least 10 ms")
-        if not (isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed >= 0):
-            raise ParameterError(f"seed must be an integer >= 0, got {self.seed!r}")
+        check_run_length(self.settle, "settle")
+        check_run_length(self.duration, "duration")
+        check_run_length(self.settle + self.duration, "settle + duration")
+        object.__setattr__(self, "seed", check_seed(self.seed))
         if self.backend == "mujoco":
             validate_timestep(self.model.timestep, self.rig.actuator.dead_time)
         else:

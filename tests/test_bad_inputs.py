@@ -1,0 +1,323 @@
+"""Bad inputs, tried as an adversarial user would: every one is rejected before any work.
+
+Each case of the command line must end with exit 2 and one line on stderr that names the
+bad value (no traceback), leave no file behind, and start no run; each case of the Python
+API must raise :class:`~onewheel_mj.params.ParameterError` naming the value, again before
+any run. "Before any run" is enforced, not hoped for: the runner's ``simulate``, its
+``make_backend`` (which compiles the MuJoCo model) and the studies' worker pool are
+replaced by functions that fail the test if they are reached.
+
+The counts of these tables are the README's "Reliability" numbers
+(``python tests/test_bad_inputs.py`` prints them).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import sys
+
+import numpy as np
+import pytest
+
+import onewheel_mj
+from onewheel_mj import tasks
+from onewheel_mj.cli import main
+from onewheel_mj.params import ActuatorParams, ParameterError, RigParams
+
+
+class WorkStarted(AssertionError):
+    """A bad input reached the work it should have been rejected before."""
+
+
+def _no_work(*args, **kwargs):
+    raise WorkStarted("a run started before the bad input was rejected")
+
+
+@pytest.fixture(autouse=True)
+def _quickly():
+    """A rejection takes well under a second; a case that works instead fails after 20 s."""
+    import signal
+
+    def expired(signum, frame):
+        raise WorkStarted("still busy after 20 s: the bad input was not rejected up front")
+
+    previous = signal.signal(signal.SIGALRM, expired)
+    signal.alarm(20)
+    yield
+    signal.alarm(0)
+    signal.signal(signal.SIGALRM, previous)
+
+
+def _forbid_work(monkeypatch) -> None:
+    from onewheel_mj import runner
+    from onewheel_mj.experiments import batch
+
+    monkeypatch.setattr(runner, "simulate", _no_work)
+    monkeypatch.setattr(runner, "make_backend", _no_work)
+    monkeypatch.setattr(batch, "worker_pool", _no_work)
+    monkeypatch.setattr(batch, "run_specs", _no_work)
+
+
+# (argv, a word the one-line message must contain). Every case is run in an empty folder.
+CLI_CASES = [
+    # -- options the chosen mode does not use ---------------------------------------------
+    (["compare", "--option", "foo=1"], "foo"),
+    (["reproduce", "--option", "foo=1"], "foo"),
+    (["sweep", "--param", "g_d", "--values", "1", "--option", "foo=1"], "foo"),
+    (["run", "--option", "foo=1"], "foo"),
+    (["reproduce", "--friction-level", "2"], "--friction-level"),
+    (["sweep", "--param", "g_d", "--values", "1", "--friction-level", "2"], "--friction-level"),
+    (["run", "--friction-level", "2"], "--friction-level"),
+    (["run", "--mu", "-1"], "--mu"),
+    (["run", "--mu", "0.5"], "--mu"),
+    (["run", "--friction", "coulomb", "--friction-level", "2", "--mu", "0.5"], "--mu"),
+    (["run", "--order", "-3"], "--order"),
+    (["run", "--order", "6"], "--order"),
+    (["reproduce", "--order", "2"], "--order"),
+    (["run", "--backend", "ode", "--timestep", "0.0003"], "--timestep"),
+    (["run", "--backend", "ode", "--timestep", "0.001"], "--timestep"),
+    (["run", "--backend", "ode", "--callbacks", "python"], "--callbacks"),
+    (["run", "--backend", "ode", "--integrator", "RK4"], "--integrator"),
+    (["run", "--backend", "ode2", "--friction", "coulomb"], "coulomb"),
+    (["run", "--voltage", "3"], "--voltage"),
+    (["run", "--save", ""], "--save"),
+    (["run", "--json", ""], "--json"),
+    (["run", "--rerun-save", ""], "--rerun-save"),
+    (["reproduce", "--json", ""], "--json"),
+    (["compare", "--json", ""], "--json"),
+    (["sweep", "--param", "g_d", "--values", "1", "--json", ""], "--json"),
+    (["reproduce", "--plots", ""], "--plots"),
+    # -- durations, settle, seeds, jobs ---------------------------------------------------
+    (["run", "--duration", "1e9"], "duration"),
+    (["run", "--settle", "1e9"], "settle"),
+    (["run", "--duration", "nan"], "duration"),
+    (["run", "--duration", "inf"], "duration"),
+    (["run", "--duration", "-1"], "duration"),
+    (["run", "--duration", "0"], "duration"),
+    (["run", "--duration", "0.005"], "duration"),
+    (["run", "--settle", "-0.01"], "settle"),
+    (["run", "--settle", "0.015"], "settle"),
+    (["reproduce", "--duration", "1e9"], "duration"),
+    (["reproduce", "--settle", "1e9"], "settle"),
+    (["compare", "--duration", "1e9"], "duration"),
+    (["sweep", "--param", "g_d", "--values", "1", "--duration", "1e9"], "duration"),
+    (["run", "--seed", "-1"], "seed"),
+    (["run", "--seed", str(2**70)], "seed"),
+    (["reproduce", "--seeds", "0"], "--seeds"),
+    (["reproduce", "--seeds", "-3"], "--seeds"),
+    (["reproduce", "--seeds", "100000"], "--seeds"),
+    (["sweep", "--param", "g_d", "--values", "1", "--seeds", "0"], "--seeds"),
+    (["sweep", "--param", "g_d", "--values", "1", "--seeds", "100000"], "--seeds"),
+    (["compare", "--seeds", "0"], "--seeds"),
+    (["compare", "--seeds", "100000"], "--seeds"),
+    (["reproduce", "--jobs", "0"], "--jobs"),
+    (["reproduce", "--jobs", "-2"], "--jobs"),
+    (["compare", "--jobs", "0"], "--jobs"),
+    (["sweep", "--param", "g_d", "--values", "1", "--jobs", "0"], "--jobs"),
+    (["reproduce", "--jobs", "100000"], "--jobs"),
+    # -- rig parameters -------------------------------------------------------------------
+    (["run", "--set", "actuator=3"], "actuator"),
+    (["run", "--set", "body_mass=1e-300"], "body_mass"),
+    (["run", "--set", "body_mass=0"], "body_mass"),
+    (["run", "--set", "body_mass=-5"], "body_mass"),
+    (["run", "--set", "body_mass=nan"], "body_mass"),
+    (["run", "--set", "body_mass=x"], "body_mass"),
+    (["run", "--set", "wheel_mass=1e-9"], "wheel_mass"),
+    (["run", "--set", "actuator.dead_time=2e6"], "dead_time"),
+    (["run", "--set", "actuator.dead_time=100"], "dead_time"),
+    (["run", "--set", "actuator.dead_time=0.0351"], "dead_time"),
+    (["run", "--set", "actuator.max_voltage=inf"], "max_voltage"),
+    (["run", "--set", "actuator.foo=1"], "actuator.foo"),
+    (["run", "--set", "nonsense=1"], "nonsense"),
+    (["run", "--set", "body_mass"], "body_mass"),
+    (["run", "--set", "=3"], "=3"),
+    # -- model, excitation ----------------------------------------------------------------
+    (["run", "--timestep", "0.0003"], "timestep"),
+    (["compare", "--timestep", "0.0003"], "timestep"),
+    (["reproduce", "--timestep", "0.0003"], "timestep"),
+    (["run", "--timestep", "1e-9"], "timestep"),
+    (["run", "--timestep", "nan"], "timestep"),
+    (["run", "--bandwidth", "0"], "bandwidth"),
+    (["run", "--bandwidth", "60"], "bandwidth"),
+    (["run", "--bandwidth", "nan"], "bandwidth"),
+    (["run", "--bandwidth", "0.01"], "bandwidth"),
+    (["reproduce", "--bandwidth", "5", "-1"], "bandwidth"),
+    (["run", "--road-rms", "0"], "road_rms"),
+    (["run", "--road-rms", "-1"], "road_rms"),
+    (["run", "--road-rms", "inf"], "road_rms"),
+    (["run", "--friction", "coulomb", "--friction-level", "-1"], "-1"),
+    (["run", "--friction", "coulomb", "--friction-level", "nan"], "nan"),
+    (["run", "--friction", "contact", "--friction-level", "2", "--mu", "0"], "mu"),
+    (["run", "--friction", "contact", "--friction-level", "2", "--mu", "nan"], "mu"),
+    (["compare", "--friction-levels", "-1"], "-1"),
+    (["compare", "--mu", "0"], "--mu"),
+    (["compare", "--preload", "-1"], "--preload"),
+    (["compare", "--solver", "impratio=0"], "impratio"),
+    (["compare", "--solver", "foo=1"], "foo"),
+    (["compare", "--stick-threshold", "-1"], "--stick-threshold"),
+    (["compare", "--stick-threshold", "nan"], "--stick-threshold"),
+    # -- controllers ----------------------------------------------------------------------
+    (["run", "--method", "Z"], "Z"),
+    (["run", "--option", "g_d=nan"], "g_d"),
+    (["run", "--method", "D", "--option", "observer_sign=3"], "observer_sign"),
+    (["run", "--method", "D", "--option", "g_d=x"], "g_d"),
+    (["run", "--option", "novalue"], "novalue"),
+    (["reproduce", "--option", "g_d=nan"], "g_d"),
+    (["reproduce", "--option", "observer_sign=3"], "observer_sign"),
+    (["reproduce", "--methods", "A", "Z"], "Z"),
+    (["compare", "--method", "Z"], "Z"),
+    (["compare", "--option", "g_d=nan"], "g_d"),
+    (["compare", "--option", "observer_sign=3"], "observer_sign"),
+    (["sweep", "--param", "g_d", "--values", "nan"], "nan"),
+    (["sweep", "--param", "g_d", "--values", "1", "--methods", "Z"], "Z"),
+    # -- sweeps ---------------------------------------------------------------------------
+    (["sweep", "--param", "friction_level", "--values", "1", "--backend", "ode"], "ODE"),
+    (["sweep", "--param", "model.timestep", "--values", "0.0003"], "timestep"),
+    (["sweep", "--param", "actuator.dead_time", "--values", "0.035", "-1"], "dead_time"),
+    (["sweep", "--param", "actuator.dead_time", "--values", "2e6"], "dead_time"),
+    (["sweep", "--param", "body_mass", "--values", "x"], "body_mass"),
+    (["sweep", "--param", "nonsense", "--values", "1"], "nonsense"),
+    (["sweep", "--param", "excitation.shape", "--values", "square"], "square"),
+    (["sweep", "--param", "duration", "--values", "1e9"], "duration"),
+    (["sweep", "--param", "seed", "--values", "1"], "seed"),
+    # -- files ----------------------------------------------------------------------------
+    (["run", "--spec", "missing.json"], "missing.json"),
+    (["run", "--save", "no/such/dir/x.npz"], "no/such/dir"),
+    (["run", "--json", "no/such/dir/x.json"], "no/such/dir"),
+    (["reproduce", "--json", "no/such/dir/x.json"], "no/such/dir"),
+]
+
+
+def _run_cli(argv: list[str]) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(argv)
+        except SystemExit as exc:  # argparse's own usage errors
+            code = exc.code
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.mark.parametrize(("argv", "named"), CLI_CASES, ids=[" ".join(c[0]) for c in CLI_CASES])
+def test_bad_command_line_exits_2_with_one_line_before_any_work(argv, named, tmp_path,
+                                                                 monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _forbid_work(monkeypatch)
+    code, out, err = _run_cli(argv)
+    lines = err.strip().splitlines()
+    assert code == 2, (code, err)
+    assert "Traceback" not in err
+    assert named in lines[-1], lines
+    assert len([line for line in lines if line.startswith("onewheel")]) == 1, lines
+    assert os.listdir(tmp_path) == []
+
+
+def _tiny(**kwargs):
+    return onewheel_mj.run(duration=0.1, settle=0.0, **kwargs)
+
+
+def _load(name, task_kwargs):
+    env = tasks.load(name, task_kwargs)
+    env.close()  # reached only if the bad input was accepted
+
+
+# (what is called, a word the message must contain)
+API_CASES = [
+    ("run(friction='none', friction_level=5)", lambda: _tiny(friction="none", friction_level=5),
+     "friction_level"),
+    ("run(friction='coulomb', friction_level=2, mu=0.5)",
+     lambda: _tiny(friction="coulomb", friction_level=2, mu=0.5), "mu"),
+    ("run(seed=True)", lambda: _tiny(seed=True), "seed"),
+    ("run(seed=1.5)", lambda: _tiny(seed=1.5), "seed"),
+    ("run(seed=np.int64(-1))", lambda: _tiny(seed=np.int64(-1)), "seed"),
+    ("run(method=None)", lambda: _tiny(method=None), "None"),
+    ("run(method=3)", lambda: _tiny(method=3), "3"),
+    ("run(params='x')", lambda: _tiny(params="x"), "params"),
+    ("run(friction=3)", lambda: _tiny(friction=3), "friction"),
+    ("run(bandwidth='5')", lambda: _tiny(bandwidth="5"), "bandwidth"),
+    ("run(road_rms=None)", lambda: _tiny(road_rms=None), "road_rms"),
+    ("run(duration='1')", lambda: onewheel_mj.run(duration="1"), "duration"),
+    ("run(duration=1e9)", lambda: onewheel_mj.run(duration=1e9), "duration"),
+    ("run(settle=1e9)", lambda: onewheel_mj.run(settle=1e9), "settle"),
+    ("run(timestep=3e-4)", lambda: _tiny(timestep=3e-4), "timestep"),
+    ("run(backend='ode', timestep=1e-3)", lambda: _tiny(backend="ode", timestep=1e-3),
+     "timestep"),
+    ("run(backend='ode', callbacks_impl='python')",
+     lambda: _tiny(backend="ode", callbacks_impl="python"), "callbacks"),
+    ("run(order=2) without shape='butterworth'", lambda: _tiny(order=2), "order"),
+    ("run(controller object, method_options)",
+     lambda: _tiny(method=onewheel_mj.controllers.make_controller("A"),
+                   method_options={"g_d": 1}), "method_options"),
+    ("run(method='A', method_options={'foo': 1})",
+     lambda: _tiny(method="A", method_options={"foo": 1}), "foo"),
+    ("run(method='D', method_options=[1])", lambda: _tiny(method="D", method_options=[1]),
+     "method_options"),
+    ("RigParams(body_mass='46')", lambda: RigParams(body_mass="46"), "body_mass"),
+    ("RigParams(body_mass=1e-300)", lambda: RigParams(body_mass=1e-300), "body_mass"),
+    ("RigParams(body_mass=True)", lambda: RigParams(body_mass=True), "body_mass"),
+    ("RigParams(actuator=3)", lambda: RigParams(actuator=3), "actuator"),
+    ("RigParams().replace(actuator=3)", lambda: RigParams().replace(actuator=3), "actuator"),
+    ("ActuatorParams(dead_time=2e6)", lambda: ActuatorParams(dead_time=2e6), "dead_time"),
+    ("ActuatorParams(max_voltage=np.float64('nan'))",
+     lambda: ActuatorParams(max_voltage=np.float64("nan")), "max_voltage"),
+    ("tasks.load('random_5hz', {'friction_level': 3})",
+     lambda: _load("random_5hz", {"friction_level": 3}), "friction_level"),
+    ("tasks.load('random_5hz', {'mu': 0.5})", lambda: _load("random_5hz", {"mu": 0.5}), "mu"),
+    ("tasks.load('bump', {'height': 'x'})", lambda: _load("bump", {"height": "x"}), "height"),
+    ("tasks.load('bump', {'length': None})", lambda: _load("bump", {"length": None}), "length"),
+    ("tasks.load('random_5hz', [1, 2])", lambda: _load("random_5hz", [1, 2]), "task_kwargs"),
+    ("tasks.load('random_5hz', {'nonsense': 1})", lambda: _load("random_5hz", {"nonsense": 1}),
+     "nonsense"),
+    ("tasks.load('random_5hz', {'time_limit': 1e9})",
+     lambda: _load("random_5hz", {"time_limit": 1e9}), "time_limit"),
+    ("tasks.load('random_5hz', {'seed': True})", lambda: _load("random_5hz", {"seed": True}),
+     "seed"),
+    ("tasks.load('random_5hz', {'road_rms': 'x'})",
+     lambda: _load("random_5hz", {"road_rms": "x"}), "road_rms"),
+    ("tasks.load('random_5hz', {'order': 2})", lambda: _load("random_5hz", {"order": 2}),
+     "order"),
+    ("tasks.load('sine_sweep', {'f_end': 1e6})", lambda: _load("sine_sweep", {"f_end": 1e6}),
+     "f_end"),
+    ("tasks.load('sine_sweep', {'f_start': 60})", lambda: _load("sine_sweep", {"f_start": 60}),
+     "f_start"),
+    ("tasks.load('sine_sweep', {'amplitude': 'x'})",
+     lambda: _load("sine_sweep", {"amplitude": "x"}), "amplitude"),
+    ("tasks.load('random_5hz', {'callbacks_impl': 'x'})",
+     lambda: _load("random_5hz", {"callbacks_impl": "x"}), "x"),
+    ("tasks.load('random_5hz', {'params': 'x'})", lambda: _load("random_5hz", {"params": "x"}),
+     "params"),
+]
+
+
+@pytest.mark.parametrize(("call", "named"), [(c[1], c[2]) for c in API_CASES],
+                         ids=[c[0] for c in API_CASES])
+def test_bad_api_argument_is_a_parameter_error_naming_it(call, named, monkeypatch):
+    _forbid_work(monkeypatch)
+    monkeypatch.setattr("onewheel_mj.tasks.physics.Physics.from_options", _no_work)
+    with pytest.raises(ParameterError) as info:
+        call()
+    assert named in str(info.value)
+    assert "\n" not in str(info.value)
+
+
+def test_numpy_scalars_of_valid_values_are_accepted():
+    params = RigParams(body_mass=np.int64(46), actuator=ActuatorParams(dead_time=np.float32(0.035)))
+    assert params.body_mass == 46 and isinstance(params.body_mass, float)
+    spec = onewheel_mj.RunSpec(seed=np.int64(3), duration=np.float64(1.0))
+    assert spec.seed == 3 and type(spec.seed) is int
+    assert onewheel_mj.RunSpec.from_dict(spec.to_dict()) == spec
+
+
+def test_a_closed_environment_says_so_on_step_and_reset():
+    env = tasks.load("random_5hz", {"time_limit": 0.5, "settle": 0.0})
+    env.reset()
+    env.close()
+    for call in (env.reset, lambda: env.step(np.zeros(1))):
+        with pytest.raises(RuntimeError, match="closed"):
+            call()
+
+
+if __name__ == "__main__":  # the README's counts
+    print(f"{len(CLI_CASES)} command lines and {len(API_CASES)} API calls", file=sys.stderr)
