@@ -6,6 +6,7 @@ Comparisons are exact: the record is copied along, never recomputed or parsed fr
 
 import json
 import math
+import os
 import pickle
 
 import numpy as np
@@ -137,7 +138,20 @@ def test_a_mujoco_warning_raises_physics_error_outside_run_policy_and_is_recorde
         env.physics.set_excitation(Push(1e12).make(0.1, env.physics.params.support_stiffness, 0))
         with pytest.raises(control.PhysicsError, match="BADCTRL"):
             env.step(np.zeros(1))
-        assert env.physics.divergence.reason == "MuJoCo warning mjWARN_BADCTRL"
+        assert env.physics.divergence.reason.startswith("MuJoCo warning mjWARN_BADCTRL")
         assert env.physics.diverged == env.physics.divergence.message
     finally:
         env.close()
+
+
+def test_a_mujoco_warning_is_reported_with_mujocos_text_and_time_and_no_log_file(
+        tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    excitation = Push(1e12).make(0.1 + 0.01, onewheel_mj.RigParams().support_stiffness, 0)
+    result = onewheel_mj.run("A", excitation=excitation, duration=0.1, settle=0.0,
+                             callbacks_impl="python")
+    reason = result.divergence.reason
+    assert reason.startswith("MuJoCo warning mjWARN_BADCTRL: ") and "Time = " in reason
+    said = float(reason.split("Time = ")[1].rstrip("."))
+    assert result.divergence.time == said  # MuJoCo's time, not the end of the control step
+    assert os.listdir(tmp_path) == []  # MuJoCo's default handler writes MUJOCO_LOG.TXT here

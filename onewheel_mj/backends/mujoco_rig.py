@@ -24,6 +24,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from onewheel_mj import mjcb
 from onewheel_mj.backends.base import (
     SENSOR_FIELDS,
     Divergence,
@@ -126,6 +127,8 @@ class MujocoRig:
         """Back to rest (or to ``keyframe``), vibrator force fe at that instant, valve at 0,
         derived quantities up to date."""
         m, d = self.model, self.data
+        mjcb.capture_warnings()  # no MUJOCO_LOG.TXT; the text goes into the divergence
+        mjcb.clear_warning()
         if keyframe is None:
             mujoco.mj_resetData(m, d)
         elif 0 <= keyframe < m.nkey:
@@ -205,9 +208,14 @@ class MujocoRig:
         d = self.data
         for warning in STATE_WARNINGS:
             if d.warning[warning].number:
-                # MuJoCo resets the state after such a warning: report it, don't hide it.
-                return Divergence(time, "MuJoCo state", float("nan"),
-                                  f"MuJoCo warning {warning.name}")
+                # MuJoCo resets the state after such a warning: report it, don't hide it,
+                # with MuJoCo's own text and time when its handler caught them.
+                said = mjcb.last_warning()
+                reason = f"MuJoCo warning {warning.name}"
+                if said is not None:
+                    reason += f": {said[0]}"
+                    time = said[1] if said[1] is not None else time
+                return Divergence(time, "MuJoCo state", float("nan"), reason)
         return find_divergence(time, {name: d.qpos[adr] for name, adr in self._qpos_adr.items()})
 
     def advance(self, valve_voltage: float) -> None:
