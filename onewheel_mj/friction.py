@@ -129,6 +129,11 @@ class FrictionConfig(metaclass=_ByMode):
         """Nominal sliding friction force on each of body and wheel [N]."""
         raise NotImplementedError
 
+    def check_params(self, params) -> None:
+        """Raise :class:`ParameterError` if the mode cannot be built on the rig of
+        ``params`` (a :class:`~onewheel_mj.params.RigParams`); checked by the run spec before
+        any work."""
+
     def supports(self, backend: str) -> bool:
         """Whether ``backend`` can simulate this friction."""
         return backend in self.backends
@@ -282,12 +287,17 @@ class ContactFriction(FrictionConfig):
     def summary(self) -> dict[str, Any]:
         return {**super().summary(), "mu": self.mu}
 
-    def configure_spec(self, spec, params) -> None:
+    def check_params(self, params) -> None:
         bushing_total = 2 * BUSHING_MASS
         if min(params.body_mass, params.wheel_mass) <= bushing_total:
             raise ParameterError(
-                f"contact mode needs body and wheel masses above the bushings' {bushing_total} kg"
+                f"friction mode 'contact' needs body_mass and wheel_mass above the bushings' "
+                f"{bushing_total} kg, got {params.body_mass:g} and {params.wheel_mass:g} kg"
             )
+
+    def configure_spec(self, spec, params) -> None:
+        self.check_params(params)
+        bushing_total = 2 * BUSHING_MASS
         _set_masses(spec, params, bushing_total)
         for mass, names in BUSHINGS.items():
             for name in names:

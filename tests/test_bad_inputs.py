@@ -16,7 +16,6 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-import sys
 
 import numpy as np
 import pytest
@@ -24,7 +23,9 @@ import pytest
 import onewheel_mj
 from onewheel_mj import tasks
 from onewheel_mj.cli import main
+from onewheel_mj.controllers import make_controller
 from onewheel_mj.params import ActuatorParams, ParameterError, RigParams
+from onewheel_mj.spec import ModelSettings
 
 
 class WorkStarted(AssertionError):
@@ -182,6 +183,34 @@ CLI_CASES = [
     (["sweep", "--param", "excitation.shape", "--values", "square"], "square"),
     (["sweep", "--param", "duration", "--values", "1e9"], "duration"),
     (["sweep", "--param", "seed", "--values", "1"], "seed"),
+    # -- more of everything ---------------------------------------------------------------
+    (["run", "--friction", "contact", "--friction-level", "2", "--set", "body_mass=0.05"],
+     "contact"),
+    (["run", "--set", "actuator.dead_time=-0.01"], "dead_time"),
+    (["run", "--set", "soft_zone=-1"], "soft_zone"),
+    (["run", "--set", "actuator.damping_ratio=0"], "damping_ratio"),
+    (["run", "--timestep", "0.002"], "timestep"),
+    (["run", "--timestep", "0.0004"], "dead_time"),
+    (["run", "--integrator", "rk4"], "rk4"),
+    (["run", "--backend", "bullet"], "bullet"),
+    (["run", "--duration", "abc"], "abc"),
+    (["run", "--seed", "1.5"], "1.5"),
+    (["run", "--shape", "square"], "square"),
+    (["run", "--method", "const", "--voltage", "nan"], "voltage"),
+    (["run", "--option", "observer_sign=3"], "observer_sign"),
+    (["reproduce", "--bandwidth", "60"], "bandwidth"),
+    (["reproduce", "--quick", "--seeds", "0"], "--seeds"),
+    (["reproduce", "--jobs", "1.5"], "1.5"),
+    (["compare", "--friction-levels", "nan"], "nan"),
+    (["compare", "--method", "A", "Z"], "Z"),
+    (["compare", "--solver", "cone=round"], "cone"),
+    (["compare", "--solver", "iterations=-1"], "iterations"),
+    (["compare", "--solver", "iterations=1.5"], "iterations"),
+    (["sweep", "--param", "g_d", "--values", "1", "1"], "twice"),
+    (["sweep", "--param", "excitation.road_rms", "--values", "1e-3", "--recalibrate"],
+     "recalibrate"),
+    (["sweep", "--param", "backend", "--values", "ode"], "backend"),
+    (["sweep", "--param", "g_d", "--values"], "--values"),
     # -- files ----------------------------------------------------------------------------
     (["run", "--spec", "missing.json"], "missing.json"),
     (["run", "--save", "no/such/dir/x.npz"], "no/such/dir"),
@@ -248,7 +277,7 @@ API_CASES = [
      lambda: _tiny(backend="ode", callbacks_impl="python"), "callbacks"),
     ("run(order=2) without shape='butterworth'", lambda: _tiny(order=2), "order"),
     ("run(controller object, method_options)",
-     lambda: _tiny(method=onewheel_mj.controllers.make_controller("A"),
+     lambda: _tiny(method=make_controller("A"),
                    method_options={"g_d": 1}), "method_options"),
     ("run(method='A', method_options={'foo': 1})",
      lambda: _tiny(method="A", method_options={"foo": 1}), "foo"),
@@ -288,6 +317,43 @@ API_CASES = [
      lambda: _load("random_5hz", {"callbacks_impl": "x"}), "x"),
     ("tasks.load('random_5hz', {'params': 'x'})", lambda: _load("random_5hz", {"params": "x"}),
      "params"),
+    ("RunSpec(backend='bullet')", lambda: onewheel_mj.RunSpec(backend="bullet"), "bullet"),
+    ("RunSpec(rig=3)", lambda: onewheel_mj.RunSpec(rig=3), "rig"),
+    ("RunSpec(duration=-1)", lambda: onewheel_mj.RunSpec(duration=-1), "duration"),
+    ("RunSpec(seed=2**64)", lambda: onewheel_mj.RunSpec(seed=2**64), "seed"),
+    ("RunSpec.from_dict({'schema': 'x'})", lambda: onewheel_mj.RunSpec.from_dict({"schema": "x"}),
+     "schema"),
+    ("RunSpec.from_dict([])", lambda: onewheel_mj.RunSpec.from_dict([]), "list"),
+    ("RunSpec().replace(nonsense=1)", lambda: onewheel_mj.RunSpec().replace(nonsense=1),
+     "nonsense"),
+    ("RunSpec().replace(rig.body_mass='x')",
+     lambda: onewheel_mj.RunSpec().replace(**{"rig.body_mass": "x"}), "body_mass"),
+    ("RunSpec().replace(controller=3)", lambda: onewheel_mj.RunSpec().replace(controller=3),
+     "3"),
+    ("run(backend='ode', friction='coulomb', friction_level=2)",
+     lambda: _tiny(backend="ode", friction="coulomb", friction_level=2), "coulomb"),
+    ("run(excitation=3)", lambda: _tiny(excitation=3), "excitation"),
+    ("run(friction='contact', friction_level=2, params=RigParams(body_mass=0.05))",
+     lambda: _tiny(friction="contact", friction_level=2, params=RigParams(body_mass=0.05)),
+     "contact"),
+    ("tasks.load('random_5hz', {'timestep': 3e-4})",
+     lambda: _load("random_5hz", {"timestep": 3e-4}), "timestep"),
+    ("tasks.load('random_5hz', {'reward_scale': 0})",
+     lambda: _load("random_5hz", {"reward_scale": 0}), "reward_scale"),
+    ("tasks.load('random_5hz', environment_kwargs={'control_timestep': 0.02})",
+     lambda: tasks.load("random_5hz", environment_kwargs={"control_timestep": 0.02}),
+     "control_timestep"),
+    ("tasks.load('random_5hz', environment_kwargs=[1])",
+     lambda: tasks.load("random_5hz", environment_kwargs=[1]), "environment_kwargs"),
+    ("tasks.load('nonsense')", lambda: tasks.load("nonsense"), "nonsense"),
+    ("ModelSettings(integrator='euler')",
+     lambda: ModelSettings(integrator="euler"), "euler"),
+    ("ModelSettings(solver={'foo': 1})",
+     lambda: ModelSettings(solver={"foo": 1}), "foo"),
+    ("FrictionConfig(mode='coulomb', body_force=-1)",
+     lambda: onewheel_mj.FrictionConfig(mode="coulomb", body_force=-1), "body_force"),
+    ("make_controller('D', g_d=nan)",
+     lambda: make_controller("D", g_d=float("nan")), "g_d"),
 ]
 
 
@@ -320,4 +386,24 @@ def test_a_closed_environment_says_so_on_step_and_reset():
 
 
 if __name__ == "__main__":  # the README's counts
-    print(f"{len(CLI_CASES)} command lines and {len(API_CASES)} API calls", file=sys.stderr)
+    print(f"{len(CLI_CASES)} command lines and {len(API_CASES)} API calls")
+
+
+def test_jobs_above_the_cores_are_cut_to_them_with_one_line(capsys):
+    import argparse
+
+    from onewheel_mj.cli.args import check_study_args
+
+    args = argparse.Namespace(jobs=(os.cpu_count() or 1) + 30, json=None, plots=None)
+    assert check_study_args(args, 2) == 2
+    assert args.jobs == (os.cpu_count() or 1)
+    assert "--jobs" in capsys.readouterr().err
+
+
+def test_never_more_workers_than_runs(monkeypatch):
+    from onewheel_mj.experiments import batch
+
+    monkeypatch.setattr(batch, "worker_pool", _no_work)  # one run: no pool at all
+    spec = onewheel_mj.RunSpec(backend="ode", duration=0.5, settle=0.0)
+    (result,) = batch.run_specs([spec], jobs=8)
+    assert len(result.series["t"]) == 50

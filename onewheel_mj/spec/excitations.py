@@ -76,6 +76,11 @@ class CustomExcitation:
     kind: ClassVar[str] = "custom"
     excitation: Any = None
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.excitation, Excitation):
+            raise ParameterError(f"excitation must be an onewheel_mj.excitation.Excitation, got "
+                                 f"{self.excitation!r}")
+
     def build(self, spec: Any) -> Excitation:
         return self.excitation
 

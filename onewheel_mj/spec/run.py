@@ -106,6 +106,7 @@ class RunSpec:
         object.__setattr__(self, "seed", check_seed(self.seed))
         if self.backend == "mujoco":
             validate_timestep(self.model.timestep, self.rig.actuator.dead_time)
+            self.model.friction.check_params(self.rig)
         else:
             friction = self.model.friction
             if not friction.supports(self.backend):
