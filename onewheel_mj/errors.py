@@ -50,7 +50,7 @@ def check_count(name: str, value: object, upper: int, why: str = "") -> int:
     """``value`` as an int; :class:`ParameterError` naming ``name`` unless it is an integer
     in [1, upper] (``why`` says where the bound comes from)."""
     if not (is_integer(value) and value >= 1):
-        raise ParameterError(f"{name} must be an integer >= 1, got {value!r}")
+        raise ParameterError(f"{name} must be >= 1 and an integer, got {value!r}")
     if value > upper:
         raise ParameterError(f"{name} must be at most {upper}{why}, got {value!r}")
     return int(value)
