@@ -9,7 +9,7 @@ from onewheel_mj.cli.args import (
     add_model_options,
     add_road_rms,
     add_study_options,
-    check_outputs,
+    check_study_args,
     key_values,
     make_dir,
     report_stream,
@@ -18,7 +18,6 @@ from onewheel_mj.cli.args import (
     status,
 )
 from onewheel_mj.cli.saturation import warn_saturation
-from onewheel_mj.params import ParameterError
 
 # The study's defaults, as in onewheel_mj.experiments.compare (not imported here, so that
 # `onewheel --help` does not load MuJoCo).
@@ -78,8 +77,8 @@ def cmd_compare(args) -> int:
     )
     from onewheel_mj.report.compare_tables import format_compare
 
-    if args.seeds < 1:
-        raise ParameterError(f"--seeds must be >= 1, got {args.seeds}")
+    args.seeds = check_study_args(args, args.seeds)
+    check_number(args.stick_threshold, "--stick-threshold [m/s]", strict=True)
     for level in args.friction_levels:
         check_number(level, "--friction-levels: a friction level [N]")
     check_number(args.contact_mu, "--mu", strict=True)
@@ -89,7 +88,6 @@ def cmd_compare(args) -> int:
     # The rows set backend, friction and solver; the base spec carries the rest.
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")
-    check_outputs(args)
     progress = Progress(not args.quiet)
     result = compare(spec, args.method, args.friction_levels, args.contact_mu, args.preload,
                      args.seeds, args.calibrate, args.stick_threshold, solver, progress,

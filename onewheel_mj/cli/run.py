@@ -13,6 +13,7 @@ from onewheel_mj.cli.args import (
     add_run_options,
     key_values,
     load_spec,
+    output_path,
     report_stream,
     shown,
     spec_from_args,
@@ -54,13 +55,14 @@ def add_subcommands(sub) -> None:
     add_excitation_options(p)
     add_road_options(p)
     add_run_options(p)
-    p.add_argument("--save", metavar="RUN.npz",
+    p.add_argument("--save", metavar="RUN.npz", type=output_path,
                    help="write the recorded series, by extension: .npz (numpy, with units and "
                         "metadata), .csv, .mat (MATLAB); '-': CSV on stdout")
-    p.add_argument("--json", metavar="OUT.json",
+    p.add_argument("--json", metavar="OUT.json", type=output_path,
                    help="write RMS values, J and the run's spec as a study document "
                         "(docs/study.schema.json; '-': stdout)")
-    p.add_argument("--rerun-save", metavar="RUN.rrd", help="write a Rerun recording")
+    p.add_argument("--rerun-save", metavar="RUN.rrd", type=output_path,
+                   help="write a Rerun recording")
     p.add_argument("--rerun-live", nargs="?", const=True, default=None, metavar="URL",
                    help="stream to a Rerun viewer while the run goes: spawns one (needs a "
                         "display) or, given a URL such as rerun+http://127.0.0.1:9876/proxy, "

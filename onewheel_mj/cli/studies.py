@@ -10,7 +10,7 @@ from onewheel_mj.cli.args import (
     add_rig_options,
     add_road_options,
     add_study_options,
-    check_outputs,
+    check_study_args,
     key_values,
     make_dir,
     parse_value,
@@ -21,7 +21,6 @@ from onewheel_mj.cli.args import (
 )
 from onewheel_mj.cli.saturation import warn_saturation
 from onewheel_mj.errors import EXIT_FAILED
-from onewheel_mj.params import ParameterError
 
 QUICK_SEEDS = 8
 DEFAULT_SEEDS = 16
@@ -95,8 +94,7 @@ def cmd_reproduce(args) -> int:
 
     seeds = args.seeds if args.seeds is not None else (QUICK_SEEDS if args.quick
                                                        else DEFAULT_SEEDS)
-    if seeds < 1:
-        raise ParameterError(f"--seeds must be >= 1, got {seeds}")
+    seeds = check_study_args(args, seeds, **{"--rerun-save": args.rerun_save})
     check_bandwidths(args.bandwidth)
     if args.rerun_save:
         from onewheel_mj import rerun_log
@@ -104,7 +102,6 @@ def cmd_reproduce(args) -> int:
         rerun_log.check_output_path(args.rerun_save)
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")
-    check_outputs(args, **{"--rerun-save": args.rerun_save})
     result = reproduce(spec, args.bandwidth, seeds, args.methods, options,
                        Progress(not args.quiet), keep_series=bool(args.plots or args.rerun_save),
                        jobs=args.jobs)
@@ -147,9 +144,9 @@ def cmd_sweep(args) -> int:
     from onewheel_mj.experiments.sweep import sweep
     from onewheel_mj.report.tables import format_sweep
 
+    args.seeds = check_study_args(args, args.seeds)
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")
-    check_outputs(args)
     result = sweep(spec, args.param, args.values, args.methods, args.seeds, options,
                    args.recalibrate, Progress(not args.quiet), jobs=args.jobs)
     print(format_sweep(result), file=report_stream(args))
