@@ -648,7 +648,7 @@ def _task_arguments(task) -> set[str]:
     def named(fn) -> set[str]:
         return {n for n, p in inspect.signature(fn).parameters.items()
                 if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
-    return (named(task) | named(_environment)) - {"excitation"}
+    return named(task) | (named(_environment) - {"excitation"})
 
 
 def load(task_name: str, task_kwargs: dict | None = None,

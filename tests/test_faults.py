@@ -39,14 +39,15 @@ def one_line(err: str, needle: str) -> None:
 # ---------------------------------------------------------------- Ctrl-C (SIGINT)
 
 # (command, seconds before the interrupt): at start-up, mid-run, mid-study with workers.
+# The studies run --quiet, so that the interrupt's line is the only one whenever it comes.
 INTERRUPTS = {
     "run start-up": (["run", "--duration", "200", "--settle", "0"], 0.3),
     "run mid-run": (["run", "--duration", "200", "--settle", "0"], 2.5),
     "reproduce mid-study": (["reproduce", "--bandwidths", "5", "--seeds", "4", "--methods",
-                             "A", "D", "--duration", "30", "--settle", "1", "--jobs", "2"],
+                             "A", "D", "--duration", "30", "--settle", "1", "--jobs", "2", "--quiet"],
                             3.0),
     "compare mid-study": (["compare", "--methods", "A", "--friction-levels", "2", "--seeds",
-                           "2", "--duration", "30", "--settle", "1", "--jobs", "1"], 3.0),
+                           "2", "--duration", "30", "--settle", "1", "--jobs", "1", "--quiet"], 3.0),
 }
 FAST_INTERRUPTS = ("run mid-run", "reproduce mid-study")
 
@@ -180,8 +181,8 @@ def test_a_real_full_file_system_exits_1_and_keeps_the_previous_file(tiny_tmpfs,
     ("--json", "missing/out.json", "does not exist"),
     ("--save", "run", "unknown extension"),  # numpy would have written run.npz
     ("--save", "run.parquet", "unknown extension"),
-    ("--save", "", "needs a file name"),
-    ("--json", "", "needs a file name"),
+    ("--save", "", "must not be empty"),
+    ("--json", "", "must not be empty"),
 ])
 def test_an_unwritable_output_exits_2_before_the_run(tmp_path, monkeypatch, capsys, option,
                                                      path, needle):

@@ -9,12 +9,11 @@ from onewheel_mj.cli.args import (
     add_rig_options,
     add_road_rms,
     add_study_options,
-    check_outputs,
+    check_study_args,
     key_values,
     spec_from_args,
 )
 from onewheel_mj.jsonio import write_json
-from onewheel_mj.params import ParameterError
 
 DEFAULT_BANDWIDTH = 20.0  # Hz: a frequency response wants a broad band, not the paper's 5 Hz
 DEFAULT_SEEDS = 4
@@ -48,9 +47,7 @@ def cmd_freqresp(args) -> int:
     from onewheel_mj.experiments.batch import Progress
     from onewheel_mj.experiments.freqresp import OUTPUTS, freqresp
 
-    if args.seeds < 1:
-        raise ParameterError(f"--seeds must be >= 1, got {args.seeds}")
-    check_outputs(args)
+    args.seeds = check_study_args(args, args.seeds)
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")
     result = freqresp(spec, args.methods, list(range(args.seeds)), options,
