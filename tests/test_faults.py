@@ -44,18 +44,26 @@ INTERRUPTS = {
     "run start-up": (["run", "--duration", "200", "--settle", "0"], 0.3),
     "run mid-run": (["run", "--duration", "200", "--settle", "0"], 2.5),
     "reproduce mid-study": (["reproduce", "--bandwidths", "5", "--seeds", "4", "--methods",
-                             "A", "D", "--duration", "30", "--settle", "1", "--jobs", "2", "--quiet"],
-                            3.0),
+                             "A", "D", "--duration", "30", "--settle", "1", "--jobs", "2",
+                             "--quiet"], 3.0),
     "compare mid-study": (["compare", "--methods", "A", "--friction-levels", "2", "--seeds",
-                           "2", "--duration", "30", "--settle", "1", "--jobs", "1", "--quiet"], 3.0),
+                           "2", "--duration", "30", "--settle", "1", "--jobs", "1",
+                           "--quiet"], 3.0),
 }
 FAST_INTERRUPTS = ("run mid-run", "reproduce mid-study")
+
+
+# The console script a user presses Ctrl-C on (``python -m onewheel_mj.cli`` where the venv
+# has none): under ``-m``, runpy makes an interrupt during start-up end the process by
+# SIGINT now and then, even after main() caught it and printed its line.
+_SCRIPT = Path(sys.executable).with_name("onewheel")
+ONEWHEEL = [str(_SCRIPT)] if _SCRIPT.exists() else [sys.executable, "-m", "onewheel_mj.cli"]
 
 
 def _interrupt(tmp_path: Path, argv: list[str], after: float, outputs_: list[str]):
     """Start ``onewheel argv`` in its own process group, send SIGINT to the group (as a
     terminal's Ctrl-C does) after ``after`` seconds, and wait for it."""
-    proc = subprocess.Popen([sys.executable, "-m", "onewheel_mj.cli", *argv, *outputs_],
+    proc = subprocess.Popen([*ONEWHEEL, *argv, *outputs_],
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, start_new_session=True)
     time.sleep(after)
@@ -187,8 +195,16 @@ def test_a_real_full_file_system_exits_1_and_keeps_the_previous_file(tiny_tmpfs,
 def test_an_unwritable_output_exits_2_before_the_run(tmp_path, monkeypatch, capsys, option,
                                                      path, needle):
     monkeypatch.chdir(tmp_path)
-    assert main(["run", option, path]) == EXIT_BAD_INPUT  # the full 100 s run never starts
-    one_line(capsys.readouterr().err, needle)
+    try:
+        code = main(["run", option, path])  # the full 100 s run never starts
+    except SystemExit as exc:  # argparse's own rejection (an empty name): usage, then the error
+        code = exc.code
+    assert code == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    if path == "":
+        assert needle in err.strip().splitlines()[-1] and "Traceback" not in err, err
+    else:
+        one_line(err, needle)
     only(tmp_path)
 
 

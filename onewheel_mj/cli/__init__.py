@@ -59,6 +59,23 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INTERRUPTED
 
 
+def _import_mujoco_uninterrupted() -> None:
+    """Import MuJoCo with SIGINT held back: a Ctrl-C while its C extensions initialise
+    surfaces as ``ImportError: initialization failed`` (a traceback, exit 1) instead of a
+    KeyboardInterrupt. A Ctrl-C held back meanwhile is delivered right after."""
+    import signal
+
+    if not hasattr(signal, "pthread_sigmask"):
+        import mujoco  # noqa: F401
+
+        return
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        import mujoco  # noqa: F401
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
 def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -67,6 +84,7 @@ def _main(argv: list[str] | None) -> int:
         import os
 
         os.environ.setdefault("MUJOCO_GL", "egl")
+    _import_mujoco_uninterrupted()
     from onewheel_mj.experiments.batch import StudyFailed
 
     try:
