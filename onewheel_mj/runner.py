@@ -24,6 +24,7 @@ from onewheel_mj import callbacks
 from onewheel_mj import friction as friction_modes
 from onewheel_mj.backends.base import Backend, Divergence, SimulationDiverged
 from onewheel_mj.controllers.base import Controller
+from onewheel_mj.engine import EXTRA_SERIES, SERIES  # noqa: F401 (re-exported)
 from onewheel_mj.excitation import Excitation
 from onewheel_mj.jsonio import atomic_file, write_json
 from onewheel_mj.metrics import RESULT_KEYS, summarize
@@ -42,12 +43,6 @@ from onewheel_mj.spec import (  # noqa: F401 (BACKENDS, DEFAULT_*, samples: re-e
     as_controller,
     samples,
 )
-
-SERIES = (
-    "t", "body_acc", "body_vel", "body_disp", "wheel_disp", "table_disp",
-    "susp_defl", "tyre_defl", "road", "force", "valve_voltage",
-)
-EXTRA_SERIES = ("wheel_acc", "wheel_vel", "road_hat", "fuzzy_s", "valve_command")
 
 
 @dataclass
@@ -239,6 +234,14 @@ def run(
     elif fields:
         raise TypeError(f"run(spec) takes no run fields besides the spec; got "
                         f"{', '.join(sorted(fields))} (use spec.replace(...))")
+    if batchable(spec):
+        return run_batch([spec], progress=progress, on_record=on_record)[0]
+    return _run_single(spec, progress, on_record)
+
+
+def _run_single(spec: RunSpec, progress=None, on_record=None) -> RunResult:
+    """One run stepped by its own backend (:func:`simulate`): the ODE backends, controller
+    objects, and Python callbacks (which ``mujoco.batch`` does not take)."""
     controller = build_controller(spec)
     excitation = spec.excitation.build(spec)
     sim = make_backend(spec, excitation)
@@ -346,3 +349,88 @@ def spec_from_kwargs(
            else RandomExcitation(bandwidth, road_rms, shape, order))
     return RunSpec(backend=backend, rig=params or RigParams(), model=model, excitation=exc,
                    controller=controller, settle=settle, duration=duration, seed=seed)
+
+
+# -- many runs in one batch ------------------------------------------------------------------
+
+
+def batchable(spec: RunSpec) -> bool:
+    """Whether ``spec`` runs on the batched engine (:mod:`onewheel_mj.engine`): a MuJoCo run
+    of a registered method. A controller object (whose arithmetic may not work on a batch)
+    and the ODE backends run one at a time in :func:`simulate`."""
+    return spec.backend == "mujoco" and isinstance(spec.controller, ControllerSpec)
+
+
+def _needs_callbacks(options: ModelOptions) -> bool:
+    return not (options.spring == "native" and options.actuator == "bare")
+
+
+def run_batch(specs: list[RunSpec], *, nthread: int = 1, progress=None,
+              on_record=None) -> list[RunResult]:
+    """``[run(spec) for spec in specs]``, bit for bit, with the runs that can share a batch
+    advanced together (one ``mujoco.batch.Batch`` per group of compatible models, each
+    controller called once per sample for all the rigs it drives).
+
+    Runs that cannot be batched (:func:`batchable`) run one at a time. A rig that diverges
+    stops with its record (``RunResult.divergence``); the others finish. ``wall_time`` of a
+    batched run is its share (1/n) of its batch's wall time. ``progress`` and ``on_record``
+    are for a single spec (the runner's live streaming).
+    """
+    from onewheel_mj.backends.batched import layout_key
+    from onewheel_mj.model import build_model
+
+    results: list[RunResult | None] = [None] * len(specs)
+    models: dict[ModelOptions, object] = {}
+    groups: dict[tuple, list[int]] = {}
+    for i, spec in enumerate(specs):
+        if not batchable(spec):
+            results[i] = _run_single(spec, progress, on_record)
+            continue
+        options = ModelOptions.from_spec(spec)
+        if options not in models:
+            models[options] = build_model(options)
+        key = (spec.model.callbacks, spec.n_settle, spec.n_record, _needs_callbacks(options),
+               layout_key(models[options]))
+        groups.setdefault(key, []).append(i)
+    for (impl_name, n_settle, n_record, needs, _), members in groups.items():
+        group = [specs[i] for i in members]
+        for i, result in zip(members, _run_group(group, models, impl_name, n_settle, n_record,
+                                                 needs, nthread, progress, on_record),
+                             strict=True):
+            results[i] = result
+    return results  # type: ignore[return-value]
+
+
+def _run_group(specs, models, impl_name, n_settle, n_record, needs, nthread, progress,
+               on_record) -> list[RunResult]:
+    from onewheel_mj.backends.batched import BatchedRig
+    from onewheel_mj.engine import simulate_batch
+
+    options = [ModelOptions.from_spec(spec) for spec in specs]
+    excitations = [spec.excitation.build(spec) for spec in specs]
+    controllers: dict[tuple, tuple[Controller, list[int]]] = {}
+    for i, spec in enumerate(specs):
+        key = (spec.controller, spec.rig)
+        if key not in controllers:
+            controllers[key] = (build_controller(spec), [])
+        controllers[key][1].append(i)
+    pairs = [(c, None if len(rows) == len(specs) else np.array(rows))
+             for c, rows in controllers.values()]
+    with callbacks.installed(impl_name) as impl:
+        if needs and impl != "compiled":  # mujoco.batch takes C callbacks only
+            return [_run_single(spec, progress, on_record) for spec in specs]
+        start = wallclock.perf_counter()
+        rig = BatchedRig([models[o] for o in options], excitations,
+                         [spec.rig.actuator.max_voltage for spec in specs],
+                         n_settle + n_record, needs_callbacks=needs, nthread=nthread)
+        outcomes = simulate_batch(rig, pairs, n_settle, n_record, progress, on_record)
+        wall = (wallclock.perf_counter() - start) / len(specs)
+    results = []
+    for i, (spec, outcome) in enumerate(zip(specs, outcomes, strict=True)):
+        controller = pairs[0][0] if len(pairs) == 1 else next(
+            c for c, rows in pairs if rows is not None and i in rows)
+        meta = run_meta(spec, getattr(controller, "name", spec.method),
+                        excitations[i].description, impl)
+        results.append(RunResult(outcome.series, summarize(outcome.series), outcome.saturated,
+                                 outcome.divergence, wall, meta, options[i], spec))
+    return results

@@ -60,6 +60,7 @@ from onewheel_mj.controllers.observer import (
     output_like,
     split_delay,
 )
+from onewheel_mj.controllers.rowwise import RowDot, RowMap
 from onewheel_mj.metrics import LAMBDA_BODY_ACC, LAMBDA_SUSP, LAMBDA_TYRE, RHO_VOLTAGE
 from onewheel_mj.params import ParameterError, RigParams
 from onewheel_mj.spec import CONTROL_DT
@@ -230,6 +231,7 @@ class Lqr:
         riccati = scipy.linalg.solve_continuous_are(a, b_volt, q, r, s=cross)
         self.gain = np.linalg.solve(r, b_volt.T @ riccati + cross.T).ravel()
         self.delay_samples = None
+        self._command = RowDot(self.gain)
 
     def _design_discrete(self) -> None:
         rig, p = self.rig, self.params
@@ -264,6 +266,8 @@ class Lqr:
         self.gain = (bt_p @ big_a) / (p.voltage_weight + bt_p @ big_b)
         self.closed_loop = big_a - np.outer(big_b, self.gain)
         self.delay_samples = nd
+        # the products of step(), row by row: the same bits for one rig and a batch
+        self._command, self._act_transition = RowDot(self.gain), RowMap(self._act_phi)
 
     def reset(self) -> None:
         self._actuator: np.ndarray | None = None  # (*batch, 2): [p, p'] of the model
@@ -281,7 +285,7 @@ class Lqr:
     def step(self, reading: SensorReading) -> float | np.ndarray:
         x = self.plant_state(reading)
         if self.delay_samples is None:
-            command = -(x @ self.gain)
+            command = -self._command(x)  # -(x @ gain)
             self._pending = np.asarray(command)
             return output_like(command)
         nd, batch = self.delay_samples, x.shape[:-1]
@@ -294,12 +298,11 @@ class Lqr:
                     [self._pending[..., None], self._history[..., :-1]], axis=-1
                 )
             self._actuator = (
-                self._actuator @ self._act_phi.T
+                self._act_transition(self._actuator)  # actuator @ act_phi.T
                 + self._history[..., nd + 1, None] * self._act_early
                 + self._history[..., nd, None] * self._act_late
             )
-        state = np.concatenate([x, self._actuator, self._history[..., : nd + 1]], axis=-1)
-        command = -(state @ self.gain)
+        command = -self._command(x, self._actuator, self._history[..., : nd + 1])  # -(S @ gain)
         limit = self.rig.actuator.max_voltage
         self._pending = np.clip(command, -limit, limit)
         return output_like(command)

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
+from onewheel_mj.controllers.rowwise import RowDot, RowMap
 from onewheel_mj.params import ParameterError
 
 DISCRETIZATIONS = {"tustin": "bilinear", "foh": "foh", "zoh": "zoh"}
@@ -94,6 +95,7 @@ class DiscreteFilter:
         self.b = np.asarray(b, dtype=float).reshape(-1)
         self.c = np.asarray(c, dtype=float).reshape(-1)
         self.d = float(np.asarray(d, dtype=float).reshape(()))
+        self._output, self._transition = RowDot(self.c), RowMap(self.a)
         self.state: np.ndarray | None = None
 
     def reset(self) -> None:
@@ -104,8 +106,8 @@ class DiscreteFilter:
         if self.state is None or self.state.shape[:-1] != u.shape:
             self.state = np.zeros((*u.shape, self.b.size))
         x = self.state
-        y = x @ self.c + self.d * u
-        self.state = x @ self.a.T + u[..., None] * self.b
+        y = self._output(x) + self.d * u  # x @ c, the same bits for a rig and a batch
+        self.state = self._transition(x) + u[..., None] * self.b  # x @ a.T
         return y
 
     def frequency_response(self, omega: np.ndarray, dt: float) -> np.ndarray:

@@ -59,6 +59,7 @@ import numpy as np
 import scipy.linalg
 
 from onewheel_mj.backends.base import SensorReading
+from onewheel_mj.controllers.rowwise import RowDot, RowMap
 from onewheel_mj.params import ActuatorParams, ParameterError, RigParams
 from onewheel_mj.spec import CONTROL_DT
 
@@ -290,6 +291,9 @@ class DisturbanceObserver:
         self.g_samples = g_poly @ interp
         self.g_early, self.g_late = g_early, g_late
         self.pole = a_hat  # continuous pole [rad/s]
+        # the products of update(), row by row: the same bits for one rig and a batch
+        self._transition, self._inputs = RowMap(self.phi), RowMap(self.g_samples)
+        self._gain = RowDot(self.gain)
         self.reset()
 
     @property
@@ -325,14 +329,14 @@ class DisturbanceObserver:
                 )
             d = self.delay_samples
             self.state = (
-                self.state @ self.phi.T
-                + np.concatenate([self._previous, current], axis=-1) @ self.g_samples.T
+                self._transition(self.state)  # state @ phi.T
+                + self._inputs(self._previous, current)  # [previous, current] @ g_samples.T
                 + self._history[..., d + 1, None] * self.g_early
                 + self._history[..., d, None] * self.g_late
             )
         self._previous = current
         self._pending = None
-        estimate = current[..., :4] @ self.gain + self.state[..., 0]
+        estimate = self._gain(current[..., :4]) + self.state[..., 0]  # y @ T
         self.estimate = output_like(estimate)
         return self.estimate
 

@@ -1,0 +1,231 @@
+"""Many MuJoCo rigs advanced together: one ``mujoco.batch.Batch`` rollout per 10 ms sample.
+
+:class:`BatchedRig` is the physics side of the batched closed loop
+(:mod:`onewheel_mj.engine`): N simulations whose models share MjData's layout (the same
+compiled rig, or rigs compiled from one MjSpec with other parameters, each simulation on
+its own model through ``Batch.set_models``). It steps them exactly as
+:class:`~onewheel_mj.backends.mujoco_rig.MujocoRig` steps one (``mujoco.batch`` is
+bit-identical to a loop over one MjData per simulation):
+
+* the valve voltage is held on the cylinder's ``ctrl`` for the ``control_dt / timestep``
+  substeps of a sample, the vibrator's ``ctrl`` set before each substep to fe at the
+  step's midpoint; these controls are computed for the whole run when the rig is made
+  (the same arithmetic as ``Excitation.force_at_midpoints`` called sample by sample);
+* after the substeps, one ``forward`` makes the sensors describe the new instant;
+* the state is checked once per sample for the whole batch (MuJoCo's state warnings,
+  non-finite or absurd displacements); a simulation found invalid is reported by
+  :meth:`advance` and is not stepped again (the others go on).
+
+The model is whatever :func:`onewheel_mj.model.build_model` produces: nothing here knows
+how the valve's dead time or the spring is implemented, beyond the actuator and sensor
+names the rig's MJCF gives. Physics callbacks must be compiled (C) functions: a Python
+callback makes every batch call raise ``ValueError`` (``mujoco.batch``'s rule).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from onewheel_mj.backends.base import (
+    DIVERGENCE_LIMIT,
+    SENSOR_FIELDS,
+    Divergence,
+    SensorReading,
+    find_divergence,
+)
+from onewheel_mj.backends.mujoco_rig import SENSOR_MAP, STATE_WARNINGS
+from onewheel_mj.callbacks import require_installed
+from onewheel_mj.excitation import Excitation
+from onewheel_mj.model import CONTROL_DT, check_tag, is_rig
+from onewheel_mj.params import ParameterError
+
+QPOS_NAMES = ("body_disp", "wheel_disp", "table_disp")
+
+
+def layout_key(model: mujoco.MjModel) -> tuple:
+    """What must agree for two models to share one batch: MjData's layout (every size of
+    the model) and the timestep (the substeps of a sample)."""
+    sizes = tuple((name, getattr(model, name)) for name in sorted(dir(model))
+                  if name.startswith("n") and isinstance(getattr(model, name, None), int))
+    return (float(model.opt.timestep), mujoco.mj_stateSize(
+        model, mujoco.mjtState.mjSTATE_INTEGRATION), sizes)
+
+
+class BatchedRig:
+    """N rigs in one ``mujoco.batch.Batch``, advanced one 10 ms sample at a time.
+
+    Parameters
+    ----------
+    models : sequence of mujoco.MjModel
+        One per rig, all of one :func:`layout_key` (the same object for rigs of one model).
+    excitations : sequence of Excitation
+        The vibrator force of each rig.
+    max_voltages : sequence of float
+        Each rig's valve range [V] (the saturation of :meth:`advance`).
+    n_samples : int
+        Samples the run will take (the excitation is precomputed for them).
+    needs_callbacks : bool
+        Whether the models rely on the rig's callbacks (checked once per sample).
+    nthread : int
+        Threads of the batch (1: the caller's only).
+    """
+
+    control_dt = CONTROL_DT
+
+    def __init__(
+        self,
+        models: Sequence[mujoco.MjModel],
+        excitations: Sequence[Excitation],
+        max_voltages: Sequence[float],
+        n_samples: int,
+        needs_callbacks: bool = True,
+        nthread: int = 1,
+    ) -> None:
+        if not (len(models) == len(excitations) == len(max_voltages) and len(models) >= 1):
+            raise ValueError("one model, excitation and valve range per rig")
+        first = models[0]
+        if not is_rig(first):
+            raise ParameterError("the model carries no onewheel_rig tag: build it with "
+                                 "onewheel_mj.model.build_model")
+        key = layout_key(first)
+        if any(m is not first and layout_key(m) != key for m in models):
+            raise ValueError("the models of one batch must share MjData's layout and timestep")
+        self.model, self.n = first, len(models)
+        self.batch = mujoco.batch.Batch(first, self.n, nthread)
+        if any(m is not first for m in models):
+            self.batch.set_models(list(models))
+        self.excitations = list(excitations)
+        self.max_voltage = np.array([float(v) for v in max_voltages])
+        m = first
+        self.timestep = float(m.opt.timestep)
+        self.substeps = int(round(CONTROL_DT / self.timestep))
+        self.n_samples = int(n_samples)
+        self.needs_callbacks = needs_callbacks
+        self._cyl = m.actuator("cylinder").id
+        self._vib = m.actuator("vibrator").id
+        self._sensor_columns = np.array([m.sensor_adr[m.sensor(SENSOR_MAP[f][0]).id]
+                                         + SENSOR_MAP[f][1] for f in SENSOR_FIELDS])
+        self._qpos_columns = np.array([int(m.jnt_qposadr[m.joint(f"{mass}_z").id])
+                                       for mass in ("body", "wheel", "table")])
+        self._ctrl = self.batch.bind("ctrl")
+        self._qpos = self.batch.bind("qpos")
+        self._sensordata = self.batch.bind("sensordata")
+        self._actuator_force = self.batch.bind("actuator_force")
+        self._warning_ids = np.array([int(w) for w in STATE_WARNINGS])
+        self.forces = self._midpoint_forces()
+        self.roads = self._sample_roads()
+        self.active = np.ones(self.n, dtype=bool)
+        self.sample = 0
+
+    # -- the excitation, precomputed ---------------------------------------------------------
+
+    def _midpoint_forces(self) -> np.ndarray:
+        """(n, n_samples, substeps): fe at each substep's midpoint, computed as
+        ``force_at_midpoints(k substeps h, h, substeps)`` computes it for sample k."""
+        h, s = self.timestep, self.substeps
+        starts = (np.arange(self.n_samples) * s) * h  # int * float, as (end - nstep) * h
+        offsets = (np.arange(s) + 0.5) * h
+        times = starts[:, None] + offsets[None, :]
+        out = np.empty((self.n, self.n_samples, s))
+        for i, exc in enumerate(self.excitations):
+            out[i] = np.asarray(exc.force(times))
+            # the batch assumes the rig's definition of the substep force: check it on sample 0
+            if not np.array_equal(out[i, 0], np.asarray(exc.force_at_midpoints(0.0, h, s))):
+                raise ValueError("the excitation's force_at_midpoints is not fe at the midpoints:"
+                                 " the batched rig cannot precompute it")
+        return out
+
+    def _sample_roads(self) -> np.ndarray:
+        """(n, n_samples + 1): the road input w at each sample instant [m]."""
+        times = (np.arange(self.n_samples + 1) * self.substeps) * self.timestep
+        return np.stack([np.asarray(exc.road(times), dtype=float) for exc in self.excitations])
+
+    # -- time and state ----------------------------------------------------------------------
+
+    def time_of(self, sample: int) -> float:
+        """The instant of sample ``sample`` [s] (whole steps, as MujocoRig.time)."""
+        return (sample * self.substeps) * self.timestep
+
+    @property
+    def time(self) -> float:
+        return self.time_of(self.sample)
+
+    def reset(self) -> None:
+        """Every rig back to rest, vibrator force fe(0), derived quantities up to date."""
+        self.batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        self._ctrl[:, self._vib] = [float(exc.force(0.0)) for exc in self.excitations]
+        self.batch.forward()
+        self.active[:] = True
+        self.sample = 0
+
+    def read(self) -> SensorReading:
+        """Sensors S1-S7 of every rig, (n,) arrays (a rig no longer active reads zeros)."""
+        s = self._sensordata[:, self._sensor_columns]
+        if not self.active.all():
+            s[~self.active] = 0.0
+        return SensorReading(self.time, *s.T)
+
+    def road(self) -> np.ndarray:
+        """True road input w of every rig at the sample instant [m]."""
+        return self.roads[:, self.sample]
+
+    def cylinder_force(self) -> np.ndarray:
+        """Force u of every rig's cylinder now applied [N]."""
+        return self._actuator_force[:, self._cyl]
+
+    # -- stepping ----------------------------------------------------------------------------
+
+    def advance(self, voltages: np.ndarray) -> list[tuple[int, Divergence]]:
+        """Hold each active rig's (saturated) voltage for one sample; returns the rigs that
+        became invalid (index, record), which are not stepped again."""
+        if self.needs_callbacks:  # without them the valve and the extra spring vanish
+            require_installed()
+            check_tag(self.model)
+        k, s = self.sample, self.substeps
+        ids = None if self.active.all() else np.flatnonzero(self.active)
+        rows = slice(None) if ids is None else ids
+        ctrl = self._ctrl[rows]
+        control = np.empty((ctrl.shape[0], s, ctrl.shape[1]))
+        control[:] = ctrl[:, None, :]
+        volts = np.minimum(np.maximum(voltages[rows], -self.max_voltage[rows]),
+                           self.max_voltage[rows])
+        control[:, :, self._cyl] = volts[:, None]
+        control[:, :, self._vib] = self.forces[rows, k]
+        failed: list[tuple[int, Divergence]] = []
+        end_time = self.time_of(k + 1)
+        try:
+            self.batch.rollout(s, control, record=(), ids=ids)
+        except mujoco.batch.SimulationError as exc:
+            for i in exc.ids:
+                failed.append((int(i), Divergence(end_time, "MuJoCo", float("nan"),
+                                                  f"MuJoCo error: {self.batch.error(int(i))}")))
+                self.active[int(i)] = False
+            ids = np.flatnonzero(self.active)
+        if ids is None or len(ids):
+            self.batch.forward(ids)
+        self.sample = k + 1
+        failed.extend(self._invalid(end_time))
+        return failed
+
+    def _invalid(self, time: float) -> list[tuple[int, Divergence]]:
+        """Active rigs whose state is not valid now, as MujocoRig.invalid_state judges one."""
+        warned = (self.batch.warning[:, self._warning_ids, 1] > 0) & self.active[:, None]
+        qpos = self._qpos[:, self._qpos_columns]
+        with np.errstate(invalid="ignore"):
+            bad = ~np.isfinite(qpos) | (np.abs(qpos) > DIVERGENCE_LIMIT)
+        suspects = np.flatnonzero((warned.any(axis=1) | bad.any(axis=1)) & self.active)
+        out = []
+        for i in suspects:
+            if warned[i].any():
+                warning = STATE_WARNINGS[int(np.argmax(warned[i]))]
+                divergence = Divergence(time, "MuJoCo state", float("nan"),
+                                        f"MuJoCo warning {warning.name}")
+            else:
+                divergence = find_divergence(time, dict(zip(QPOS_NAMES, qpos[i], strict=True)))
+            out.append((int(i), divergence))
+            self.active[i] = False
+        return out
