@@ -381,9 +381,13 @@ def test_physics_copy_continues_identically(closing):
         twin.free()
 
 
-def test_the_task_physics_and_the_runner_step_through_one_rig_core(closing, monkeypatch):
-    """Exact identity: the Physics' rig is a MujocoRig on the Physics' own model and data,
-    and env.step and the runner's run both step through MujocoRig.step."""
+def test_the_task_physics_steps_through_one_rig_core_and_the_runner_through_the_batch(
+        closing, monkeypatch):
+    """The Physics' rig is a MujocoRig on the Physics' own model and data and env.step steps
+    through MujocoRig.step; the runner's run of a registered method is the batched engine's
+    batch of one (mujoco.batch, bit-identical to the mj_step loop: the tests below compare
+    the numbers), a controller object still goes through MujocoRig.step."""
+    from onewheel_mj.backends.batched import BatchedRig
     from onewheel_mj.backends.mujoco_rig import MujocoRig
 
     env = closing("bump", seed=0, time_limit=0.2)
@@ -393,10 +397,16 @@ def test_the_task_physics_and_the_runner_step_through_one_rig_core(closing, monk
     stepped, step = [], MujocoRig.step
     monkeypatch.setattr(MujocoRig, "step", lambda self, n=None: (stepped.append(self),
                                                                  step(self, n))[1])
+    batched, advance = [], BatchedRig.advance
+    monkeypatch.setattr(BatchedRig, "advance", lambda self, v: (batched.append(self),
+                                                                advance(self, v))[1])
     env.reset()
     env.step(np.zeros(1))
     assert stepped == [rig]
     onewheel_mj.run(excitation=env.physics.excitation, duration=0.03, settle=0.0)
+    assert len(stepped) == 1 and len(batched) == 3 and batched[0].n == 1
+    onewheel_mj.run(VelocityFeedback(), excitation=env.physics.excitation, duration=0.03,
+                    settle=0.0)
     assert len(stepped) == 4 and all(type(r) is MujocoRig and r is not rig for r in stepped[1:])
 
 

@@ -44,7 +44,8 @@ def main(argv: list[str] | None = None) -> int:
     from onewheel_mj.experiments.batch import StudyFailed
 
     try:
-        return args.func(args)
+        with _executor(args):
+            return args.func(args)
     except ParameterError as exc:
         print(f"onewheel: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -57,6 +58,18 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("onewheel: interrupted", file=sys.stderr)
         return 130
+
+
+def _executor(args):
+    """The study's executor (``--executor``/``--address``) for the command's duration; a
+    command without those options runs locally."""
+    import contextlib
+
+    if not hasattr(args, "executor"):
+        return contextlib.nullcontext()
+    from onewheel_mj.experiments import executors
+
+    return executors.using(executors.make(args.executor, args.address))
 
 
 if __name__ == "__main__":

@@ -160,6 +160,17 @@ def add_jobs(p: argparse.ArgumentParser) -> None:
                         f"{default_jobs()}, this machine's cores up to 4)")
 
 
+def add_executor(p: argparse.ArgumentParser) -> None:
+    """``--executor`` and ``--address``: where a study's batches run (results do not depend
+    on it)."""
+    p.add_argument("--executor", choices=("local", "ray"), default="local",
+                   help="local: this machine's processes (default); ray: a Ray cluster "
+                        '(pip install "onewheel-mj[ray]"); results do not depend on it')
+    p.add_argument("--address", default=None, metavar="ADDR",
+                   help="--executor ray: the cluster (auto, or ray://HOST:10001; default: "
+                        "start a Ray instance on this machine)")
+
+
 def add_study_options(p: argparse.ArgumentParser, plots: str | None) -> None:
     """``--option``, ``--jobs``, ``--json``, ``--plots`` (when ``plots`` says what they are)
     and ``--quiet``: the options every study shares."""
@@ -167,6 +178,7 @@ def add_study_options(p: argparse.ArgumentParser, plots: str | None) -> None:
                    help="controller option for every method that takes it, e.g. "
                         "observer_sign=-1 (repeatable)")
     add_jobs(p)
+    add_executor(p)
     p.add_argument("--json", metavar="OUT.json", help="write the results as JSON")
     if plots:
         p.add_argument("--plots", metavar="DIR", help=f"write {plots} as PNG into DIR")

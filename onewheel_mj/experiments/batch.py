@@ -3,19 +3,17 @@
 
 from __future__ import annotations
 
-import atexit
-import multiprocessing
 import sys
 from collections.abc import Iterable
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 from onewheel_mj.backends.base import Divergence
+from onewheel_mj.experiments import executors
 from onewheel_mj.experiments.stats import mean_sd
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.params import ParameterError
-from onewheel_mj.runner import RunResult, run
+from onewheel_mj.runner import RunResult, run_batch
 from onewheel_mj.spec import ControllerSpec, RunSpec
 
 
@@ -64,29 +62,31 @@ def check_seeds(seeds: int | Iterable[int]) -> list[int]:
     return out
 
 
-_pools: dict[tuple, ProcessPoolExecutor] = {}
+def worker_pool(jobs: int):
+    """The local executor's process pool of ``jobs`` workers
+    (:func:`.executors.worker_pool`)."""
+    return executors.worker_pool(jobs)
 
 
-def worker_pool(jobs: int) -> ProcessPoolExecutor:
-    """A process pool kept for the rest of the process (one per size), forked after the
-    compiled callbacks are loaded so that workers do not each load them again.
+# Rigs per batch at most: the batch's records (about 0.3 MB per rig of a default run) stay
+# small, and the gain of a larger batch is gone (steps/s flat from about 64 rigs on).
+MAX_BATCH = 256
 
-    Workers know the controllers registered when they were forked: after a registration a
-    new pool is forked (and the old one shut down), so that a user's method runs there too.
-    """
-    from onewheel_mj.controllers import METHODS
 
-    key = (jobs, tuple(METHODS))
-    if key not in _pools:
-        from onewheel_mj import callbacks
+def plan_batches(specs: list[RunSpec], jobs: int) -> list[list[int]]:
+    """The specs' indices split into batches: contiguous runs of at most :data:`MAX_BATCH`,
+    at least ``jobs`` of them when there are that many specs (one per worker)."""
+    n = len(specs)
+    if n == 0:
+        return []
+    count = max(min(jobs, n), -(-n // MAX_BATCH))
+    size = -(-n // count)
+    return [list(range(i, min(i + size, n))) for i in range(0, n, size)]
 
-        for old in [k for k in _pools if k[0] == jobs]:
-            _pools.pop(old).shutdown(cancel_futures=True)
-        callbacks.get_callbacks(callbacks.DEFAULT_IMPLEMENTATION)
-        pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("fork"))
-        atexit.register(pool.shutdown, cancel_futures=True)
-        _pools[key] = pool
-    return _pools[key]
+
+def run_batch_of(specs: list[RunSpec]) -> list[RunResult]:
+    """One batch of a study (what a worker runs): :func:`onewheel_mj.runner.run_batch`."""
+    return run_batch(specs)
 
 
 def for_method(spec: RunSpec, method: str, options: dict | None = None) -> RunSpec:
@@ -107,33 +107,41 @@ def run_specs(specs: list[RunSpec], progress: Progress | None = None,
               label: str | list[str] = "", jobs: int = 1) -> list[RunResult]:
     """``run(spec)`` for each spec, in order, with a progress line per finished run.
 
-    ``label`` prefixes the progress lines and errors: one for all specs, or one per spec.
-    With ``jobs > 1`` the runs go to that many forked worker processes; each run
-    is deterministic, so the results are the same bit for bit as with one job.
-    Raises :class:`StudyFailed` naming the label, method and seed if a run diverged.
+    The runs go to the batched engine (:func:`onewheel_mj.runner.run_batch`): contiguous
+    batches (:func:`plan_batches`), with ``jobs > 1`` spread over that many workers of the
+    current executor (:mod:`.executors`: forked processes here, or a Ray cluster). A run's
+    numbers do not depend on its batch, so the results are the same bit for bit whatever
+    ``jobs`` and the executor. ``label`` prefixes the progress lines and errors: one for all
+    specs, or one per spec.
+
+    Raises :class:`StudyFailed` naming the label, method and seed of the first run (in
+    order) that diverged; the other runs of its batch ran to the end.
     """
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ParameterError(f"jobs must be an integer >= 1, got {jobs!r}")
     labels = [label] * len(specs) if isinstance(label, str) else list(label)
-    pool = worker_pool(jobs) if jobs > 1 and len(specs) > 1 else None
-    futures = [] if pool is None else [pool.submit(run, spec) for spec in specs]
-    outcomes = map(run, specs) if pool is None else (f.result() for f in futures)
-    results = []
+    batches = plan_batches(specs, jobs)
+    outcomes = executors.current().map(run_batch_of, [[specs[i] for i in b] for b in batches],
+                                       jobs)
+    results: list[RunResult] = []
     try:
-        for i, (spec, label, result) in enumerate(zip(specs, labels, outcomes, strict=True)):
-            results.append(result)
-            if progress:
-                progress(f"{label}method {result.meta['method']}: seed {spec.seed} "
-                         f"({i + 1}/{len(specs)}) body_acc {result.rms['body_acc']:.4f} "
-                         f"m/s^2, {result.wall_time:.2f} s")
-            if result.diverged:
-                raise StudyFailed(
-                    f"{label}method {spec.method}, seed {spec.seed}: {result.diverged}",
-                    divergence=result.divergence, seed=spec.seed)
-    except BaseException:  # a failed run or Ctrl-C: the runs not yet started are not wanted
-        for future in futures:
-            future.cancel()
-        raise
+        for batch_results in outcomes:
+            for result in batch_results:
+                i = len(results)
+                spec, label = specs[i], labels[i]
+                results.append(result)
+                if progress:
+                    progress(f"{label}method {result.meta['method']}: seed {spec.seed} "
+                             f"({i + 1}/{len(specs)}) body_acc {result.rms['body_acc']:.4f} "
+                             f"m/s^2, {result.wall_time:.2f} s")
+                if result.diverged:
+                    raise StudyFailed(
+                        f"{label}method {spec.method}, seed {spec.seed}: {result.diverged}",
+                        divergence=result.divergence, seed=spec.seed)
+    finally:  # a failed run or Ctrl-C: the batches not yet started are not wanted
+        close = getattr(outcomes, "close", None)
+        if close is not None:
+            close()
     return results
 
 

@@ -1,0 +1,163 @@
+"""Where a study's batches run: this machine's processes (``local``, the default) or a Ray
+cluster (``ray``, ``pip install "onewheel-mj[ray]"``).
+
+An executor maps a function over work items (here: lists of run specs, each one batch of
+the engine) and gives the results back in order. The results do not depend on the executor:
+a rig's numbers do not depend on the batch it shares (:mod:`onewheel_mj.engine`).
+
+The study commands choose one with ``--executor local|ray [--address ADDR]``; in Python::
+
+    from onewheel_mj.experiments import executors
+    with executors.using(executors.make("ray", address="auto")):
+        reproduce(RunSpec(), [5.0], 16, jobs=32)      # 32 batches in parallel on the cluster
+
+Inside every worker BLAS is held to one thread (``threadpoolctl``), so that ``--jobs``
+equal to the core count does not oversubscribe them.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import multiprocessing
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
+
+from onewheel_mj.params import ParameterError
+
+EXECUTORS = ("local", "ray")
+
+
+def _pinned(fn: Callable, item):
+    """``fn(item)`` with BLAS on one thread (a worker's share of the cores is one)."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return fn(item)
+
+
+def _pin_worker() -> None:
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)
+
+
+class LocalExecutor:
+    """Batches in this process (one job) or in forked worker processes (``jobs > 1``)."""
+
+    name = "local"
+
+    def map(self, fn: Callable, items: Sequence, jobs: int) -> Iterator:
+        if jobs <= 1 or len(items) <= 1:
+            return map(fn, items)
+        pool = worker_pool(jobs)
+        futures = [pool.submit(fn, item) for item in items]
+        return _results(futures)
+
+
+def _results(futures) -> Iterator:
+    try:
+        for future in futures:
+            yield future.result()
+    except BaseException:  # a failed batch or Ctrl-C: the batches not yet started are not wanted
+        for future in futures:
+            future.cancel()
+        raise
+
+
+_pools: dict[tuple, ProcessPoolExecutor] = {}
+
+
+def worker_pool(jobs: int) -> ProcessPoolExecutor:
+    """A process pool kept for the rest of the process (one per size), forked after the
+    compiled callbacks are loaded so that workers do not each load them again; BLAS on one
+    thread in each worker.
+
+    Workers know the controllers registered when they were forked: after a registration a
+    new pool is forked (and the old one shut down), so that a user's method runs there too.
+    """
+    from onewheel_mj.controllers import METHODS
+
+    key = (jobs, tuple(METHODS))
+    if key not in _pools:
+        from onewheel_mj import callbacks
+
+        for old in [k for k in _pools if k[0] == jobs]:
+            _pools.pop(old).shutdown(cancel_futures=True)
+        callbacks.get_callbacks(callbacks.DEFAULT_IMPLEMENTATION)
+        pool = ProcessPoolExecutor(max_workers=jobs, initializer=_pin_worker,
+                                   mp_context=multiprocessing.get_context("fork"))
+        atexit.register(pool.shutdown, cancel_futures=True)
+        _pools[key] = pool
+    return _pools[key]
+
+
+class RayExecutor:
+    """Batches as Ray tasks on a cluster (``address``: ``"auto"``, ``"ray://host:10001"``, or
+    None to start a local Ray instance); the study splits its runs into ``jobs`` batches.
+
+    The workers import onewheel_mj themselves: they know the built-in methods and those
+    registered by modules they import, not a controller registered in the driver only.
+    """
+
+    name = "ray"
+
+    def __init__(self, address: str | None = None) -> None:
+        try:
+            import ray
+        except ImportError:
+            raise ParameterError('--executor ray needs Ray: pip install "onewheel-mj[ray]"') \
+                from None
+        self.address = address
+        if not ray.is_initialized():
+            try:
+                ray.init(address=address, include_dashboard=False, log_to_driver=False,
+                         configure_logging=False)
+            except (ConnectionError, ValueError, RuntimeError) as exc:
+                raise ParameterError(f"--address {address!r}: cannot connect to a Ray cluster "
+                                     f"({str(exc).splitlines()[0] if str(exc) else exc})") \
+                    from None
+        self._task = ray.remote(_pinned)
+        self._ray = ray
+
+    def map(self, fn: Callable, items: Sequence, jobs: int) -> Iterator:
+        ray = self._ray
+        # every batch a task (Ray schedules them on the cluster's CPUs), results in order
+        refs = [self._task.remote(fn, item) for item in items]
+        try:
+            for ref in refs:
+                yield ray.get(ref)
+        except BaseException:
+            for ref in refs:
+                with contextlib.suppress(Exception):
+                    ray.cancel(ref)
+            raise
+
+
+_current: list = []
+
+
+def make(name: str = "local", address: str | None = None):
+    """The executor ``name`` (``local`` or ``ray``); ``address`` is Ray's only."""
+    if name not in EXECUTORS:
+        raise ParameterError(f"unknown executor {name!r}; choose one of {', '.join(EXECUTORS)}")
+    if name == "local":
+        if address is not None:
+            raise ParameterError("--address is for --executor ray; the local executor runs here")
+        return LocalExecutor()
+    return RayExecutor(address)
+
+
+def current():
+    """The executor of the innermost :func:`using` block, else the local one."""
+    return _current[-1] if _current else LocalExecutor()
+
+
+@contextlib.contextmanager
+def using(executor) -> Iterator:
+    """Run the studies inside the block on ``executor``."""
+    _current.append(executor)
+    try:
+        yield executor
+    finally:
+        _current.pop()
