@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from onewheel_mj.backends.base import Divergence, SensorReading
+from onewheel_mj.backends.base import SENSOR_FIELDS, Divergence, SensorReading
 from onewheel_mj.controllers.base import Controller
 
 if TYPE_CHECKING:  # the batch loads MuJoCo: imported by whoever builds one
@@ -33,8 +33,10 @@ SERIES = (
     "susp_defl", "tyre_defl", "road", "force", "valve_voltage",
 )
 EXTRA_SERIES = ("wheel_acc", "wheel_vel", "road_hat", "fuzzy_s", "valve_command")
-_READ = ("body_acc", "body_vel", "body_disp", "wheel_disp", "table_disp", "wheel_acc",
-         "wheel_vel")
+# The sensor fields, in the order of SensorReading (BatchedRig.sensors' rows).
+_READ = SENSOR_FIELDS
+# What the loop computes per sample, besides the sensors.
+_LOOP = ("valve_voltage", "valve_command", "road_hat", "fuzzy_s", "force")
 
 
 @dataclass
@@ -49,9 +51,32 @@ class RigOutcome:
 def _rows(reading: SensorReading, rows: np.ndarray | None) -> SensorReading:
     if rows is None:
         return reading
-    return SensorReading(reading.time, *(getattr(reading, f)[rows] for f in
-                                         ("body_acc", "wheel_acc", "body_vel", "wheel_vel",
-                                          "body_disp", "wheel_disp", "table_disp")))
+    return SensorReading(reading.time, *(getattr(reading, f)[rows] for f in SENSOR_FIELDS))
+
+
+def _series(times: np.ndarray, sensors: np.ndarray, loop: np.ndarray,
+            road: np.ndarray) -> dict[str, np.ndarray]:
+    """One rig's named series from its (samples, 7) sensors and (samples, 5) loop values;
+    the differences computed elementwise as the one-rig loop computes them per sample."""
+    out = {"t": times.copy()}
+    out.update({name: sensors[:, c].copy() for c, name in enumerate(_READ)})
+    out.update({name: loop[:, c].copy() for c, name in enumerate(_LOOP)})
+    out["road"] = road.copy()
+    out["susp_defl"] = out["body_disp"] - out["wheel_disp"]
+    out["tyre_defl"] = out["wheel_disp"] - road
+    return {name: out[name] for name in (*SERIES, *EXTRA_SERIES)}
+
+
+def _fill(series: dict, j: int, time: float, sensors: np.ndarray, loop: np.ndarray,
+          road: float) -> None:
+    series["t"][j] = time
+    for c, name in enumerate(_READ):
+        series[name][j] = sensors[c]
+    for c, name in enumerate(_LOOP):
+        series[name][j] = loop[c]
+    series["road"][j] = road
+    series["susp_defl"][j] = sensors[4] - sensors[5]
+    series["tyre_defl"][j] = sensors[5] - road
 
 
 def simulate_batch(
@@ -85,9 +110,12 @@ def simulate_batch(
         the saturated samples of the record and the divergence (None if it completed).
     """
     n = rig.n
-    names = (*SERIES, *EXTRA_SERIES)
-    rec = {name: np.full((n, n_record), np.nan) for name in names}
-    first = {name: values[0] for name, values in rec.items()}
+    # per recorded sample: the sensors (as read) and what the loop computed, one row each
+    sensors = np.full((n_record, len(_READ), n), np.nan)
+    loop = np.full((n_record, len(_LOOP), n), np.nan)
+    live_view = on_record is not None
+    if live_view:  # rig 0's series, filled sample by sample
+        first = {name: np.full(n_record, np.nan) for name in (*SERIES, *EXTRA_SERIES)}
     rig.reset()
     for controller, _ in controllers:
         controller.reset()
@@ -100,16 +128,23 @@ def simulate_batch(
     fuzzy_s = np.full(n, np.nan)
     max_voltage = rig.max_voltage
     total = n_settle + n_record
+    single = len(controllers) == 1 and controllers[0][1] is None
     for k in range(total):
-        reading = rig.read()
-        for controller, rows in controllers:
-            out = controller.step(_rows(reading, rows))
-            where = slice(None) if rows is None else rows
-            command[where] = out
-            road_hat[where] = getattr(controller, "road_estimate", np.nan)
-            fuzzy_s[where] = getattr(controller, "fuzzy_variable", np.nan)
-        finite = np.isfinite(command)
-        if not finite[rig.active].all():
+        measured = rig.sensors()
+        reading = SensorReading(rig.time, *measured)
+        if single:
+            controller = controllers[0][0]
+            command[:] = controller.step(reading)
+            road_hat[:] = getattr(controller, "road_estimate", np.nan)
+            fuzzy_s[:] = getattr(controller, "fuzzy_variable", np.nan)
+        else:
+            for controller, rows in controllers:
+                where = slice(None) if rows is None else rows
+                command[where] = controller.step(_rows(reading, rows))
+                road_hat[where] = getattr(controller, "road_estimate", np.nan)
+                fuzzy_s[where] = getattr(controller, "fuzzy_variable", np.nan)
+        if not np.isfinite(command).all():
+            finite = np.isfinite(command)
             for i in np.flatnonzero(~finite & rig.active):
                 divergence[i] = Divergence(reading.time, "valve_voltage", float(command[i]),
                                            "controller output not finite")
@@ -123,22 +158,14 @@ def simulate_batch(
         j = k - n_settle
         if j >= 0:
             live = rig.active
-            road = rig.road()
-            r = rec
-            r["t"][:, j] = reading.time
-            for name in _READ:
-                r[name][:, j] = getattr(reading, name)
-            r["susp_defl"][:, j] = reading.body_disp - reading.wheel_disp
-            r["road"][:, j] = road
-            r["tyre_defl"][:, j] = reading.wheel_disp - road
-            r["force"][:, j] = rig.cylinder_force()
-            r["valve_voltage"][:, j] = voltage
-            r["valve_command"][:, j] = command
-            r["road_hat"][:, j] = road_hat
-            r["fuzzy_s"][:, j] = fuzzy_s
+            sensors[j] = measured
+            row = loop[j]
+            row[0], row[1], row[2], row[3], row[4] = (voltage, command, road_hat, fuzzy_s,
+                                                      rig.cylinder_force())
             saturated += live & (np.abs(command) > max_voltage)
             n_done[live] = j + 1
-            if on_record is not None:
+            if live_view:
+                _fill(first, j, reading.time, sensors[j, :, 0], loop[j, :, 0], rig.road()[0])
                 on_record(j, first)
         if progress is not None:
             progress(k + 1, total)
@@ -146,12 +173,12 @@ def simulate_batch(
             divergence[i] = record
         if not rig.active.any():
             break
+    times = np.array([rig.time_of(n_settle + j) for j in range(n_record)])
+    roads = rig.roads[:, n_settle:n_settle + n_record]
     outcomes = []
     for i in range(n):
-        series = {name: values[i] for name, values in rec.items()}
+        series = _series(times, sensors[:, :, i], loop[:, :, i], roads[i])
         if divergence[i] is not None:
             series = {name: values[:n_done[i]].copy() for name, values in series.items()}
-        else:
-            series = {name: values.copy() for name, values in series.items()}
         outcomes.append(RigOutcome(series, int(saturated[i]), divergence[i]))
     return outcomes

@@ -14,7 +14,9 @@ bit-identical to a loop over one MjData per simulation):
 * after the substeps, one ``forward`` makes the sensors describe the new instant;
 * the state is checked once per sample for the whole batch (MuJoCo's state warnings,
   non-finite or absurd displacements); a simulation found invalid is reported by
-  :meth:`advance` and is not stepped again (the others go on).
+  :meth:`advance` and is not stepped again (the others go on). That the rig's callbacks
+  are installed is checked once per sample too; the models' callback tags once, when the
+  batch is made (the batch's models are its own: nothing edits them during the run).
 
 The model is whatever :func:`onewheel_mj.model.build_model` produces: nothing here knows
 how the valve's dead time or the spring is implemented, beyond the actuator and sensor
@@ -95,6 +97,9 @@ class BatchedRig:
         if any(m is not first and layout_key(m) != key for m in models):
             raise ValueError("the models of one batch must share MjData's layout and timestep")
         self.model, self.n = first, len(models)
+        if needs_callbacks:
+            for model in {id(m): m for m in models}.values():
+                check_tag(model)
         self.batch = mujoco.batch.Batch(first, self.n, nthread)
         if any(m is not first for m in models):
             self.batch.set_models(list(models))
@@ -116,6 +121,8 @@ class BatchedRig:
         self._sensordata = self.batch.bind("sensordata")
         self._actuator_force = self.batch.bind("actuator_force")
         self._warning_ids = np.array([int(w) for w in STATE_WARNINGS])
+        self._warning_counts = self.batch.warning[:, :, 1]  # a live view
+        self._control = np.empty((self.n, self.substeps, self._ctrl.shape[1]))
         self.forces = self._midpoint_forces()
         self.roads = self._sample_roads()
         self.active = np.ones(self.n, dtype=bool)
@@ -162,12 +169,17 @@ class BatchedRig:
         self.active[:] = True
         self.sample = 0
 
+    def sensors(self) -> np.ndarray:
+        """(7, n): sensors S1-S7 of every rig in SensorReading's field order (a rig no
+        longer active reads zeros)."""
+        s = self._sensordata.T[self._sensor_columns]
+        if not self.active.all():
+            s[:, ~self.active] = 0.0
+        return s
+
     def read(self) -> SensorReading:
         """Sensors S1-S7 of every rig, (n,) arrays (a rig no longer active reads zeros)."""
-        s = self._sensordata[:, self._sensor_columns]
-        if not self.active.all():
-            s[~self.active] = 0.0
-        return SensorReading(self.time, *s.T)
+        return SensorReading(self.time, *self.sensors())
 
     def road(self) -> np.ndarray:
         """True road input w of every rig at the sample instant [m]."""
@@ -184,13 +196,15 @@ class BatchedRig:
         became invalid (index, record), which are not stepped again."""
         if self.needs_callbacks:  # without them the valve and the extra spring vanish
             require_installed()
-            check_tag(self.model)
         k, s = self.sample, self.substeps
-        ids = None if self.active.all() else np.flatnonzero(self.active)
+        everyone = self.active.all()
+        ids = None if everyone else np.flatnonzero(self.active)
         rows = slice(None) if ids is None else ids
-        ctrl = self._ctrl[rows]
-        control = np.empty((ctrl.shape[0], s, ctrl.shape[1]))
-        control[:] = ctrl[:, None, :]
+        if everyone:
+            control = self._control
+        else:
+            control = np.empty((len(ids), s, self._ctrl.shape[1]))
+        control[:] = self._ctrl[rows, None, :]  # the inputs held as they are
         volts = np.minimum(np.maximum(voltages[rows], -self.max_voltage[rows]),
                            self.max_voltage[rows])
         control[:, :, self._cyl] = volts[:, None]
@@ -213,8 +227,11 @@ class BatchedRig:
 
     def _invalid(self, time: float) -> list[tuple[int, Divergence]]:
         """Active rigs whose state is not valid now, as MujocoRig.invalid_state judges one."""
-        warned = (self.batch.warning[:, self._warning_ids, 1] > 0) & self.active[:, None]
         qpos = self._qpos[:, self._qpos_columns]
+        warned_any = self._warning_counts[:, self._warning_ids].any()
+        if not warned_any and np.abs(qpos).max() <= DIVERGENCE_LIMIT:  # NaN fails it too
+            return []
+        warned = (self._warning_counts[:, self._warning_ids] > 0) & self.active[:, None]
         with np.errstate(invalid="ignore"):
             bad = ~np.isfinite(qpos) | (np.abs(qpos) > DIVERGENCE_LIMIT)
         suspects = np.flatnonzero((warned.any(axis=1) | bad.any(axis=1)) & self.active)

@@ -158,6 +158,8 @@ class FuzzyReasoner:
 
     def __init__(self, params: FuzzyParams | None = None) -> None:
         self.params = params or FuzzyParams()
+        self._terms = [(r.constant, r.slope, r.abs_slope) for r in self.params.rules]
+        self._uses_abs = any(r.abs_slope for r in self.params.rules)
 
     def switching_variable(
         self, body_acc: np.ndarray, body_vel: np.ndarray, body_disp: np.ndarray
@@ -167,12 +169,26 @@ class FuzzyReasoner:
         return p.alpha * body_acc + p.beta * body_vel + p.gamma * body_disp
 
     def output(self, s: np.ndarray | float) -> np.ndarray:
-        """Valve voltage u_f [V] for the normalised input ``s`` (any shape)."""
+        """Valve voltage u_f [V] for the normalised input ``s`` (any shape).
+
+        Elementwise only, so a batch gives each element the bits of a scalar call. A
+        consequent's zero terms are left out (``0 + 0 s + a |s|`` is ``a |s|`` exactly for
+        finite s, up to the sign of a zero), and a rule whose consequent is zero adds only
+        its grade: the same numbers in fewer numpy calls, which are the cost here.
+        """
         s = np.asarray(s, dtype=float)
+        magnitude = np.abs(s) if self._uses_abs else None
         weighted = np.zeros_like(s)
         total = np.zeros_like(s)
-        for rule in self.params.rules:
-            grade = rule.membership(s)
-            weighted += grade * rule.consequent(s)
+        for rule, (constant, slope, abs_slope) in zip(self.params.rules, self._terms,
+                                                      strict=True):
+            grade = np.interp(s, rule.breakpoints, rule.grades)  # rule.membership(s)
             total += grade
+            value = constant or None  # (constant + slope s) + abs_slope |s|, left to right
+            for coefficient, term in ((slope, s), (abs_slope, magnitude)):
+                if coefficient:
+                    product = coefficient * term
+                    value = product if value is None else value + product
+            if value is not None:
+                weighted += grade * value
         return weighted / total

@@ -342,7 +342,9 @@ class DisturbanceObserver:
 
     def provisional(self, voltage: float | np.ndarray) -> None:
         """The voltage to assume for the next interval unless :meth:`applied` says otherwise."""
-        self._pending = np.broadcast_to(_as_array(voltage), self.state.shape[:-1]).copy()
+        voltage, batch = _as_array(voltage), self.state.shape[:-1]
+        self._pending = (voltage.copy() if voltage.shape == batch
+                         else np.broadcast_to(voltage, batch).copy())
 
     def applied(self, voltage: float | np.ndarray) -> None:
         """The (saturated) valve voltage [V] applied over the interval after the last update."""

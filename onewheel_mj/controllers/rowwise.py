@@ -3,9 +3,10 @@
 ``x @ m.T`` through BLAS rounds differently for a vector, a 1-row and an n-row batch (the
 kernel, its blocking and its use of fused multiply-adds depend on the shapes), so a
 controller stepped over a batch would not give the numbers of the same rigs stepped one at
-a time. :class:`RowMap` and :class:`RowDot` compute the same sums as elementwise numpy
-operations, term by term in column order, which round identically whatever the batch
-shape (and keep BLAS, and its threads, out of the 10 ms loop).
+a time. :class:`RowMap` and :class:`RowDot` form the products elementwise and add them with
+``np.add.accumulate`` along the last axis, which is sequential by definition
+(``out[j] = out[j-1] + term[j]``): ``((t0 + t1) + t2) + ...`` for every row, whatever the
+batch shape. This keeps BLAS, and its threads, out of the 10 ms loop, in three numpy calls.
 """
 
 from __future__ import annotations
@@ -13,26 +14,24 @@ from __future__ import annotations
 import numpy as np
 
 
+def _joined(parts: tuple[np.ndarray, ...]) -> np.ndarray:
+    return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=-1)
+
+
 class RowMap:
     """``y = x @ matrix.T`` over the last axis of ``x`` (any leading batch shape).
 
     Called with several arrays, their last axes are taken as one (``x = concatenate(parts,
-    axis=-1)``) without building it.
+    axis=-1)``).
     """
 
     def __init__(self, matrix: np.ndarray) -> None:
-        m = np.atleast_2d(np.asarray(matrix, dtype=float))
-        self.shape = m.shape
-        self.columns = [np.ascontiguousarray(m[:, j]) for j in range(m.shape[1])]
+        self.matrix = np.atleast_2d(np.asarray(matrix, dtype=float)).copy()
+        self.shape = self.matrix.shape
 
     def __call__(self, *parts: np.ndarray) -> np.ndarray:
-        columns = iter(self.columns)
-        out = None
-        for x in parts:
-            for j in range(x.shape[-1]):
-                term = x[..., j, None] * next(columns)
-                out = term if out is None else out + term
-        return out
+        terms = _joined(parts)[..., None, :] * self.matrix  # (..., o, k), each product once
+        return np.add.accumulate(terms, axis=-1)[..., -1]
 
 
 class RowDot:
@@ -41,13 +40,7 @@ class RowDot:
     them."""
 
     def __init__(self, vector: np.ndarray) -> None:
-        self.vector = [float(v) for v in np.asarray(vector, dtype=float).reshape(-1)]
+        self.vector = np.asarray(vector, dtype=float).reshape(-1).copy()
 
     def __call__(self, *parts: np.ndarray) -> np.ndarray:
-        weights = iter(self.vector)
-        out = None
-        for x in parts:
-            for j in range(x.shape[-1]):
-                term = x[..., j] * next(weights)
-                out = term if out is None else out + term
-        return out
+        return np.add.accumulate(_joined(parts) * self.vector, axis=-1)[..., -1]

@@ -117,32 +117,62 @@ def run_specs(specs: list[RunSpec], progress: Progress | None = None,
     Raises :class:`StudyFailed` naming the label, method and seed of the first run (in
     order) that diverged; the other runs of its batch ran to the end.
     """
+    labels = [label] * len(specs) if isinstance(label, str) else list(label)
+    results = []
+    for spec, lab, result in _run_all(specs, progress, labels, jobs):
+        results.append(result)
+        if result.diverged:
+            raise _failure(spec, lab, result)
+    return results
+
+
+def run_groups(groups: dict, progress: Progress | None = None, label: str = "",
+               jobs: int = 1) -> dict:
+    """:func:`run_specs` for several lists of specs at once (e.g. each method's seeds), so
+    that they share batches; a group with a diverged run gets its :class:`StudyFailed`
+    (not raised) instead of its results, and the other groups keep theirs.
+
+    Returns ``{key: list of RunResult, or StudyFailed}`` in the groups' order.
+    """
+    flat = [(key, spec) for key, specs in groups.items() for spec in specs]
+    out: dict = {key: [] for key in groups}
+    outcomes = _run_all([spec for _, spec in flat], progress, [label] * len(flat), jobs)
+    for (key, _), (spec, lab, result) in zip(flat, outcomes, strict=True):
+        if isinstance(out[key], StudyFailed):
+            continue
+        out[key].append(result)
+        if result.diverged:
+            out[key] = _failure(spec, lab, result)
+    return out
+
+
+def _failure(spec: RunSpec, label: str, result: RunResult) -> StudyFailed:
+    return StudyFailed(f"{label}method {spec.method}, seed {spec.seed}: {result.diverged}",
+                       divergence=result.divergence, seed=spec.seed)
+
+
+def _run_all(specs: list[RunSpec], progress: Progress | None, labels: list[str], jobs: int):
+    """(spec, label, result) for every spec in order, the progress line printed for each."""
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ParameterError(f"jobs must be an integer >= 1, got {jobs!r}")
-    labels = [label] * len(specs) if isinstance(label, str) else list(label)
     batches = plan_batches(specs, jobs)
     outcomes = executors.current().map(run_batch_of, [[specs[i] for i in b] for b in batches],
                                        jobs)
-    results: list[RunResult] = []
+    i = 0
     try:
         for batch_results in outcomes:
             for result in batch_results:
-                i = len(results)
                 spec, label = specs[i], labels[i]
-                results.append(result)
+                i += 1
                 if progress:
                     progress(f"{label}method {result.meta['method']}: seed {spec.seed} "
-                             f"({i + 1}/{len(specs)}) body_acc {result.rms['body_acc']:.4f} "
+                             f"({i}/{len(specs)}) body_acc {result.rms['body_acc']:.4f} "
                              f"m/s^2, {result.wall_time:.2f} s")
-                if result.diverged:
-                    raise StudyFailed(
-                        f"{label}method {spec.method}, seed {spec.seed}: {result.diverged}",
-                        divergence=result.divergence, seed=spec.seed)
+                yield spec, label, result
     finally:  # a failed run or Ctrl-C: the batches not yet started are not wanted
         close = getattr(outcomes, "close", None)
         if close is not None:
             close()
-    return results
 
 
 def per_seed(results: list[RunResult], keys=RESULT_KEYS) -> dict[str, np.ndarray]:

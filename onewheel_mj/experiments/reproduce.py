@@ -19,7 +19,7 @@ from onewheel_mj.experiments.batch import (
     check_seeds,
     for_method,
     per_seed,
-    run_seeds,
+    run_groups,
     statistics,
 )
 from onewheel_mj.experiments.calibration import calibrate
@@ -100,15 +100,14 @@ def reproduce(
         results = {"A": cal.passive_results}
         table: dict = {}
         calibrated = at_bw.replace(road_rms=cal.road_rms)
-        for m in methods:
-            if m == "A":
-                continue
-            try:
-                results[m] = run_seeds(for_method(calibrated, m, options), seeds, progress,
-                                       label, jobs=jobs)
-            except StudyFailed as exc:  # keep the other methods' results
-                table[m] = {"error": str(exc)}
-                diverged.append(str(exc))
+        groups = {m: [for_method(calibrated, m, options).replace(seed=s) for s in seeds]
+                  for m in methods if m != "A"}  # one call: the methods share batches
+        for m, outcome in run_groups(groups, progress, label, jobs=jobs).items():
+            if isinstance(outcome, StudyFailed):  # keep the other methods' results
+                table[m] = {"error": str(outcome)}
+                diverged.append(str(outcome))
+            else:
+                results[m] = outcome
         for m in results:
             table[m] = _method_entry(results[m], results["A"])
         out[key] = {m: table[m] for m in methods}
