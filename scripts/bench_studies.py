@@ -134,17 +134,17 @@ def section_rigs(repeats: int) -> dict:
 
 def section_reproduce(repeats: int) -> dict:
     counted: list = []
-    plain = study_batch.run_specs
+    plain = study_batch._run_all  # every study run passes here (run_specs, run_groups)
 
     def counting(specs, *args, **kwargs):
         counted.extend(specs)
         return plain(specs, *args, **kwargs)
 
-    study_batch.run_specs = counting
+    study_batch._run_all = counting
     try:
         reproduce(onewheel_mj.RunSpec(), [5.0, 2.5], 16, jobs=1)  # counts the runs
     finally:
-        study_batch.run_specs = plain
+        study_batch._run_all = plain
     total_steps = sum(_steps(spec) for spec in counted)
     per_rig = _steps(counted[0])
     rigs_equivalent = total_steps / per_rig

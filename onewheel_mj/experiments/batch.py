@@ -68,8 +68,9 @@ def worker_pool(jobs: int):
     return executors.worker_pool(jobs)
 
 
-# Rigs per batch at most: the batch's records (about 0.3 MB per rig of a default run) stay
-# small, and the gain of a larger batch is gone (steps/s flat from about 64 rigs on).
+# Rigs per batch at most: the batch's records and precomputed excitation (about 0.5 MB per
+# rig of a default run) stay small; past a few dozen rigs a larger batch gains little
+# (scripts/bench_studies.py, section rigs).
 MAX_BATCH = 256
 
 
@@ -126,17 +127,19 @@ def run_specs(specs: list[RunSpec], progress: Progress | None = None,
     return results
 
 
-def run_groups(groups: dict, progress: Progress | None = None, label: str = "",
+def run_groups(groups: dict, progress: Progress | None = None, label: str | dict = "",
                jobs: int = 1) -> dict:
     """:func:`run_specs` for several lists of specs at once (e.g. each method's seeds), so
     that they share batches; a group with a diverged run gets its :class:`StudyFailed`
-    (not raised) instead of its results, and the other groups keep theirs.
+    (not raised) instead of its results, and the other groups keep theirs. ``label``: one
+    for all groups, or one per group key.
 
     Returns ``{key: list of RunResult, or StudyFailed}`` in the groups' order.
     """
     flat = [(key, spec) for key, specs in groups.items() for spec in specs]
+    labels = [label if isinstance(label, str) else label[key] for key, _ in flat]
     out: dict = {key: [] for key in groups}
-    outcomes = _run_all([spec for _, spec in flat], progress, [label] * len(flat), jobs)
+    outcomes = _run_all([spec for _, spec in flat], progress, labels, jobs)
     for (key, _), (spec, lab, result) in zip(flat, outcomes, strict=True):
         if isinstance(out[key], StudyFailed):
             continue

@@ -28,7 +28,7 @@ from onewheel_mj.experiments.batch import (
     StudyFailed,
     check_seeds,
     for_method,
-    run_seeds,
+    run_groups,
     statistics,
 )
 from onewheel_mj.experiments.calibration import calibrate
@@ -41,6 +41,11 @@ NOT_SWEPT = ("seed", "controller", "controller.name", "backend")
 
 def _takes(method: str, option: str) -> bool:
     return option in options_for(method, {option: None})
+
+
+def _at(spec: RunSpec, amplitude: bool, road_rms: float | None) -> RunSpec:
+    """``spec`` at the calibrated road RMS, unless the sweep's value is the amplitude."""
+    return spec if amplitude else spec.replace(road_rms=road_rms)
 
 
 def _specs_for(base: RunSpec, path: str, value, methods: list[str], options: dict) -> dict:
@@ -101,18 +106,27 @@ def sweep(
         road_rms = calibrate(for_method(spec, "A", options), seeds, progress=progress,
                              label="[nominal] ", jobs=jobs).road_rms
     rows = []
-    for value, per_method in configs:
-        label = f"[{param}={value}] "
+    labels = {i: f"[{param}={value}] " for i, (value, _) in enumerate(configs)}
+    if not recalibrate:  # every value's runs in one call: they share batches
+        done = run_groups({(i, m): [_at(per_method[m], amplitude, road_rms).replace(seed=s)
+                                    for s in seeds]
+                           for i, (_, per_method) in enumerate(configs) for m in methods},
+                          progress, {(i, m): labels[i] for i in labels for m in methods}, jobs)
+    for i, (value, per_method) in enumerate(configs):
+        label = labels[i]
         try:
             if recalibrate:
                 road_rms = calibrate(per_method["A"], seeds, progress=progress, label=label,
                                      jobs=jobs).road_rms
+                done = {(i, m): outcome for m, outcome in run_groups(
+                    {m: [_at(per_method[m], amplitude, road_rms).replace(seed=s)
+                         for s in seeds] for m in methods}, progress, label, jobs).items()}
             summary = {}
             for m in methods:
-                run_spec = per_method[m] if amplitude else per_method[m].replace(
-                    road_rms=road_rms)
-                results = run_seeds(run_spec, seeds, progress, label, jobs=jobs)
-                summary[m] = statistics(results)
+                outcome = done[(i, m)]
+                if isinstance(outcome, StudyFailed):
+                    raise outcome
+                summary[m] = statistics(outcome)
         except StudyFailed as exc:  # keep the other values' rows
             rows.append({"value": value, "error": str(exc)})
             continue
