@@ -3,20 +3,17 @@
 
 from __future__ import annotations
 
-import atexit
-import multiprocessing
-import signal
 from collections.abc import Iterable
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 from onewheel_mj.backends.base import Divergence
+from onewheel_mj.experiments import executors
 from onewheel_mj.experiments.stats import mean_sd
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.params import ParameterError
 from onewheel_mj.progress import Progress, advance  # noqa: F401 (Progress: re-exported)
-from onewheel_mj.runner import RunResult, run
+from onewheel_mj.runner import RunResult, run_batch
 from onewheel_mj.spec import ControllerSpec, RunSpec
 
 
@@ -53,36 +50,32 @@ def check_seeds(seeds: int | Iterable[int]) -> list[int]:
     return out
 
 
-_pools: dict[tuple, ProcessPoolExecutor] = {}
+def worker_pool(jobs: int):
+    """The local executor's process pool of ``jobs`` workers
+    (:func:`.executors.worker_pool`)."""
+    return executors.worker_pool(jobs)
 
 
-def _ignore_sigint() -> None:
-    """In a worker: Ctrl-C is the parent's to handle (it cancels the runs not started);
-    a worker would otherwise print its own KeyboardInterrupt traceback."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+# Rigs per batch at most: the batch's records and precomputed excitation (about 0.5 MB per
+# rig of a default run) stay small; past a few dozen rigs a larger batch gains little
+# (scripts/bench_studies.py, section rigs).
+MAX_BATCH = 256
 
 
-def worker_pool(jobs: int) -> ProcessPoolExecutor:
-    """A process pool kept for the rest of the process (one per size), forked after the
-    compiled callbacks are loaded so that workers do not each load them again.
+def plan_batches(specs: list[RunSpec], jobs: int) -> list[list[int]]:
+    """The specs' indices split into batches: contiguous runs of at most :data:`MAX_BATCH`,
+    at least ``jobs`` of them when there are that many specs (one per worker)."""
+    n = len(specs)
+    if n == 0:
+        return []
+    count = max(min(jobs, n), -(-n // MAX_BATCH))
+    size = -(-n // count)
+    return [list(range(i, min(i + size, n))) for i in range(0, n, size)]
 
-    Workers know the controllers registered when they were forked: after a registration a
-    new pool is forked (and the old one shut down), so that a user's method runs there too.
-    """
-    from onewheel_mj.controllers import METHODS
 
-    key = (jobs, tuple(METHODS))
-    if key not in _pools:
-        from onewheel_mj import callbacks
-
-        for old in [k for k in _pools if k[0] == jobs]:
-            _pools.pop(old).shutdown(cancel_futures=True)
-        callbacks.get_callbacks(callbacks.DEFAULT_IMPLEMENTATION)
-        pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("fork"),
-                                   initializer=_ignore_sigint)
-        atexit.register(pool.shutdown, cancel_futures=True)
-        _pools[key] = pool
-    return _pools[key]
+def run_batch_of(specs: list[RunSpec]) -> list[RunResult]:
+    """One batch of a study (what a worker runs): :func:`onewheel_mj.runner.run_batch`."""
+    return run_batch(specs)
 
 
 def for_method(spec: RunSpec, method: str, options: dict | None = None) -> RunSpec:
@@ -103,35 +96,75 @@ def run_specs(specs: list[RunSpec], progress: Progress | None = None,
               label: str | list[str] = "", jobs: int = 1) -> list[RunResult]:
     """``run(spec)`` for each spec, in order, with a progress line per finished run.
 
-    ``label`` prefixes the progress lines and errors: one for all specs, or one per spec.
-    With ``jobs > 1`` the runs go to that many forked worker processes; each run
-    is deterministic, so the results are the same bit for bit as with one job.
-    Raises :class:`StudyFailed` naming the label, method and seed if a run diverged.
+    The runs go to the batched engine (:func:`onewheel_mj.runner.run_batch`): contiguous
+    batches (:func:`plan_batches`), with ``jobs > 1`` spread over that many workers of the
+    current executor (:mod:`.executors`: forked processes here, or a Ray cluster). A run's
+    numbers do not depend on its batch, so the results are the same bit for bit whatever
+    ``jobs`` and the executor. ``label`` prefixes the progress lines and errors: one for all
+    specs, or one per spec.
+
+    Raises :class:`StudyFailed` naming the label, method and seed of the first run (in
+    order) that diverged; the other runs of its batch ran to the end.
     """
+    labels = [label] * len(specs) if isinstance(label, str) else list(label)
+    results = []
+    for spec, lab, result in _run_all(specs, progress, labels, jobs):
+        results.append(result)
+        if result.diverged:
+            raise _failure(spec, lab, result)
+    return results
+
+
+def run_groups(groups: dict, progress: Progress | None = None, label: str | dict = "",
+               jobs: int = 1) -> dict:
+    """:func:`run_specs` for several lists of specs at once (e.g. each method's seeds), so
+    that they share batches; a group with a diverged run gets its :class:`StudyFailed`
+    (not raised) instead of its results, and the other groups keep theirs. ``label``: one
+    for all groups, or one per group key.
+
+    Returns ``{key: list of RunResult, or StudyFailed}`` in the groups' order.
+    """
+    flat = [(key, spec) for key, specs in groups.items() for spec in specs]
+    labels = [label if isinstance(label, str) else label[key] for key, _ in flat]
+    out: dict = {key: [] for key in groups}
+    outcomes = _run_all([spec for _, spec in flat], progress, labels, jobs)
+    for (key, _), (spec, lab, result) in zip(flat, outcomes, strict=True):
+        if isinstance(out[key], StudyFailed):
+            continue
+        out[key].append(result)
+        if result.diverged:
+            out[key] = _failure(spec, lab, result)
+    return out
+
+
+def _failure(spec: RunSpec, label: str, result: RunResult) -> StudyFailed:
+    return StudyFailed(f"{label}method {spec.method}, seed {spec.seed}: {result.diverged}",
+                       divergence=result.divergence, seed=spec.seed)
+
+
+def _run_all(specs: list[RunSpec], progress: Progress | None, labels: list[str], jobs: int):
+    """(spec, label, result) for every spec in order, the progress line printed for each."""
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ParameterError(f"jobs must be an integer >= 1, got {jobs!r}")
-    labels = [label] * len(specs) if isinstance(label, str) else list(label)
-    jobs = min(jobs, len(specs))  # never more workers than runs
-    pool = worker_pool(jobs) if jobs > 1 else None
-    futures = [] if pool is None else [pool.submit(run, spec) for spec in specs]
-    outcomes = map(run, specs) if pool is None else (f.result() for f in futures)
-    results = []
+    batches = plan_batches(specs, jobs)
+    outcomes = executors.current().map(run_batch_of, [[specs[i] for i in b] for b in batches],
+                                       jobs)
+    i = 0
     try:
-        for i, (spec, label, result) in enumerate(zip(specs, labels, outcomes, strict=True)):
-            results.append(result)
-            if progress:
-                advance(progress, i + 1, len(specs),
-                        f"{label}method {result.meta['method']}: seed {spec.seed} "
-                        f"body_acc {result.rms['body_acc']:.4f} m/s^2, {result.wall_time:.2f} s")
-            if result.diverged:
-                raise StudyFailed(
-                    f"{label}method {spec.method}, seed {spec.seed}: {result.diverged}",
-                    divergence=result.divergence, seed=spec.seed)
-    except BaseException:  # a failed run or Ctrl-C: the runs not yet started are not wanted
-        for future in futures:
-            future.cancel()
-        raise
-    return results
+        for batch_results in outcomes:
+            for result in batch_results:
+                spec, label = specs[i], labels[i]
+                i += 1
+                if progress:
+                    advance(progress, i, len(specs),
+                            f"{label}method {result.meta['method']}: seed {spec.seed} "
+                            f"body_acc {result.rms['body_acc']:.4f} m/s^2, "
+                            f"{result.wall_time:.2f} s")
+                yield spec, label, result
+    finally:  # a failed run or Ctrl-C: the batches not yet started are not wanted
+        close = getattr(outcomes, "close", None)
+        if close is not None:
+            close()
 
 
 def per_seed(results: list[RunResult], keys=RESULT_KEYS) -> dict[str, np.ndarray]:

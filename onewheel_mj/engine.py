@@ -1,0 +1,184 @@
+"""The batched closed loop: many MuJoCo runs advanced together, sample by sample.
+
+:func:`simulate_batch` is :func:`onewheel_mj.runner.simulate` for a
+:class:`~onewheel_mj.backends.batched.BatchedRig`: each 10 ms sample it reads every rig's
+sensors as (n,) arrays, calls each controller once for all the rigs it drives, saturates,
+records, and advances the batch by one ``Batch.rollout``. A rig whose controller output
+is not finite, or whose state becomes invalid, is stopped there with its
+:class:`~onewheel_mj.backends.base.Divergence` and the series it recorded; the others run
+to the end.
+
+Bit for bit the same as one run at a time: the batch steps each simulation as an
+``mj_step`` loop does, and the controllers' arithmetic works row by row in a fixed order
+(no matrix products whose rounding depends on the batch size), so a rig's numbers do not
+depend on which rigs share its batch, nor on whether it runs alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from onewheel_mj.backends.base import SENSOR_FIELDS, Divergence, SensorReading
+from onewheel_mj.controllers.base import Controller
+
+if TYPE_CHECKING:  # the batch loads MuJoCo: imported by whoever builds one
+    from onewheel_mj.backends.batched import BatchedRig
+
+SERIES = (
+    "t", "body_acc", "body_vel", "body_disp", "wheel_disp", "table_disp",
+    "susp_defl", "tyre_defl", "road", "force", "valve_voltage",
+)
+EXTRA_SERIES = ("wheel_acc", "wheel_vel", "road_hat", "fuzzy_s", "valve_command")
+# The sensor fields, in the order of SensorReading (BatchedRig.sensors' rows).
+_READ = SENSOR_FIELDS
+# What the loop computes per sample, besides the sensors.
+_LOOP = ("valve_voltage", "valve_command", "road_hat", "fuzzy_s", "force")
+
+
+@dataclass
+class RigOutcome:
+    """What one rig of a batch recorded: the runner's ``simulate`` triple."""
+
+    series: dict[str, np.ndarray]
+    saturated: int
+    divergence: Divergence | None
+
+
+def _rows(reading: SensorReading, rows: np.ndarray | None) -> SensorReading:
+    if rows is None:
+        return reading
+    return SensorReading(reading.time, *(getattr(reading, f)[rows] for f in SENSOR_FIELDS))
+
+
+def _series(times: np.ndarray, sensors: np.ndarray, loop: np.ndarray,
+            road: np.ndarray) -> dict[str, np.ndarray]:
+    """One rig's named series from its (samples, 7) sensors and (samples, 5) loop values;
+    the differences computed elementwise as the one-rig loop computes them per sample."""
+    out = {"t": times.copy()}
+    out.update({name: sensors[:, c].copy() for c, name in enumerate(_READ)})
+    out.update({name: loop[:, c].copy() for c, name in enumerate(_LOOP)})
+    out["road"] = road.copy()
+    out["susp_defl"] = out["body_disp"] - out["wheel_disp"]
+    out["tyre_defl"] = out["wheel_disp"] - road
+    return {name: out[name] for name in (*SERIES, *EXTRA_SERIES)}
+
+
+def _fill(series: dict, j: int, time: float, sensors: np.ndarray, loop: np.ndarray,
+          road: float) -> None:
+    series["t"][j] = time
+    for c, name in enumerate(_READ):
+        series[name][j] = sensors[c]
+    for c, name in enumerate(_LOOP):
+        series[name][j] = loop[c]
+    series["road"][j] = road
+    series["susp_defl"][j] = sensors[4] - sensors[5]
+    series["tyre_defl"][j] = sensors[5] - road
+
+
+def simulate_batch(
+    rig: BatchedRig,
+    controllers: Sequence[tuple[Controller, np.ndarray | None]],
+    n_settle: int,
+    n_record: int,
+    progress: Callable[[int, int], None] | None = None,
+    on_record: Callable[[int, dict], None] | None = None,
+) -> list[RigOutcome]:
+    """Drive every rig of ``rig`` for ``n_settle + n_record`` samples.
+
+    Parameters
+    ----------
+    rig : BatchedRig
+        The batch (its excitations already precomputed).
+    controllers : sequence of (controller, rows)
+        Each controller with the rigs it drives (an index array, or None for all of
+        them); every rig belongs to exactly one. A controller is called with (len(rows),)
+        arrays and returns as many voltages.
+    progress : callable, optional
+        ``progress(k, n)`` after every sample.
+    on_record : callable, optional
+        ``on_record(j, series)`` after every recorded sample j, with rig 0's series
+        (filled up to index j): for a batch of one, the runner's live streaming.
+
+    Returns
+    -------
+    list of RigOutcome
+        Per rig, in order: the recorded series (cut to what was recorded if it diverged),
+        the saturated samples of the record and the divergence (None if it completed).
+    """
+    n = rig.n
+    # per recorded sample: the sensors (as read) and what the loop computed, one row each
+    sensors = np.full((n_record, len(_READ), n), np.nan)
+    loop = np.full((n_record, len(_LOOP), n), np.nan)
+    live_view = on_record is not None
+    if live_view:  # rig 0's series, filled sample by sample
+        first = {name: np.full(n_record, np.nan) for name in (*SERIES, *EXTRA_SERIES)}
+    rig.reset()
+    for controller, _ in controllers:
+        controller.reset()
+    applied = [getattr(c, "applied", None) for c, _ in controllers]
+    saturated = np.zeros(n, dtype=np.int64)
+    n_done = np.zeros(n, dtype=np.int64)
+    divergence: list[Divergence | None] = [None] * n
+    command = np.empty(n)
+    road_hat = np.full(n, np.nan)
+    fuzzy_s = np.full(n, np.nan)
+    max_voltage = rig.max_voltage
+    total = n_settle + n_record
+    single = len(controllers) == 1 and controllers[0][1] is None
+    for k in range(total):
+        measured = rig.sensors()
+        reading = SensorReading(rig.time, *measured)
+        if single:
+            controller = controllers[0][0]
+            command[:] = controller.step(reading)
+            road_hat[:] = getattr(controller, "road_estimate", np.nan)
+            fuzzy_s[:] = getattr(controller, "fuzzy_variable", np.nan)
+        else:
+            for controller, rows in controllers:
+                where = slice(None) if rows is None else rows
+                command[where] = controller.step(_rows(reading, rows))
+                road_hat[where] = getattr(controller, "road_estimate", np.nan)
+                fuzzy_s[where] = getattr(controller, "fuzzy_variable", np.nan)
+        if not np.isfinite(command).all():
+            finite = np.isfinite(command)
+            for i in np.flatnonzero(~finite & rig.active):
+                divergence[i] = Divergence(reading.time, "valve_voltage", float(command[i]),
+                                           "controller output not finite")
+                rig.active[i] = False
+            if not rig.active.any():
+                break
+        voltage = np.minimum(np.maximum(command, -max_voltage), max_voltage)
+        for (_, rows), tell in zip(controllers, applied, strict=True):
+            if tell is not None:
+                tell(voltage if rows is None else voltage[rows])
+        j = k - n_settle
+        if j >= 0:
+            live = rig.active
+            sensors[j] = measured
+            row = loop[j]
+            row[0], row[1], row[2], row[3], row[4] = (voltage, command, road_hat, fuzzy_s,
+                                                      rig.cylinder_force())
+            saturated += live & (np.abs(command) > max_voltage)
+            n_done[live] = j + 1
+            if live_view:
+                _fill(first, j, reading.time, sensors[j, :, 0], loop[j, :, 0], rig.road()[0])
+                on_record(j, first)
+        if progress is not None:
+            progress(k + 1, total)
+        for i, record in rig.advance(voltage):
+            divergence[i] = record
+        if not rig.active.any():
+            break
+    times = np.array([rig.time_of(n_settle + j) for j in range(n_record)])
+    roads = rig.roads[:, n_settle:n_settle + n_record]
+    outcomes = []
+    for i in range(n):
+        series = _series(times, sensors[:, :, i], loop[:, :, i], roads[i])
+        if divergence[i] is not None:
+            series = {name: values[:n_done[i]].copy() for name, values in series.items()}
+        outcomes.append(RigOutcome(series, int(saturated[i]), divergence[i]))
+    return outcomes
