@@ -384,9 +384,15 @@ def spec_from_kwargs(
 
 def batchable(spec: RunSpec) -> bool:
     """Whether ``spec`` runs on the batched engine (:mod:`onewheel_mj.engine`): a MuJoCo run
-    of a registered method. A controller object (whose arithmetic may not work on a batch)
-    and the ODE backends run one at a time in :func:`simulate`."""
-    return spec.backend == "mujoco" and isinstance(spec.controller, ControllerSpec)
+    of a registered method that declares it steps batches (``register(..., batched=True)``,
+    or a plug-in class with ``batched = True``). Other methods and controller objects (whose
+    arithmetic may not work on a batch) and the ODE backends run one at a time in
+    :func:`simulate`."""
+    if spec.backend != "mujoco" or not isinstance(spec.controller, ControllerSpec):
+        return False
+    from onewheel_mj.controllers import method_info
+
+    return method_info(spec.method).batched
 
 
 def _needs_callbacks(options: ModelOptions) -> bool:
@@ -410,6 +416,10 @@ def run_batch(specs: list[RunSpec], *, nthread: int = 1, progress=None,
     results: list[RunResult | None] = [None] * len(specs)
     models: dict[ModelOptions, object] = {}
     groups: dict[tuple, list[int]] = {}
+    built: dict[tuple, Controller] = {}  # controllers first: a bad option before any compile
+    for spec in specs:
+        if batchable(spec) and (spec.controller, spec.rig) not in built:
+            built[(spec.controller, spec.rig)] = build_controller(spec)
     for i, spec in enumerate(specs):
         if not batchable(spec):
             results[i] = _run_single(spec, progress, on_record)
@@ -423,25 +433,30 @@ def run_batch(specs: list[RunSpec], *, nthread: int = 1, progress=None,
     for (impl_name, n_settle, n_record, needs, _), members in groups.items():
         group = [specs[i] for i in members]
         for i, result in zip(members, _run_group(group, models, impl_name, n_settle, n_record,
-                                                 needs, nthread, progress, on_record),
+                                                 needs, nthread, progress, on_record, built),
                              strict=True):
             results[i] = result
     return results  # type: ignore[return-value]
 
 
 def _run_group(specs, models, impl_name, n_settle, n_record, needs, nthread, progress,
-               on_record) -> list[RunResult]:
+               on_record, built: dict | None = None) -> list[RunResult]:
+    """One batch of compatible runs; ``built`` holds controllers already built (each is
+    used by one group only: taken out when used)."""
     from onewheel_mj.backends.batched import BatchedRig
     from onewheel_mj.engine import simulate_batch
 
+    built = {} if built is None else built
     options = [ModelOptions.from_spec(spec) for spec in specs]
-    excitations = [spec.excitation.build(spec) for spec in specs]
     controllers: dict[tuple, tuple[Controller, list[int]]] = {}
     for i, spec in enumerate(specs):
         key = (spec.controller, spec.rig)
         if key not in controllers:
-            controllers[key] = (build_controller(spec), [])
+            controller = built.pop(key, None)
+            controllers[key] = (build_controller(spec) if controller is None else controller,
+                                [])
         controllers[key][1].append(i)
+    excitations = [spec.excitation.build(spec) for spec in specs]
     pairs = [(c, None if len(rows) == len(specs) else np.array(rows))
              for c, rows in controllers.values()]
     with callbacks.installed(impl_name) as impl:

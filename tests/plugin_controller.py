@@ -27,3 +27,24 @@ class VelocityFeedback:
 def with_params(params, gain: float = 3.0) -> VelocityFeedback:
     """Velocity feedback scaled by the rig's actuator gain (a factory taking the rig)."""
     return VelocityFeedback(gain * 77.0 / params.actuator.force_per_volt)
+
+
+class BangBang:
+    """Scalar-only on purpose: ``if`` on a reading works for one rig, not for a batch."""
+
+    name = "bangbang"
+
+    def __init__(self, volts: float = 2.0) -> None:
+        self.volts = volts
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, reading) -> float:
+        return -self.volts if reading.body_vel > 0 else self.volts
+
+
+class BatchedVelocityFeedback(VelocityFeedback):
+    """:class:`VelocityFeedback` declared batch-capable: its arithmetic is elementwise."""
+
+    batched = True

@@ -121,3 +121,21 @@ def test_a_module_in_the_current_directory_runs_in_reproduce_and_compare(tmp_pat
     assert main(["compare", "--method", "mine_ctrl:Mine", "--friction-levels", "0",
                  *short]) == 0
     assert "Method mine_ctrl:Mine" in capsys.readouterr().out
+
+
+def test_a_plugin_runs_on_the_batched_engine_only_when_it_says_it_can():
+    """A scalar-only plug-in (``if`` on a reading) runs one rig at a time in a study; one
+    that declares ``batched = True`` shares a batch, with the bits of its runs alone."""
+    from onewheel_mj.runner import batchable
+
+    scalar = [SHORT.replace(controller=ControllerSpec("plugin_controller:BangBang"), seed=s)
+              for s in (0, 1)]
+    assert not batchable(scalar[0])
+    results = run_specs(scalar)
+    assert all(r.rms["force"] > 0 for r in results)
+    batched = [SHORT.replace(controller=ControllerSpec(
+        "plugin_controller:BatchedVelocityFeedback", {"gain": 2.0}), seed=s) for s in (0, 1)]
+    assert batchable(batched[0])
+    together = run_specs(batched)
+    alone = [onewheel_mj.run(spec.replace(controller=VelocityFeedback(2.0))) for spec in batched]
+    assert all(_same(a, b) for a, b in zip(together, alone, strict=True))

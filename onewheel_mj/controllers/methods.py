@@ -184,24 +184,27 @@ class LqrOptions:
     lqr: LqrParams = field(default_factory=LqrParams)
 
 
-# The paper's order, then the open-loop check and the baselines.
+# The paper's order, then the open-loop check and the baselines; all step a batch of rigs
+# with each rig's bits as alone (controllers/rowwise.py), so they run on the batched engine.
 register("A", lambda params, _: Passive(), summary="passive: the valve stays shut, v = 0",
-         color="k", label="A passive")
+         color="k", label="A passive", batched=True)
 register("B", lambda params, o: FuzzyController(params, "B", o.fuzzy), options=FuzzyOptions,
          summary="fuzzy reasoning on s = alpha z1'' + beta z1' + gamma z1",
-         color="tab:blue", label="B fuzzy")
+         color="tab:blue", label="B fuzzy", batched=True)
 register("C", lambda params, o: FuzzyController(params, "C", o.fuzzy, o.compensator),
          options=CompensatedOptions, summary="B on the lead-lag compensated s",
-         color="tab:orange", label="C fuzzy + comp.")
+         color="tab:orange", label="C fuzzy + comp.", batched=True)
 register("D", lambda params, o: FuzzyController(params, "D", o.fuzzy, o.compensator, o.observer,
                                                 o.g_d, o.observer_sign),
          options=ObserverOptions,
          summary="C plus disturbance-observer feedback v = u_f + sign g_d what / 77",
-         color="tab:green", label="D + observer")
+         color="tab:green", label="D + observer", batched=True)
 register("const", lambda params, o: ConstantVoltage(o.voltage, o.t_on), options=ConstOptions,
-         summary="open loop: a constant valve voltage from t_on on", label="const")
+         summary="open loop: a constant valve voltage from t_on on", label="const",
+         batched=True)
 register("skyhook", lambda params, o: Skyhook(params, o.skyhook), options=SkyhookOptions,
-         summary="v = -c_sky z1' / 77", color="tab:purple", label="skyhook")
+         summary="v = -c_sky z1' / 77", color="tab:purple", label="skyhook",
+         batched=True)
 register("lqr", lambda params, o: Lqr(params, o.lqr), options=LqrOptions,
          summary="v = -K x, LQR on the reduced model with the paper's J",
-         color="tab:red", label="LQR")
+         color="tab:red", label="LQR", batched=True)

@@ -103,6 +103,10 @@ class MethodInfo:
         ``build(params: RigParams, options) -> Controller``.
     style : PlotStyle
         Colour and label in the plots.
+    batched : bool
+        Whether its controllers take a batch: every reading field an ``(n,)`` array, one
+        command per rig returned, with the same bits for each rig as alone. Such methods
+        run on the batched engine (:mod:`onewheel_mj.engine`); the others one run at a time.
     """
 
     name: str
@@ -110,6 +114,7 @@ class MethodInfo:
     options: type | None
     build: Builder
     style: PlotStyle
+    batched: bool = False
 
     def __post_init__(self) -> None:
         if self.options is not None:
@@ -168,19 +173,23 @@ def register(
     color: str | None = None,
     label: str | None = None,
     replace: bool = False,
+    batched: bool = False,
 ):
     """Register method ``name``; usable as ``register(name, build, ...)`` or as a decorator.
 
     ``build(params, options) -> Controller``; ``options`` is the options dataclass (or
     None); ``color``/``label`` style its curves in the plots (defaults: next colour, the
-    name). Registering a name twice is an error unless ``replace=True``.
+    name). ``batched=True`` declares that its controllers step a batch of rigs at once
+    (see :class:`MethodInfo`): then studies run it on the batched engine. Registering a
+    name twice is an error unless ``replace=True``.
     """
 
     def add(builder: Builder) -> Builder:
         if name in METHODS and not replace:
             raise ValueError(f"method {name!r} is already registered (replace=True to replace)")
         METHODS[name] = MethodInfo(name, summary, options, builder,
-                                   PlotStyle(color, label if label is not None else name))
+                                   PlotStyle(color, label if label is not None else name),
+                                   batched)
         return builder
 
     return add if build is None else add(build)
@@ -241,7 +250,8 @@ def method_from_object(name: str, obj: Any) -> MethodInfo:
     doc = (inspect.getdoc(obj) or "").strip().splitlines()
     summary = getattr(obj, "summary", None) or (doc[0] if doc else "")
     style = PlotStyle(getattr(obj, "color", None), getattr(obj, "label", None) or name)
-    return dataclasses.replace(info, summary=str(summary), style=style)
+    return dataclasses.replace(info, summary=str(summary), style=style,
+                               batched=bool(getattr(obj, "batched", False)))
 
 
 def _import_reference(reference: str) -> Any:
