@@ -1,8 +1,10 @@
 """The published numbers we compare against (never used to compute a result).
 
-Table 2 of the 2004 study, 5 Hz bandwidth, measured on the real rig
-(paper, Table 2; docs/model.md §12). ``force`` is the RMS control force [N];
-``J`` is the paper's 10 x E[...] form (see :mod:`onewheel_mj.metrics`).
+Tables 2 and 3 of the 2004 study, measured on the real rig: Table 2 at 5 Hz bandwidth
+(docs/model.md §12), Table 3 at 2.5 Hz, the robustness test ("the parameters characterizing
+the active control in Method D are not varied": controllers unchanged, and the vibrator's
+amplitude kept, so A's RMS z1'' is not the 5 Hz 0.8732). ``force`` is the RMS control
+force [N]; ``J`` is the paper's 10 x E[...] form (see :mod:`onewheel_mj.metrics`).
 """
 
 from __future__ import annotations
@@ -20,12 +22,37 @@ TABLE2_5HZ: dict[str, dict[str, float]] = {
           "susp_defl": 1.585e-3, "tyre_defl": 2.861e-3, "force": 25.6, "J": 3.696},
 }
 
+TABLE3_2_5HZ: dict[str, dict[str, float]] = {
+    "A": {"body_acc": 0.5166, "body_vel": 3.143e-2, "body_disp": 2.730e-3,
+          "susp_defl": 1.372e-3, "tyre_defl": 2.505e-3, "force": 0.0, "J": 2.674},
+    "B": {"body_acc": 0.3270, "body_vel": 1.800e-2, "body_disp": 2.020e-3,
+          "susp_defl": 1.351e-3, "tyre_defl": 1.469e-3, "force": 19.8, "J": 1.071},
+    "C": {"body_acc": 0.3219, "body_vel": 1.803e-2, "body_disp": 2.216e-3,
+          "susp_defl": 1.443e-3, "tyre_defl": 1.593e-3, "force": 24.9, "J": 1.038},
+    "D": {"body_acc": 0.3150, "body_vel": 1.859e-2, "body_disp": 2.159e-3,
+          "susp_defl": 1.378e-3, "tyre_defl": 1.463e-3, "force": 25.2, "J": 0.994},
+}
+
+# The paper's tables by number: (bandwidth [Hz], cells).
+TABLES: dict[str, tuple[float, dict[str, dict[str, float]]]] = {
+    "2": (5.0, TABLE2_5HZ),
+    "3": (2.5, TABLE3_2_5HZ),
+}
+
 UNITS = {"body_acc": "m/s^2", "body_vel": "m/s", "body_disp": "m", "susp_defl": "m",
          "tyre_defl": "m", "force": "N", "J": "-"}
 LABELS = {"body_acc": "z1''", "body_vel": "z1'", "body_disp": "z1", "susp_defl": "z1-z2",
           "tyre_defl": "z2-w", "force": "u", "J": "J"}
 
 
+def table_number(bandwidth: float) -> str | None:
+    """The number of the paper's table at ``bandwidth`` [Hz] ("2" at 5 Hz, "3" at 2.5 Hz), or
+    None."""
+    return next((n for n, (bw, _) in TABLES.items() if abs(bandwidth - bw) < 1e-9), None)
+
+
 def paper_table(bandwidth: float) -> dict[str, dict[str, float]] | None:
-    """The published table for ``bandwidth`` [Hz], or None (only 5 Hz is published)."""
-    return TABLE2_5HZ if abs(bandwidth - 5.0) < 1e-9 else None
+    """The published table for ``bandwidth`` [Hz] (Table 2 at 5 Hz, Table 3 at 2.5 Hz), or
+    None."""
+    number = table_number(bandwidth)
+    return TABLES[number][1] if number else None

@@ -87,7 +87,8 @@ def test_reproduce_end_to_end_writes_json_and_figures(tmp_path):
     assert set(data) >= {"5.0", "2.5", "calibration"}
     for bw in ("5.0", "2.5"):
         assert set(data[bw]) == {"A", "B", "C", "D"}
-        assert abs(data["calibration"][bw]["relative_error"]) < 0.01
+    assert abs(data["calibration"]["5.0"]["relative_error"]) < 0.01
+    assert data["calibration"]["2.5"]["road_rms"] == data["calibration"]["5.0"]["road_rms"]
     assert len(list(plots.glob("fig*.png"))) == 8
 
 

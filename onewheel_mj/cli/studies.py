@@ -18,16 +18,19 @@ from onewheel_mj.errors import EXIT_FAILED
 from onewheel_mj.jsonio import write_json
 from onewheel_mj.params import ParameterError
 
+# The protocol's names only (the study module loads MuJoCo; the parser must not).
+AMPLITUDE_PROTOCOLS = ("kept", "per-bandwidth")
+DEFAULT_AMPLITUDE = "kept"
 QUICK_SEEDS = 8
 DEFAULT_SEEDS = 16
 
 
 def add_subcommands(sub) -> None:
     p = sub.add_parser(
-        "reproduce", help="the paper's experiment: Methods A-D against Table 2",
+        "reproduce", help="the paper's experiment: Methods A-D against Tables 2 and 3",
         description="Calibrate the excitation on Method A to the paper's 0.8732 m/s^2, run "
-                    "Methods A-D on the same seeds, and print a table shaped like the paper's "
-                    "Table 2 with the paper's numbers beside ours.")
+                    "Methods A-D on the same seeds at 5 and 2.5 Hz, and print tables shaped like "
+                    "the paper's Tables 2 and 3 with the paper's numbers beside ours.")
     add_excitation_options(p, bandwidth_nargs="+")
     add_rig_options(p)
     p.add_argument("--seeds", type=int, default=None,
@@ -36,6 +39,10 @@ def add_subcommands(sub) -> None:
                    help=f"a quick setting ({QUICK_SEEDS} seeds) for a first look")
     p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"],
                    help="methods to run (default: A B C D; A is always run)")
+    p.add_argument("--amplitude", choices=AMPLITUDE_PROTOCOLS, default=DEFAULT_AMPLITUDE,
+                   help="kept: calibrate on A at 5 Hz and keep that amplitude at 2.5 Hz, the "
+                        "paper's protocol for Table 3 (default); per-bandwidth: calibrate A to "
+                        "0.8732 m/s^2 at every bandwidth")
     add_study_options(p, plots="the paper's figures")
     p.set_defaults(func=cmd_reproduce)
 
@@ -86,7 +93,8 @@ def cmd_reproduce(args) -> int:
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")
     result = reproduce(spec, args.bandwidth, seeds, args.methods, options,
-                       Progress(not args.quiet), keep_series=bool(args.plots), jobs=args.jobs)
+                       Progress(not args.quiet), keep_series=bool(args.plots), jobs=args.jobs,
+                       amplitude=args.amplitude)
     print(reproduce_report(public(result)))
     if args.json:
         write_json(args.json, public(result))

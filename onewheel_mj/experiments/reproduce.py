@@ -1,13 +1,15 @@
-"""The paper's experiment: calibrate on Method A, run A-D on the same seeds, compare with Table 2.
+"""The paper's experiment: calibrate on Method A, run A-D on the same seeds, compare with
+Tables 2 and 3.
 
-For each bandwidth:
-
-1. calibrate the road-input amplitude so that Method A's mean RMS body
-   acceleration over the seeds is the paper's 0.8732 m/s^2 (the same procedure
-   at 2.5 Hz, for which the paper publishes no table);
-2. run the other methods on the same seeds and amplitude;
-3. report mean and standard deviation over seeds, the paper's values beside
-   ours (5 Hz), and the ratios to Method A.
+1. calibrate the road-input amplitude at 5 Hz so that Method A's mean RMS body
+   acceleration over the seeds is the paper's 0.8732 m/s^2 (Table 2);
+2. run the methods on the same seeds at each bandwidth. Under the paper's protocol
+   (``amplitude="kept"``, the default) the vibrator keeps the 5 Hz amplitude at 2.5 Hz and
+   the controllers are unchanged: Table 3 is that robustness test (its A is 0.5166, not
+   0.8732, so the paper did not recalibrate). ``amplitude="per-bandwidth"`` calibrates A to
+   0.8732 at every bandwidth instead (the protocol before Table 3 was added);
+3. report mean and standard deviation over seeds, the paper's values beside ours
+   (Table 2 at 5 Hz, Table 3 at 2.5 Hz), and the ratios to Method A.
 """
 
 from __future__ import annotations
@@ -31,6 +33,9 @@ from onewheel_mj.spec import RandomExcitation, RunSpec
 PAPER_METHODS = ("A", "B", "C", "D")
 DEFAULT_SEEDS = 16  # one record's RMS body_acc scatters ~17%: 16 seeds give a ~4% standard error
 NYQUIST = 50.0  # Hz, of the 10 ms record
+CALIBRATION_BANDWIDTH = 5.0  # Hz: Table 2's, where the paper's A is the calibration target
+AMPLITUDE_PROTOCOLS = ("kept", "per-bandwidth")
+DEFAULT_AMPLITUDE = "kept"  # the paper's protocol for Table 3
 
 
 def check_bandwidths(bandwidths) -> list[float]:
@@ -47,11 +52,14 @@ def reproduce(
     progress: Progress | None = None,
     keep_series: bool = False,
     jobs: int = 1,
+    amplitude: str = DEFAULT_AMPLITUDE,
 ) -> dict:
     """Run the experiment on the rig of ``spec`` (its controller and bandwidth are set here);
     return the JSON-ready result.
 
-    ``options`` are controller options for every method that takes them.
+    ``options`` are controller options for every method that takes them. ``amplitude`` is
+    the protocol: ``"kept"`` (calibrate once at 5 Hz and keep that amplitude at every
+    bandwidth, the paper's) or ``"per-bandwidth"`` (calibrate A at every bandwidth).
 
     Returns
     -------
@@ -61,10 +69,15 @@ def reproduce(
         "saturated": n}}, "calibration": {"<bandwidth>": {...}}, "meta": {...}}``;
         bandwidth keys like "5.0" and "2.5". A method whose runs diverged has
         ``{"error": message}`` instead (and ``"errors"`` lists the messages); the other
-        methods' results are kept. With ``keep_series`` the first seed's RunResult per
-        method is under ``"_runs"`` (not JSON; for the plots).
+        methods' results are kept. Under ``"kept"`` the calibration entry of a bandwidth
+        other than 5 Hz has ``"kept_from": "5.0"`` and A's mean RMS z1'' there. With
+        ``keep_series`` the first seed's RunResult per method is under ``"_runs"`` (not
+        JSON; for the plots).
     """
     spec = spec or RunSpec()
+    if amplitude not in AMPLITUDE_PROTOCOLS:
+        raise ParameterError(f"amplitude protocol {amplitude!r}; choose from "
+                             f"{', '.join(AMPLITUDE_PROTOCOLS)}")
     bandwidths = check_bandwidths(bandwidths)
     seeds = check_seeds(seeds)
     methods = list(methods)
@@ -81,25 +94,37 @@ def reproduce(
         check(for_method(spec, m, options))
     out: dict = {"calibration": {}, "meta": {
         "seeds": seeds, "methods": methods, "options": options, "spec": spec.to_dict(),
+        "amplitude": amplitude,
     }}
     runs: dict = {}
     diverged: list[str] = []
+    kept = None
+    if amplitude == "kept":
+        ref = CALIBRATION_BANDWIDTH
+        label = f"[{ref:g} Hz] " if ref in bandwidths else f"[{ref:g} Hz calibration] "
+        try:
+            kept = calibrate(for_method(spec.replace(bandwidth=ref), "A", options), seeds,
+                             progress=progress, label=label, jobs=jobs)
+        except StudyFailed as exc:
+            kept = exc
     for bw in bandwidths:
         key = f"{bw:.1f}"
         label = f"[{bw:g} Hz] "
         at_bw = spec.replace(bandwidth=bw)
         try:
-            cal = calibrate(for_method(at_bw, "A", options), seeds, progress=progress,
-                            label=label, jobs=jobs)
+            if isinstance(kept, StudyFailed):
+                raise kept
+            cal, passive = _calibration_at(at_bw, bw, kept, seeds, options, progress, label,
+                                           jobs)
         except StudyFailed as exc:
             out["calibration"][key] = {"error": str(exc)}
             out[key] = {m: {"error": str(exc)} for m in methods}  # same shape as a success
             diverged.append(str(exc))
             continue
-        out["calibration"][key] = cal.as_dict()
-        results = {"A": cal.passive_results}
+        out["calibration"][key] = cal
+        results = {"A": passive}
         table: dict = {}
-        calibrated = at_bw.replace(road_rms=cal.road_rms)
+        calibrated = at_bw.replace(road_rms=cal["road_rms"])
         for m in methods:
             if m == "A":
                 continue
@@ -118,6 +143,26 @@ def reproduce(
     if keep_series:
         out["_runs"] = runs
     return out
+
+
+def _calibration_at(at_bw: RunSpec, bw: float, kept, seeds: list[int], options: dict,
+                    progress, label: str, jobs: int) -> tuple[dict, list]:
+    """The calibration entry and Method A's runs at one bandwidth: a fresh calibration
+    (``kept`` None), the kept one's own runs at its bandwidth, or A run at the kept
+    amplitude."""
+    if kept is None:
+        cal = calibrate(for_method(at_bw, "A", options), seeds, progress=progress,
+                        label=label, jobs=jobs)
+        return cal.as_dict(), cal.passive_results
+    if abs(bw - CALIBRATION_BANDWIDTH) < 1e-9:
+        return kept.as_dict(), kept.passive_results
+    passive = run_seeds(for_method(at_bw.replace(road_rms=kept.road_rms), "A", options),
+                        seeds, progress, label, jobs=jobs)
+    return {"road_rms": kept.road_rms, "force_rms": kept.force_rms,
+            "kept_from": f"{CALIBRATION_BANDWIDTH:.1f}",
+            "body_acc": statistics(passive)[0]["body_acc"],
+            "method": f"the amplitude calibrated at {CALIBRATION_BANDWIDTH:g} Hz, kept (the "
+                      f"paper's protocol for Table 3)"}, passive
 
 
 def _method_entry(results: list, passive: list) -> dict:

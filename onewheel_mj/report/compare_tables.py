@@ -3,7 +3,14 @@
 from __future__ import annotations
 
 from onewheel_mj.experiments.compare import HOLDING_RATIO
-from onewheel_mj.paper import LABELS, TABLE2_5HZ, TARGET_PASSIVE_BODY_ACC, UNITS, paper_table
+from onewheel_mj.paper import (
+    LABELS,
+    TABLE2_5HZ,
+    TARGET_PASSIVE_BODY_ACC,
+    UNITS,
+    paper_table,
+    table_number,
+)
 
 
 def _fmt(value, digits: int = 4) -> str:
@@ -112,7 +119,7 @@ def _ratio_lines(title, names, methods, get, bandwidth, w: int = 24) -> list[str
     for name in names:
         lines.append(f"{name:<{w}}" + "".join(f"{get(name, m):>9.3f}" for m in others))
     if paper:
-        lines.append(f"{'paper, Table 2':<{w}}" + "".join(
+        lines.append(f"{'paper, Table ' + table_number(bandwidth):<{w}}" + "".join(
             f"{paper[m]['body_acc'] / paper['A']['body_acc']:>9.3f}" if m in paper else
             f"{'-':>9}" for m in others))
     return lines

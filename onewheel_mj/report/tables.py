@@ -1,10 +1,10 @@
-"""Text tables shaped like the paper's Table 2."""
+"""Text tables shaped like the paper's Tables 2 and 3."""
 
 from __future__ import annotations
 
 from onewheel_mj.experiments import stats
 from onewheel_mj.metrics import RESULT_KEYS
-from onewheel_mj.paper import LABELS, UNITS, paper_table
+from onewheel_mj.paper import LABELS, UNITS, paper_table, table_number
 
 
 def format_rms(rms: dict[str, float]) -> str:
@@ -57,13 +57,15 @@ def format_comparison(
 def format_findings(
     methods: list[str], mean: dict[str, dict[str, float]], paper: dict[str, dict[str, float]],
     paired: dict[str, dict[str, float]] | None = None, threshold: float = 0.2,
+    calibrated: bool = True,
 ) -> str:
     """Where our numbers disagree with the paper's, in words and numbers.
 
     ``paired[m]`` holds the mean and standard error over seeds of each seed's body_acc
     ratio to A; a method "beats" passive only if that mean is below 1 by
     :data:`~onewheel_mj.experiments.stats.SIGNIFICANCE` standard errors
-    (:func:`~onewheel_mj.experiments.stats.verdict`).
+    (:func:`~onewheel_mj.experiments.stats.verdict`). ``calibrated`` says whether A was
+    calibrated on this table's body_acc (else body_acc is among A's compared signals).
     """
     shared = [m for m in methods if m in paper]
     ours_acc = {m: mean[m]["body_acc"] for m in shared}
@@ -85,13 +87,14 @@ def format_findings(
                          f"{ratio - 1:+.1%} against A (paper {theirs:+.1%})")
     off = []
     for key in RESULT_KEYS:
-        if key in ("force", "body_acc") or not paper["A"][key]:
+        if key == "force" or (calibrated and key == "body_acc") or not paper["A"][key]:
             continue
         rel = mean["A"][key] / paper["A"][key] - 1
         if abs(rel) > threshold:
             off.append(f"{key} {rel:+.0%}")
     if off:
-        lines.append(f"  Method A (calibrated on body_acc) beyond {threshold:.0%} of the paper: "
+        what = "calibrated on body_acc" if calibrated else "amplitude kept, not calibrated here"
+        lines.append(f"  Method A ({what}) beyond {threshold:.0%} of the paper: "
                      + ", ".join(off))
     return "\n".join(lines)
 
@@ -115,12 +118,21 @@ def reproduce_report(result: dict) -> str:
         mean = {m: {k: table[m][k] for k in RESULT_KEYS} for m in done}
         spread = {m: table[m]["spread"] for m in done}
         title = (f"{bw:g} Hz band-limited excitation, {n_seeds} seeds, road RMS "
-                 f"{cal['road_rms'] * 1e3:.4f} mm (fe RMS {cal['force_rms']:.1f} N), calibrated "
-                 f"on A to {cal['body_acc']:.4f} m/s^2 in {cal['iterations']} iterations")
-        report = format_comparison(done, mean, spread, paper_table(bw), title)
-        if paper_table(bw):
+                 f"{cal['road_rms'] * 1e3:.4f} mm (fe RMS {cal['force_rms']:.1f} N), ")
+        if "kept_from" in cal:
+            title += (f"kept from the {float(cal['kept_from']):g} Hz calibration (the paper's "
+                      f"protocol; controllers unchanged)")
+        else:
+            title += (f"calibrated on A to {cal['body_acc']:.4f} m/s^2 in {cal['iterations']} "
+                      f"iterations")
+        paper = paper_table(bw)
+        if paper:
+            title += f"; paper: Table {table_number(bw)}"
+        report = format_comparison(done, mean, spread, paper, title)
+        if paper and "A" in done:
             paired = {m: table[m]["paired_body_acc_ratio"] for m in done}
-            report += "\n\n" + format_findings(done, mean, paper_table(bw), paired)
+            report += "\n\n" + format_findings(done, mean, paper, paired,
+                                                calibrated="kept_from" not in cal)
         for m in methods:
             if m not in done:
                 report += f"\n  method {m}: {table[m]['error']}"
