@@ -1,0 +1,133 @@
+"""The fit's objective: the runs of one candidate (every target table, method and seed, on
+common random numbers) and the weighted misfit of their cells against the targets.
+
+A cell is (table, method, signal). Its residual is the log ratio of the simulated mean over
+seeds to the target, r = log(mean / target); its weight is 1 / sigma^2 with
+sigma^2 = (se / mean)^2 + floor^2, se the standard error of the mean over the seeds (the
+relative standard error is the standard error of log(mean) to first order) and ``floor`` a
+relative model-error floor, so that no cell with little seed noise dominates. The misfit is
+chi^2 = sum r^2 / sigma^2 over the chosen cells. Cells whose target is 0 (the passive
+method's force) are left out: their log ratio does not exist.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from onewheel_mj.experiments.batch import StudyFailed, for_method, run_specs
+from onewheel_mj.experiments.fit.ranges import Unknown
+from onewheel_mj.experiments.fit.targets import TargetTable
+from onewheel_mj.spec import RunSpec
+
+DEFAULT_SIGNALS = ("body_acc", "body_vel", "body_disp", "susp_defl", "force")
+DEFAULT_FLOOR = 0.02  # relative; a 2 % model error per cell
+
+
+def takes(method: str, option: str) -> bool:
+    """True if ``method`` takes the controller option ``option``."""
+    from onewheel_mj.controllers import options_for
+
+    return option in options_for(method, {option: None})
+
+
+def table_spec(base: RunSpec, table: TargetTable, method: str, params: dict,
+               unknowns: list[Unknown], options: dict | None = None) -> RunSpec:
+    """The spec of one method of one table at the candidate ``params``: the table's
+    bandwidth, the method, and each unknown that applies (to this table; a controller option
+    only to the methods that take it)."""
+    spec = for_method(base.replace(bandwidth=table.bandwidth), method, options)
+    changes = {}
+    for unknown in unknowns:
+        if unknown.table not in (None, table.name):
+            continue
+        if unknown.path.startswith("controller.") and not takes(
+                method, unknown.path.split(".", 1)[1]):
+            continue
+        changes[unknown.path] = params[unknown.name]
+    return spec.replace(**changes) if changes else spec
+
+
+def cells(targets: dict[str, TargetTable], tables: list[str],
+          signals=DEFAULT_SIGNALS, methods=None) -> list[tuple[str, str, str]]:
+    """The (table, method, signal) cells of ``tables`` with a nonzero target."""
+    out = []
+    for name in tables:
+        for method, values in targets[name].cells.items():
+            if methods is not None and method not in methods:
+                continue
+            out.extend((name, method, s) for s in signals if values.get(s))
+    return out
+
+
+def run_candidates(base: RunSpec, targets: dict[str, TargetTable], unknowns: list[Unknown],
+                   seeds: list[int], candidates: list[dict], options: dict | None = None,
+                   progress=None, jobs: int = 1) -> list[dict]:
+    """For each candidate, ``{"cells": {table: {method: {signal: [per-seed values]}}}}``
+    (``{"error": message}`` where a run diverged), from one :func:`run_specs` call for the
+    whole batch (a batched engine gets every run at once)."""
+    layout, specs = [], []
+    for i, params in enumerate(candidates):
+        for name, table in targets.items():
+            for method in table.methods:
+                spec = table_spec(base, table, method, params, unknowns, options)
+                layout.append((i, name, method))
+                specs.extend(spec.replace(seed=s) for s in seeds)
+    try:
+        results = run_specs(specs, progress, "", jobs)
+    except StudyFailed:
+        if len(candidates) == 1:
+            raise
+        # find the candidate that failed: one batch per candidate
+        return [_one(base, targets, unknowns, seeds, c, options, progress, jobs)
+                for c in candidates]
+    out = [{"cells": {name: {} for name in targets}} for _ in candidates]
+    n = len(seeds)
+    for k, (i, name, method) in enumerate(layout):
+        runs = results[k * n:(k + 1) * n]
+        out[i]["cells"][name][method] = {key: [r.rms[key] for r in runs]
+                                         for key in runs[0].rms}
+    return out
+
+
+def _one(base, targets, unknowns, seeds, candidate, options, progress, jobs) -> dict:
+    try:
+        return run_candidates(base, targets, unknowns, seeds, [candidate], options, progress,
+                              jobs)[0]
+    except StudyFailed as exc:
+        return {"error": str(exc)}
+
+
+def cell_stats(values, index=None) -> tuple[float, float]:
+    """Mean and standard error over seeds (``index`` resamples the seeds)."""
+    v = np.asarray(values, dtype=float)
+    if index is not None:
+        v = v[index]
+    n = len(v)
+    se = float(v.std(ddof=1) / math.sqrt(n)) if n > 1 else 0.0
+    return float(v.mean()), se
+
+
+def residuals(record: dict, targets: dict[str, TargetTable], chosen: list[tuple],
+              floor: float = DEFAULT_FLOOR, index=None) -> dict[tuple, tuple[float, float]]:
+    """Each cell's (log ratio, sigma) for one candidate's record."""
+    out = {}
+    for name, method, signal in chosen:
+        mean, se = cell_stats(record["cells"][name][method][signal], index)
+        target = targets[name].cells[method][signal]
+        if mean <= 0:
+            out[(name, method, signal)] = (math.inf, 1.0)
+            continue
+        out[(name, method, signal)] = (math.log(mean / target),
+                                       math.sqrt((se / mean) ** 2 + floor ** 2))
+    return out
+
+
+def misfit(record: dict, targets: dict[str, TargetTable], chosen: list[tuple],
+           floor: float = DEFAULT_FLOOR, index=None) -> float:
+    """chi^2 of the chosen cells (inf for a failed candidate)."""
+    if "error" in record:
+        return math.inf
+    return float(sum((r / s) ** 2 for r, s in
+                     residuals(record, targets, chosen, floor, index).values()))

@@ -1,0 +1,70 @@
+"""scipy's optimisers on the unit cube of the unknowns, stopped by the evaluation budget.
+
+``de`` is :func:`scipy.optimize.differential_evolution`, vectorised: each generation is one
+batch of candidates (one :func:`~onewheel_mj.experiments.batch.run_specs` call, so a
+batched engine gets the whole population at once), its first population a Latin hypercube
+over the bounds, which also spreads the evaluations for the profiles. ``nelder-mead`` is
+:func:`scipy.optimize.minimize`'s bounded Nelder-Mead from a start point, for few unknowns
+and a good start (``tune`` starts from the paper's parameters). Both are seeded: the same
+call walks the same path (what resuming relies on, :mod:`.search`). No gradient-based
+polish: the objective of a finite record is piecewise smooth at best.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import optimize
+from scipy.stats import qmc
+
+from onewheel_mj.errors import ParameterError
+from onewheel_mj.experiments.fit.ranges import Unknown
+from onewheel_mj.experiments.fit.search import BudgetExhausted, Search
+
+OPTIMIZERS = ("de", "nelder-mead")
+
+
+def _candidates(unknowns: list[Unknown], units: np.ndarray) -> list[dict]:
+    return [{u.name: u.value(x) for u, x in zip(unknowns, row, strict=True)} for row in units]
+
+
+def population_size(n_unknowns: int, budget: int) -> int:
+    """DE's population: 10 per unknown, at most a third of the budget, at least 5."""
+    return max(5, min(10 * n_unknowns, budget // 3))
+
+
+def minimise(search: Search, unknowns: list[Unknown], optimizer: str = "de",
+             start: dict | None = None, seed: int = 0) -> None:
+    """Run ``optimizer`` over ``unknowns`` through ``search`` until its budget is spent (or
+    the optimiser converges); the result is ``search.best``."""
+    if optimizer not in OPTIMIZERS:
+        raise ParameterError(f"--optimizer {optimizer!r}; choose from {', '.join(OPTIMIZERS)}")
+    n = len(unknowns)
+    try:
+        if optimizer == "de":
+            size = population_size(n, search.budget)
+            init = qmc.LatinHypercube(d=n, seed=seed).random(size)
+
+            def batch(x):  # x: (n, S) in the unit cube
+                return np.array(search(_candidates(unknowns, np.atleast_2d(x.T))))
+
+            generations = -(-max(search.budget - size, 0) // size)  # ceil
+            optimize.differential_evolution(
+                batch, [(0.0, 1.0)] * n, init=init, vectorized=True, updating="deferred",
+                maxiter=max(generations, 1), polish=False, tol=0.0, atol=0.0, rng=seed)
+        else:
+            x0 = np.array([u.unit(start[u.name]) if start else 0.5 for u in unknowns])
+            simplex = [x0] + [np.where(np.arange(n) == i, x0 + (0.15 if x0[i] < 0.85
+                                                                else -0.15), x0)
+                              for i in range(n)]
+
+            def one(x):
+                return search(_candidates(unknowns, [x]))[0]
+
+            optimize.minimize(one, x0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * n,
+                              options={"initial_simplex": np.array(simplex),
+                                       "maxfev": 10**6, "xatol": 1e-4, "fatol": 1e-9})
+    except BudgetExhausted:
+        pass
+    except RuntimeError as exc:  # scipy's map wrapper wraps what the function raised
+        if not isinstance(exc.__cause__, BudgetExhausted):
+            raise

@@ -1,0 +1,255 @@
+"""``fit``: which values of the declared unknowns make the model reproduce the target tables.
+
+Every candidate runs every method of every target table on the same seeds (common random
+numbers); the misfit (:mod:`.objective`) uses the cells of the tables in ``fit_on``, and
+the other tables are predicted. The optimiser (:mod:`.optimize`) is stopped by the budget;
+the uncertainty (:mod:`.uncertainty`) comes from profiles over the evaluations and a
+bootstrap over seeds. Cross-validation fits on each table alone and on all of them, sharing
+the evaluations (a candidate's runs do not depend on which tables its misfit uses).
+"""
+
+from __future__ import annotations
+
+from onewheel_mj.errors import ParameterError
+from onewheel_mj.experiments.batch import Progress, check_seeds
+from onewheel_mj.experiments.fit import objective, uncertainty
+from onewheel_mj.experiments.fit.optimize import OPTIMIZERS, minimise
+from onewheel_mj.experiments.fit.ranges import Unknown, parse_unknown
+from onewheel_mj.experiments.fit.search import Search
+from onewheel_mj.experiments.fit.targets import TargetTable, paper_targets, targets_to_dict
+from onewheel_mj.metrics import RESULT_KEYS
+from onewheel_mj.runner import check
+from onewheel_mj.spec import RunSpec
+
+SCHEMA = "onewheel-mj/fit"
+VERSION = 1
+DEFAULT_UNKNOWNS = ("actuator.dead_time=5..40ms", "road_rms=1.0..2.0mm")
+DEFAULT_SEEDS = 8
+DEFAULT_BUDGET = 60
+
+
+def check_unknowns(texts, base: RunSpec, targets: dict[str, TargetTable],
+                   options: dict | None = None) -> list[Unknown]:
+    """The unknowns of ``texts``, each checked at its bounds (every choice) for every method
+    of every table it applies to, before any run."""
+    unknowns = [u if isinstance(u, Unknown) else parse_unknown(u, base) for u in texts]
+    if not unknowns:
+        raise ParameterError("--unknowns needs at least one NAME=LOW..HIGH")
+    names = [u.name for u in unknowns]
+    if len(set(names)) != len(names):
+        twice = sorted(n for n in names if names.count(n) > 1)[0]
+        raise ParameterError(f"--unknowns names {twice} twice")
+    for u in unknowns:
+        if u.table is not None and u.table not in targets:
+            raise ParameterError(f"--unknowns {u.name}: no target table {u.table!r}; tables: "
+                                 f"{', '.join(targets)}")
+        for other in unknowns:
+            if other is not u and other.path == u.path and (
+                    u.table is None or other.table is None or u.table == other.table):
+                raise ParameterError(f"--unknowns {u.name} and {other.name} set the same field "
+                                     f"{u.path} on the same table")
+        if u.path in ("seed", "backend", "controller", "controller.name",
+                      "excitation.bandwidth", "bandwidth"):
+            raise ParameterError(f"--unknowns {u.name}: {u.path} is set by the study, not fitted")
+        applies = False
+        for table in targets.values():
+            if u.table not in (None, table.name):
+                continue
+            for method in table.methods:
+                if u.path.startswith("controller.") and not objective.takes(
+                        method, u.path.split(".", 1)[1]):
+                    continue
+                applies = True
+                points = u.choices if not u.numeric else (u.low, u.high)
+                for value in points:
+                    params = {v.name: (value if v is u else v.value(0.5)) for v in unknowns}
+                    try:
+                        check(objective.table_spec(base, table, method, params, unknowns,
+                                                   options))
+                    except ParameterError as exc:
+                        raise ParameterError(f"--unknowns {u.name}={value}: {exc}") from None
+        if not applies:
+            raise ParameterError(f"--unknowns {u.name}: no method of the target tables takes "
+                                 f"{u.path}")
+    return unknowns
+
+
+def _tables(names, targets: dict[str, TargetTable], what: str) -> list[str]:
+    names = [str(n) for n in names]
+    for name in names:
+        if name not in targets:
+            raise ParameterError(f"{what} {name}: no such target table; tables: "
+                                 f"{', '.join(targets)}")
+    if not names or len(set(names)) != len(names):
+        raise ParameterError(f"{what} needs distinct table names, got {names}")
+    return names
+
+
+def fit(
+    spec: RunSpec | None = None,
+    unknowns=DEFAULT_UNKNOWNS,
+    targets: dict[str, TargetTable] | None = None,
+    tables=None,
+    fit_on=None,
+    seeds: int | list[int] = DEFAULT_SEEDS,
+    budget: int = DEFAULT_BUDGET,
+    signals=objective.DEFAULT_SIGNALS,
+    methods=None,
+    floor: float = objective.DEFAULT_FLOOR,
+    optimizer: str = "de",
+    cross_validate: bool = False,
+    options: dict | None = None,
+    state=None,
+    progress: Progress | None = None,
+    jobs: int = 1,
+    rng_seed: int = 0,
+    resamples: int = 200,
+) -> dict:
+    """Fit ``unknowns`` to the target tables; return the JSON-ready result.
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The rig and excitation the unknowns change (its controller and bandwidth are set per
+        table and method; its ``road_rms`` is used unless an unknown sets it).
+    unknowns : list of str or Unknown
+        ``NAME[@TABLE]=LOW..HIGH`` or ``NAME=a,b`` (:mod:`.ranges`).
+    targets : dict of TargetTable
+        Default: the paper's Tables 2 and 3.
+    tables : list of str
+        The tables run (default: every target table); ``fit_on`` those the misfit uses
+        (default: all of ``tables``), the rest are predicted.
+    signals, methods : the cells the misfit uses (methods default: every method of a table).
+    floor : relative model-error floor of each cell's sigma (:mod:`.objective`).
+    cross_validate : also fit on each table alone and on all of them.
+    state : path of a state file: resumed from if it exists, written after each batch.
+
+    Returns
+    -------
+    dict
+        ``{"schema", "version", "unknowns": {name: [low, high]}, "fit_on": [...],
+        "best": {"params", "misfit", "misfit_by_table"}, "uncertainty": {...}, "tables":
+        {name: {"bandwidth", "paper": cells, "model": cells, "stderr": cells,
+        "residual": cells}}, "history": [...], "cross_validation": {...}, ...}``.
+    """
+    spec = spec or RunSpec()
+    targets = targets or paper_targets()
+    tables = _tables(tables if tables is not None else list(targets), targets, "--tables")
+    fit_on = _tables(fit_on if fit_on is not None else tables, targets, "--fit-on")
+    if not set(fit_on) <= set(tables):
+        raise ParameterError(f"--fit-on {' '.join(fit_on)}: every fitted table must be among "
+                             f"--tables {' '.join(tables)}")
+    targets = {name: targets[name] for name in tables}
+    seeds = check_seeds(seeds)
+    for signal in signals:
+        if signal not in RESULT_KEYS:
+            raise ParameterError(f"--signals {signal!r}; known: {', '.join(RESULT_KEYS)}")
+    if methods is not None:
+        for method in methods:
+            if not any(method in t.cells for t in targets.values()):
+                raise ParameterError(f"--methods {method!r}: in no target table")
+    if not (isinstance(floor, int | float) and floor >= 0):
+        raise ParameterError(f"--floor must be a number >= 0, got {floor!r}")
+    if optimizer not in OPTIMIZERS:
+        raise ParameterError(f"--optimizer {optimizer!r}; choose from {', '.join(OPTIMIZERS)}")
+    if not (isinstance(budget, int) and budget >= 1):
+        raise ParameterError(f"--budget must be an integer >= 1, got {budget!r}")
+    unknowns = check_unknowns(unknowns, spec, targets, options)
+    chosen = {name: objective.cells(targets, [name], signals, methods) for name in tables}
+    for name in fit_on:
+        if not chosen[name]:
+            raise ParameterError(f"table {name} has no cell with a nonzero target among the "
+                                 f"chosen signals and methods")
+    config = {"unknowns": {u.name: u.bounds() for u in unknowns}, "tables": tables,
+              "targets": targets_to_dict(targets), "seeds": seeds, "spec": spec.to_dict(),
+              "options": options or {}, "optimizer": optimizer, "rng_seed": rng_seed}
+
+    def evaluate(candidates):
+        return objective.run_candidates(spec, targets, unknowns, seeds, candidates, options,
+                                        None, jobs)
+
+    memo: dict = {}
+    runs = [fit_on]
+    if cross_validate:
+        runs += [[name] for name in tables if [name] != fit_on]
+        if sorted(fit_on) != sorted(tables):
+            runs.append(tables)
+    fits = {}
+    for i, on in enumerate(runs):
+        use = [c for name in on for c in chosen[name]]
+
+        def score(record, use=use):
+            return objective.misfit(record, targets, use, floor)
+
+        label = f"[fit on {' '.join(on)}] "
+        search = Search(evaluate, score, budget, config, state if i == 0 else None,
+                        (lambda m, label=label: progress(label + m)) if progress else None,
+                        kind="onewheel-mj/fit-state", memo=memo)
+        minimise(search, unknowns, optimizer, seed=rng_seed)
+        fits[" ".join(on)] = _summary(search, unknowns, targets, chosen, use, on, floor,
+                                      len(seeds), resamples, rng_seed)
+    main = fits[" ".join(fit_on)]
+    out = {"schema": SCHEMA, "version": VERSION,
+           "unknowns": {u.name: u.bounds() for u in unknowns}, "fit_on": fit_on,
+           **main, "signals": list(signals), "methods": methods, "floor": floor,
+           "seeds": seeds, "budget": budget, "optimizer": optimizer,
+           "spec": spec.to_dict(), "options": options or {}}
+    if cross_validate:
+        out["cross_validation"] = {k: {key: v[key] for key in ("best", "uncertainty")}
+                                   for k, v in fits.items()}
+    return out
+
+
+def _summary(search: Search, unknowns, targets, chosen, use, on, floor, n_seeds, resamples,
+             rng_seed) -> dict:
+    best = search.best
+    history = [{"params": r["params"], "misfit": r["score"],
+                "misfit_by_table": _by_table(r, targets, chosen, floor)}
+               for r in search.history]
+    if best is None:
+        return {"best": None, "history": history, "tables": {}, "uncertainty": {},
+                "evaluations": {"run": search.evaluated, "from_state": search.replayed}}
+    dof = len(use) - len([u for u in unknowns if u.numeric])
+    return {
+        "best": {"params": best["params"], "misfit": best["score"], "cells": len(use),
+                 "dof": dof, "misfit_by_table": _by_table(best, targets, chosen, floor)},
+        "uncertainty": {
+            "profile": uncertainty.profiles(search.history, unknowns, dof),
+            "bootstrap": uncertainty.bootstrap(
+                search.history, unknowns,
+                lambda r, index: objective.misfit(r, targets, use, floor, index), n_seeds,
+                resamples, rng_seed),
+        },
+        "tables": _tables_of(best, targets, on),
+        "history": history,
+        "evaluations": {"run": search.evaluated, "from_state": search.replayed},
+    }
+
+
+def _by_table(record, targets, chosen, floor) -> dict:
+    return {name: objective.misfit(record, targets, chosen[name], floor) for name in targets}
+
+
+def _tables_of(record: dict, targets: dict[str, TargetTable], on: list[str]) -> dict:
+    """Per table: the target ("paper"), the model's mean, standard error and log residual."""
+    out = {}
+    for name, table in targets.items():
+        model, stderr, residual = {}, {}, {}
+        for method, values in record["cells"][name].items():
+            stats = {k: objective.cell_stats(v) for k, v in values.items()}
+            model[method] = {k: s[0] for k, s in stats.items()}
+            stderr[method] = {k: s[1] for k, s in stats.items()}
+            residual[method] = {k: (_log_ratio(model[method][k], table.cells[method].get(k)))
+                                for k in table.cells.get(method, {})}
+        out[name] = {"bandwidth": table.bandwidth, "fitted": name in on,
+                     "paper": table.cells, "model": model, "stderr": stderr,
+                     "residual": residual}
+    return out
+
+
+def _log_ratio(model: float, target: float | None) -> float | None:
+    import math
+
+    if not target or model <= 0:
+        return None
+    return math.log(model / target)

@@ -1,0 +1,198 @@
+"""``tune``: minimise J over a method's parameters with bounds (the controller the paper tuned
+by hand), on common random numbers, resumable.
+
+The parameters are controller options (:func:`onewheel_mj.controllers.options_for`:
+fuzzy scaling and gains, compensator, g_d and the observer pole, skyhook damping, LQR
+weights), declared ``NAME=LOW..HIGH``. The search starts from the paper's values (the
+options' defaults) with a bounded Nelder-Mead (or differential evolution), through a
+budgeted, memoised search whose state file is written after every evaluation
+(:mod:`onewheel_mj.experiments.fit.search`): an interrupted tuning given the same state
+file resumes where it stopped. The amplitude is calibrated on A at the nominal spec (the
+paper's protocol) unless the spec's is to be used as it is. The paper's and the best
+parameters are then run, unchanged, at the robustness bandwidth (2.5 Hz, amplitude kept: the
+paper's Table 3 protocol).
+"""
+
+from __future__ import annotations
+
+import math
+
+from onewheel_mj.errors import ParameterError
+from onewheel_mj.experiments.batch import (
+    Progress,
+    StudyFailed,
+    check_seeds,
+    for_method,
+    run_specs,
+)
+from onewheel_mj.experiments.calibration import calibrate
+from onewheel_mj.experiments.fit.optimize import OPTIMIZERS, minimise
+from onewheel_mj.experiments.fit.ranges import Unknown, current_value, parse_unknown
+from onewheel_mj.experiments.fit.search import Search
+from onewheel_mj.runner import check
+from onewheel_mj.spec import RunSpec
+
+SCHEMA = "onewheel-mj/tune"
+VERSION = 1
+DEFAULT_PARAMS = {
+    "B": ("beta=0..100", "gamma=-500..0", "s_max=1..10"),
+    "C": ("beta=0..100", "gamma=-500..0", "s_max=1..10", "lead_ratio=1..10"),
+    "D": ("beta=0..100", "s_max=1..10", "g_d=0..10000", "observer_pole=20..300"),
+    "skyhook": ("sky_damping=0..600",),
+    "lqr": ("voltage_weight=1e-5..1e-2", "susp_defl_weight=0.01..1"),
+}
+DEFAULT_SEEDS = 8
+DEFAULT_BUDGET = 40
+ROBUSTNESS_BANDWIDTH = 2.5
+
+
+def check_params(method: str, texts, spec: RunSpec) -> list[Unknown]:
+    """The tuned parameters: controller options of ``method`` with bounds, checked at both
+    bounds before any run."""
+    from onewheel_mj.controllers import METHODS, options_for
+
+    if method not in METHODS:
+        raise ParameterError(f"--method {method!r}; choose from {', '.join(METHODS)}")
+    if texts is None:
+        if method not in DEFAULT_PARAMS:
+            raise ParameterError(f"method {method} has no default parameters to tune; give "
+                                 f"--params NAME=LOW..HIGH")
+        texts = DEFAULT_PARAMS[method]
+    base = for_method(spec, method)
+    params = []
+    for text in texts:
+        name = text.split("=", 1)[0].strip()
+        option = name.removeprefix("controller.")
+        if option not in options_for(method, {option: None}):
+            raise ParameterError(f"--params {name}: method {method} has no option {option!r}")
+        unknown = parse_unknown(f"controller.{option}={text.split('=', 1)[1]}"
+                                if "=" in text else text, base, "--params")
+        unknown = Unknown(option, unknown.path, unknown.low, unknown.high, unknown.choices,
+                          None, unknown.integer, unknown.step)
+        for value in unknown.bounds():
+            try:
+                check(base.replace(**{unknown.path: value}))
+            except ParameterError as exc:
+                raise ParameterError(f"--params {option}={value}: {exc}") from None
+        params.append(unknown)
+    if not params or len({p.name for p in params}) != len(params):
+        raise ParameterError("--params needs distinct option names")
+    return params
+
+
+def tune(
+    spec: RunSpec | None = None,
+    method: str = "D",
+    params=None,
+    bandwidth: float = 5.0,
+    seeds: int | list[int] = DEFAULT_SEEDS,
+    budget: int = DEFAULT_BUDGET,
+    optimizer: str = "nelder-mead",
+    state=None,
+    calibrate_amplitude: bool = True,
+    robustness_bandwidth: float | None = ROBUSTNESS_BANDWIDTH,
+    progress: Progress | None = None,
+    jobs: int = 1,
+    on_update=None,
+) -> dict:
+    """Tune ``method``'s ``params`` to minimise mean J over ``seeds``; return the JSON-ready
+    result ``{"paper": {"params", "J"}, "best": {"params", "J"}, "history": [...],
+    "robustness": {...}, ...}``. ``on_update(result)`` is called with the partial result
+    after every evaluation (for writing it incrementally)."""
+    from onewheel_mj.experiments.reproduce import check_bandwidths
+
+    spec = spec or RunSpec()
+    bandwidth = check_bandwidths([bandwidth])[0]
+    if robustness_bandwidth is not None:
+        robustness_bandwidth = check_bandwidths([robustness_bandwidth])[0]
+    seeds = check_seeds(seeds)
+    if optimizer not in OPTIMIZERS:
+        raise ParameterError(f"--optimizer {optimizer!r}; choose from {', '.join(OPTIMIZERS)}")
+    base = for_method(spec.replace(bandwidth=bandwidth), method)
+    unknowns = check_params(method, params, base)
+    paper = {u.name: current_value(base, u.path) for u in unknowns}
+    say = progress or (lambda message: None)
+    road_rms = spec.excitation.road_rms
+    if calibrate_amplitude:
+        road_rms = calibrate(for_method(base, "A"), seeds, progress=progress,
+                             label="[calibration] ", jobs=jobs).road_rms
+    base = base.replace(road_rms=road_rms)
+    config = {"method": method, "params": {u.name: u.bounds() for u in unknowns},
+              "bandwidth": bandwidth, "seeds": seeds, "spec": base.to_dict(),
+              "optimizer": optimizer}
+
+    def spec_of(candidate, at=base):
+        return at.replace(**{f"controller.{k}": v for k, v in candidate.items()})
+
+    def evaluate(candidates):
+        out = []
+        for candidate in candidates:  # one at a time: a diverging candidate fails alone
+            try:
+                runs = run_specs([spec_of(candidate).replace(seed=s) for s in seeds], None,
+                                 "", jobs)
+            except StudyFailed as exc:
+                out.append({"J": None, "error": str(exc)})
+                continue
+            values = [r.rms["J"] for r in runs]
+            out.append({"J": sum(values) / len(values), "per_seed_J": values})
+        return out
+
+    def report(message):
+        say(f"[tune {method}] {message}")
+        if on_update:
+            on_update(_result(search, result_base(), paper))
+
+    def result_base():
+        return {"schema": SCHEMA, "version": VERSION, "method": method,
+                "bandwidth": bandwidth, "params": {u.name: u.bounds() for u in unknowns},
+                "seeds": seeds, "budget": budget, "optimizer": optimizer,
+                "road_rms": road_rms, "spec": base.to_dict()}
+
+    search = Search(evaluate, _j, budget, config, state, report, what="J",
+                    kind="onewheel-mj/tune-state")
+    search([paper])  # the paper's parameters: the first evaluation and the start
+    minimise(search, unknowns, optimizer, start=paper)
+    result = _result(search, result_base(), paper)
+    if robustness_bandwidth is not None and result["best"]:
+        result["robustness"] = _robustness(spec_of, base, result, seeds, robustness_bandwidth,
+                                           progress, jobs)
+    return result
+
+
+def _j(record: dict) -> float:
+    return math.inf if record.get("J") is None else record["J"]
+
+
+def _result(search: Search, base: dict, paper: dict) -> dict:
+    first = search.history[0] if search.history else None
+    best = search.best
+    return {**base,
+            "paper": {"params": paper, "J": first["J"] if first else None},
+            "best": {"params": best["params"], "J": best["J"]} if best else None,
+            "history": [{"params": r["params"], "J": r["J"],
+                         **({"error": r["error"]} if "error" in r else {})}
+                        for r in search.history],
+            "evaluations": {"run": search.evaluated, "from_state": search.replayed}}
+
+
+def _robustness(spec_of, base: RunSpec, result: dict, seeds, bandwidth, progress,
+                jobs) -> dict:
+    """The paper's and the best parameters, and A, unchanged at ``bandwidth`` (amplitude
+    kept), and A at the tuning bandwidth: J and the ratio to passive."""
+    at = base.replace(bandwidth=bandwidth)
+    out = {"bandwidth": bandwidth}
+    label = f"[{bandwidth:g} Hz, unchanged] "
+    for name, spec in (("A", for_method(at, "A")),
+                       ("paper", spec_of(result["paper"]["params"], at)),
+                       ("best", spec_of(result["best"]["params"], at))):
+        try:
+            runs = run_specs([spec.replace(seed=s) for s in seeds], progress, label, jobs)
+            out[name] = {"J": sum(r.rms["J"] for r in runs) / len(runs)}
+        except StudyFailed as exc:
+            out[name] = {"J": None, "error": str(exc)}
+    runs = run_specs([for_method(base, "A").replace(seed=s) for s in seeds], None, "", jobs)
+    result["passive"] = {"J": sum(r.rms["J"] for r in runs) / len(runs)}
+    for name in ("paper", "best"):
+        if out[name]["J"] is not None and out["A"]["J"]:
+            out[name]["ratio_to_A"] = out[name]["J"] / out["A"]["J"]
+    return out
