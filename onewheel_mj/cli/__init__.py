@@ -4,7 +4,9 @@ arguments or prints.
 Subcommands: ``run`` (one run), ``reproduce`` (the paper's experiment, Methods
 A-D against Table 2), ``sweep`` (sensitivity of A-D to any spec field),
 ``compare`` (contact and Coulomb friction against the ideal ODE), ``replay``
-(open a Rerun recording). ``onewheel SUBCOMMAND --help`` lists the options.
+(open a Rerun recording), ``fit`` (declared unknowns against RMS tables), ``tune`` (a
+method's parameters against J), ``montecarlo`` (J over sampled rigs).
+``onewheel SUBCOMMAND --help`` lists the options.
 Each subcommand lives in its own module here (:mod:`.run`, :mod:`.studies`,
 :mod:`.compare`); their shared option groups and input checks in :mod:`.args`.
 
@@ -24,6 +26,9 @@ from onewheel_mj.params import ParameterError
 def build_parser() -> argparse.ArgumentParser:
     from onewheel_mj import __version__
     from onewheel_mj.cli import compare, run, studies
+    from onewheel_mj.cli import fit as fit_cli
+    from onewheel_mj.cli import montecarlo as montecarlo_cli
+    from onewheel_mj.cli import tune as tune_cli
 
     parser = argparse.ArgumentParser(
         prog="onewheel",
@@ -34,6 +39,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_subcommands(sub)
     studies.add_subcommands(sub)
     compare.add_subcommand(sub)
+    fit_cli.add_subcommand(sub)
+    tune_cli.add_subcommand(sub)
+    montecarlo_cli.add_subcommand(sub)
     return parser
 
 

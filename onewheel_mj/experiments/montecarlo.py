@@ -35,12 +35,13 @@ DEFAULT_SAMPLES = 32
 DEFAULT_SEEDS = 4
 
 
-def check_variations(texts, spec: RunSpec, methods: list[str]) -> list[Unknown]:
+def check_variations(texts, spec: RunSpec, methods: list[str],
+                     options: dict | None = None) -> list[Unknown]:
     """The variations, each checked at both ends for every method before any run."""
     if not texts:
         raise ParameterError("--vary needs at least one NAME=+-X% or NAME=LOW..HIGH")
-    out = [v if isinstance(v, Unknown) else parse_variation(v, for_method(spec, methods[0]))
-           for v in texts]
+    out = [v if isinstance(v, Unknown) else parse_variation(
+        v, for_method(spec, methods[0], options)) for v in texts]
     paths = [v.path for v in out]
     if len(set(paths)) != len(paths):
         raise ParameterError(f"--vary sets {sorted(p for p in paths if paths.count(p) > 1)[0]} "
@@ -51,7 +52,7 @@ def check_variations(texts, spec: RunSpec, methods: list[str]) -> list[Unknown]:
         for method in methods:
             for value in (v.low, v.high):
                 try:
-                    check(_apply(for_method(spec, method), [v], {v.name: value}))
+                    check(_apply(for_method(spec, method, options), [v], {v.name: value}))
                 except ParameterError as exc:
                     raise ParameterError(f"--vary {v.name}={value:g}: {exc}") from None
     return out
@@ -79,10 +80,11 @@ def montecarlo(
     calibrate_amplitude: bool = True,
     progress: Progress | None = None,
     jobs: int = 1,
+    options: dict | None = None,
 ) -> dict:
     """Sample ``samples`` rigs from ``vary``; run ``method`` and A on each over ``seeds``;
     return the JSON-ready result ``{"nominal", "samples": [...], "summary": {"J": {...},
-    "ratio_to_passive": {...}}, ...}``."""
+    "ratio_to_passive": {...}}, ...}``. ``options`` are the method's controller options."""
     from onewheel_mj.controllers import METHODS
 
     spec = spec or RunSpec()
@@ -92,7 +94,11 @@ def montecarlo(
         raise ParameterError(f"--samples must be an integer >= 1, got {samples!r}")
     seeds = check_seeds(seeds)
     methods = [method] if method == "A" else [method, "A"]
-    variations = check_variations(vary, spec, methods)
+    from onewheel_mj.controllers import check_study_options
+
+    options = options or {}
+    check_study_options(methods, options)
+    variations = check_variations(vary, spec, methods, options)
     road_rms = spec.excitation.road_rms
     if calibrate_amplitude:
         road_rms = calibrate(for_method(spec, "A"), seeds, progress=progress,
@@ -101,25 +107,27 @@ def montecarlo(
     rng = np.random.default_rng(sample_seed)
     draws = [{v.name: v.value(u) for v, u in zip(variations, rng.random(len(variations)),
                                                  strict=True)} for _ in range(samples)]
-    nominal = _evaluate(base, variations, [None], methods, seeds, progress, jobs)[0]
-    rows = _evaluate(base, variations, draws, methods, seeds, progress, jobs)
+    nominal = _evaluate(base, variations, [None], methods, seeds, options, progress, jobs)[0]
+    rows = _evaluate(base, variations, draws, methods, seeds, options, progress, jobs)
     for row, params in zip(rows, draws, strict=True):
         row["params"] = params
     return {"schema": SCHEMA, "version": VERSION, "method": method,
             "vary": {v.name: [v.low, v.high] for v in variations},
             "seeds": seeds, "sample_seed": sample_seed, "road_rms": road_rms,
+            "options": options,
             "nominal": nominal, "samples": rows, "summary": summary(rows, nominal),
             "spec": base.to_dict()}
 
 
-def _evaluate(base, variations, draws, methods, seeds, progress, jobs) -> list[dict]:
+def _evaluate(base, variations, draws, methods, seeds, options, progress,
+              jobs) -> list[dict]:
     """Mean J (and body_acc) over seeds of each method on each drawn rig (None: nominal),
     all in one :func:`run_specs` call; a sample whose runs diverge is run again alone and
     marked with its error."""
     specs, labels = [], []
     for k, draw in enumerate(draws):
         for method in methods:
-            spec = for_method(base, method)
+            spec = for_method(base, method, options)
             spec = spec if draw is None else _apply(spec, variations, draw)
             specs.extend(spec.replace(seed=s) for s in seeds)
             labels.extend([f"[{'nominal' if draw is None else f'sample {k + 1}'}] "] * len(seeds))
@@ -128,7 +136,7 @@ def _evaluate(base, variations, draws, methods, seeds, progress, jobs) -> list[d
     except StudyFailed as exc:
         if len(draws) == 1:
             return [{"error": str(exc)}]
-        return [_evaluate(base, variations, [d], methods, seeds, progress, jobs)[0]
+        return [_evaluate(base, variations, [d], methods, seeds, options, progress, jobs)[0]
                 for d in draws]
     n, out = len(seeds), []
     for k in range(len(draws)):

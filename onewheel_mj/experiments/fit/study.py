@@ -221,9 +221,26 @@ def _summary(search: Search, unknowns, targets, chosen, use, on, floor, n_seeds,
                 resamples, rng_seed),
         },
         "tables": _tables_of(best, targets, on),
+        "best_by_table": _best_by_table(search.history, targets, chosen, floor),
         "history": history,
         "evaluations": {"run": search.evaluated, "from_state": search.replayed},
     }
+
+
+def _best_by_table(history, targets, chosen, floor) -> dict:
+    """For each table alone, the evaluated candidate that fits it best and its misfit on
+    every table: a cross-validation over the evaluations made (no extra runs; a search of
+    its own, ``cross_validate``, may find a better candidate)."""
+    out = {}
+    for name in targets:
+        scored = [(objective.misfit(r, targets, chosen[name], floor), r) for r in history
+                  if "cells" in r]
+        if not scored:
+            continue
+        _, record = min(scored, key=lambda pair: pair[0])
+        out[name] = {"params": record["params"],
+                     "misfit_by_table": _by_table(record, targets, chosen, floor)}
+    return out
 
 
 def _by_table(record, targets, chosen, floor) -> dict:

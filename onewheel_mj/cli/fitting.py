@@ -1,0 +1,47 @@
+"""Options shared by ``onewheel fit``, ``tune`` and ``montecarlo``: the run length, the
+state file, and the outputs written on Ctrl-C too."""
+
+from __future__ import annotations
+
+import argparse
+
+from onewheel_mj.cli.args import (
+    _EXCITATION,
+    _RUN,
+    add_rig_options,
+    add_road_rms,
+    writable_file,
+)
+from onewheel_mj.excitation import SHAPES
+
+
+def add_run_length(p: argparse.ArgumentParser, bandwidth: bool) -> None:
+    """The excitation and run options a study of many rigs takes (``--bandwidth`` only where
+    the study does not set it per table)."""
+    if bandwidth:
+        p.add_argument("--bandwidth", type=float, default=_EXCITATION.bandwidth, metavar="HZ",
+                       help=f"excitation band limit [Hz] (default: {_EXCITATION.bandwidth:g})")
+    p.add_argument("--duration", type=float, default=_RUN.duration,
+                   help=f"recorded time [s] (default: {_RUN.duration:g})")
+    p.add_argument("--settle", type=float, default=_RUN.settle,
+                   help=f"settling time before the record [s] (default: {_RUN.settle:g})")
+    p.add_argument("--shape", default=_EXCITATION.shape, choices=SHAPES,
+                   help="excitation spectrum shape (default: ideal band limit)")
+    p.add_argument("--order", type=int, default=_EXCITATION.order,
+                   help=f"Butterworth order (default: {_EXCITATION.order})")
+    add_road_rms(p)
+    add_rig_options(p)
+
+
+def add_state(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--state", metavar="FILE",
+                   help=f"{what} state file, written after every evaluation and resumed from "
+                        f"when it exists (default: OUT.json.state with --json, else none)")
+
+
+def state_path(args) -> str | None:
+    """``--state``, or ``--json`` + ".state"; checked writable before any work."""
+    path = args.state or (f"{args.json}.state" if args.json else None)
+    if path:
+        writable_file(path, "--state")
+    return path

@@ -1,0 +1,64 @@
+"""``onewheel montecarlo``: J and its ratio to passive over sampled rigs."""
+
+from __future__ import annotations
+
+from onewheel_mj.cli.args import add_jobs, check_outputs, spec_from_args
+from onewheel_mj.cli.fitting import add_run_length
+from onewheel_mj.jsonio import write_json
+from onewheel_mj.params import ParameterError
+
+DEFAULT_SAMPLES, DEFAULT_SEEDS = 32, 4  # as in onewheel_mj.experiments.montecarlo
+
+
+def add_subcommand(sub) -> None:
+    p = sub.add_parser(
+        "montecarlo", help="robustness: J and its ratio to passive over sampled rigs",
+        description="Sample rigs uniformly from declared variations, run the method and the "
+                    "passive rig on the same seeds on each, and report the distribution of J "
+                    "and of its ratio to passive (quantiles, worst case).")
+    p.add_argument("--method", required=True, help="the controller (A-D, skyhook, lqr, ...)")
+    p.add_argument("--vary", nargs="+", required=True, metavar="NAME=+-X%|LOW..HIGH",
+                   help="e.g. body_mass=+-10%% susp_damping=+-20%% "
+                        "actuator.dead_time=20..50ms friction_level=0..5")
+    p.add_argument("--samples", type=int, default=DEFAULT_SAMPLES,
+                   help=f"sampled rigs (default: {DEFAULT_SAMPLES})")
+    p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS,
+                   help=f"seeds 0..N-1 per rig (default: {DEFAULT_SEEDS})")
+    p.add_argument("--sample-seed", type=int, default=0,
+                   help="seed of the rig sampling (default: 0)")
+    p.add_argument("--no-calibration", action="store_true",
+                   help="use --road-rms as it is (default: calibrate on A at the nominal rig)")
+    add_run_length(p, bandwidth=True)
+    p.add_argument("--option", action="append", metavar="KEY=VALUE",
+                   help="controller option of the method (repeatable)")
+    add_jobs(p)
+    p.add_argument("--json", metavar="OUT.json", help="write the result as JSON")
+    p.add_argument("--plots", metavar="DIR", help="write the histogram of J and of the ratio")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.set_defaults(func=cmd_montecarlo)
+
+
+def cmd_montecarlo(args) -> int:
+    from onewheel_mj.cli.args import key_values
+    from onewheel_mj.experiments.batch import Progress
+    from onewheel_mj.experiments.montecarlo import montecarlo
+    from onewheel_mj.report.fit_tables import format_montecarlo
+
+    if args.no_calibration is False and args.road_rms is not None:
+        raise ParameterError("--road-rms is calibrated over; give --no-calibration with it")
+    check_outputs(args)
+    options = key_values(args.option, "--option")
+    spec = spec_from_args(args, method=args.method, options=options)
+    result = montecarlo(spec, args.method, args.vary, args.samples, args.seeds,
+                        args.sample_seed, not args.no_calibration, Progress(not args.quiet),
+                        args.jobs, options)
+    print(format_montecarlo(result))
+    if args.json:
+        write_json(args.json, result)
+        print(f"\nresults written to {args.json}")
+    if args.plots:
+        from onewheel_mj.report import fit_plots
+
+        written = fit_plots.montecarlo_figures(args.plots, result)
+        print(f"{len(written)} figures written to {args.plots}")
+    return 0

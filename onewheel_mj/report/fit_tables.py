@@ -1,0 +1,133 @@
+"""Text reports of ``fit``, ``tune`` and ``montecarlo`` (from their JSON-ready results)."""
+
+from __future__ import annotations
+
+from onewheel_mj.paper import LABELS
+
+
+def _value(value) -> str:
+    return f"{value:.5g}" if isinstance(value, int | float) else str(value)
+
+
+def _params(params: dict) -> str:
+    return ", ".join(f"{k} = {_value(v)}" for k, v in params.items())
+
+
+def format_fit(result: dict) -> str:
+    """The best parameters with their uncertainty, which unknowns the tables identify, the
+    misfit per table, and each table's cells beside the targets with their residuals."""
+    best = result["best"]
+    lines = [f"fit on Table(s) {' '.join(result['fit_on'])}: {len(result['history'])} "
+             f"evaluations ({result['evaluations']['run']} run, "
+             f"{result['evaluations']['from_state']} from the state file), "
+             f"{len(result['seeds'])} seeds, optimiser {result['optimizer']}"]
+    if best is None:
+        return "\n".join(lines + ["no candidate could be evaluated"])
+    lines.append(f"misfit chi^2 = {best['misfit']:.4g} over {best['cells']} cells (dof "
+                 f"{best['dof']}, chi^2/dof {best['misfit'] / max(best['dof'], 1):.3g}); by "
+                 f"table: " + ", ".join(f"{t} {m:.4g}" for t, m in
+                                        best["misfit_by_table"].items()))
+    profile = result["uncertainty"].get("profile", {})
+    boot = result["uncertainty"].get("bootstrap", {}).get("unknowns", {})
+    lines.append(f"best parameters (profile interval: misfit within "
+                 f"{profile.get('threshold', float('nan')):.3g} of the best; bootstrap over "
+                 f"seeds 16-84%):")
+    identified, not_identified = [], []
+    for name, bounds in result["unknowns"].items():
+        value = best["params"][name]
+        entry = profile.get("unknowns", {}).get(name, {})
+        line = f"  {name:<28} {_value(value):>10}   bounds {bounds}"
+        if "interval" in entry:
+            lo, hi = entry["interval"]
+            line += f"   profile {_value(lo)}..{_value(hi)}"
+            if entry.get("best_at_bound"):
+                line += " (best at a bound)"
+        elif "within" in entry:
+            line += f"   within the threshold: {', '.join(entry['within'])}"
+        if name in boot:
+            line += f"   bootstrap {_value(boot[name]['p16'])}..{_value(boot[name]['p84'])}"
+        lines.append(line)
+        (identified if entry.get("identified") else not_identified).append(name)
+    lines.append(f"identified by the tables: {', '.join(identified) or 'none'}; not identified: "
+                 f"{', '.join(not_identified) or 'none'}")
+    for name, other in result.get("best_by_table", {}).items():
+        lines.append(f"best evaluated for Table {name} alone: {_params(other['params'])}; "
+                     f"misfit " + ", ".join(f"Table {t} {m:.4g}" for t, m in
+                                            other["misfit_by_table"].items()))
+    for key, cv in result.get("cross_validation", {}).items():
+        if cv["best"]:
+            lines.append(f"cross-validation, fit on {key}: {_params(cv['best']['params'])}; "
+                         f"misfit " + ", ".join(f"Table {t} {m:.4g}" for t, m in
+                                                cv["best"]["misfit_by_table"].items()))
+    for name, table in result["tables"].items():
+        lines += ["", _table_text(name, table)]
+    return "\n".join(lines)
+
+
+def _table_text(name: str, table: dict) -> str:
+    methods = list(table["model"])
+    lines = [f"Table {name} ({table['bandwidth']:g} Hz, "
+             f"{'fitted' if table['fitted'] else 'predicted'}): model | target "
+             f"(log residual)",
+             f"{'RMS of':<8}" + "".join(f"{m:>30}" for m in methods)]
+    for signal in table["model"][methods[0]]:
+        cells = ""
+        for m in methods:
+            model = table["model"][m][signal]
+            target = table["paper"].get(m, {}).get(signal)
+            residual = table["residual"].get(m, {}).get(signal)
+            cell = f"{model:.4g} | {'-' if target is None else f'{target:.4g}'}"
+            cell += f" ({residual:+.2f})" if residual is not None else ""
+            cells += f"{cell:>30}"
+        lines.append(f"{LABELS.get(signal, signal):<8}{cells}")
+    return "\n".join(lines)
+
+
+def format_tune(result: dict) -> str:
+    """The paper's and the best parameters with their J, and both unchanged at the
+    robustness bandwidth."""
+    paper, best = result["paper"], result["best"]
+    lines = [f"tune method {result['method']} at {result['bandwidth']:g} Hz: "
+             f"{len(result['history'])} evaluations ({result['evaluations']['run']} run, "
+             f"{result['evaluations']['from_state']} from the state file), "
+             f"{len(result['seeds'])} seeds, road RMS {result['road_rms'] * 1e3:.4f} mm"]
+    if paper["J"] is not None:
+        lines.append(f"  paper: J {paper['J']:.4g}   {_params(paper['params'])}")
+    if best:
+        change = (f" ({best['J'] / paper['J'] - 1:+.1%} against the paper's)"
+                  if paper["J"] else "")
+        lines.append(f"  best:  J {best['J']:.4g}{change}   {_params(best['params'])}")
+    if "passive" in result:
+        lines.append(f"  passive (A): J {result['passive']['J']:.4g}")
+    robust = result.get("robustness")
+    if robust:
+        lines.append(f"unchanged at {robust['bandwidth']:g} Hz (amplitude kept):")
+        for name in ("A", "paper", "best"):
+            entry = robust[name]
+            if entry.get("J") is None:
+                lines.append(f"  {name}: {entry.get('error', 'no result')}")
+                continue
+            ratio = (f", ratio to A {entry['ratio_to_A']:.3f}" if "ratio_to_A" in entry
+                     else "")
+            lines.append(f"  {name}: J {entry['J']:.4g}{ratio}")
+    return "\n".join(lines)
+
+
+def format_montecarlo(result: dict) -> str:
+    """Nominal J and ratio, then quantiles, mean and worst case over the samples."""
+    s = result["summary"]
+    lines = [f"montecarlo method {result['method']}: {s['samples']} sampled rigs "
+             f"({s['failed']} failed), {len(result['seeds'])} seeds each, varying "
+             + ", ".join(f"{k} {v[0]:.4g}..{v[1]:.4g}" for k, v in result["vary"].items())]
+    nominal = result["nominal"]
+    if "error" not in nominal:
+        lines.append(f"  nominal: J {nominal['J']:.4g}, ratio to passive "
+                     f"{nominal['ratio_to_passive']:.3f}")
+    for key, label in (("J", "J"), ("ratio_to_passive", "J / J_passive")):
+        if key not in s:
+            continue
+        d = s[key]
+        q = "  ".join(f"q{float(k) * 100:g} {v:.4g}" for k, v in d["quantiles"].items())
+        lines.append(f"  {label:<14} mean {d['mean']:.4g}  {q}  worst {d['worst']:.4g} at "
+                     f"{_params(d['worst_params'])}")
+    return "\n".join(lines)
