@@ -1,0 +1,216 @@
+"""fit, tune and montecarlo: recovery of a known unknown, improvement, resuming, the zero
+variation, the target files and input errors. Short runs (1 s recorded after 0.5 s) and two
+seeds keep each test to a few seconds; the physics of such short records is not the paper's,
+but every claim here is about the machinery, on the simulator's own numbers."""
+
+import json
+
+import pytest
+
+from onewheel_mj.cli import main
+from onewheel_mj.experiments.batch import run_seeds
+from onewheel_mj.experiments.fit import fit
+from onewheel_mj.experiments.fit.ranges import parse_range, parse_unknown, parse_variation
+from onewheel_mj.experiments.fit.search import BudgetExhausted, Search
+from onewheel_mj.experiments.fit.targets import (
+    TargetTable,
+    load_targets,
+    paper_targets,
+    targets_to_dict,
+)
+from onewheel_mj.experiments.montecarlo import montecarlo
+from onewheel_mj.experiments.tune import tune
+from onewheel_mj.params import ParameterError
+from onewheel_mj.spec import RunSpec
+
+SHORT = RunSpec(duration=1.0, settle=0.5)
+TRUE_DEAD_TIME = 0.015
+
+
+@pytest.fixture(scope="module")
+def synthetic():
+    """A 5 Hz table of A and B made by the simulator at a 15 ms dead time, on the fit's own
+    seeds: with common random numbers the truth is an exact zero of the misfit, so the test
+    checks the search, the objective and the stated interval, not the seed noise (1 s records
+    on other seeds scatter by ~40%, more than the dead time moves them)."""
+    cells = {}
+    for method in ("A", "B"):
+        spec = SHORT.replace(method=method, **{"actuator.dead_time": TRUE_DEAD_TIME})
+        runs = run_seeds(spec, [0, 1])
+        cells[method] = {k: sum(r.rms[k] for r in runs) / len(runs)
+                         for k in ("body_acc", "body_vel", "body_disp", "susp_defl", "force")}
+    return {"syn": TargetTable("syn", 5.0, cells)}
+
+
+@pytest.fixture(scope="module")
+def fitted(synthetic):
+    return fit(SHORT, ["actuator.dead_time=5..40ms"], synthetic, seeds=[0, 1], budget=12,
+               signals=("body_acc", "body_vel", "susp_defl", "force"))
+
+
+def test_fit_recovers_a_known_dead_time_within_its_stated_uncertainty(fitted):
+    """The true value lies inside the stated profile interval, the best candidate within
+    2 ms of it (4 steps of the 0.5 ms grid; 12 evaluations over 35 ms), and the interval
+    excludes part of the bounds. Two 1 s records per candidate give a large seed error, so
+    the interval is wide here: the slow test below asks for identification."""
+    lo, hi = fitted["uncertainty"]["profile"]["unknowns"]["actuator.dead_time"]["interval"]
+    assert lo <= TRUE_DEAD_TIME <= hi
+    assert hi - lo < 0.040 - 0.005
+    assert fitted["best"]["params"]["actuator.dead_time"] == pytest.approx(TRUE_DEAD_TIME,
+                                                                           abs=0.002)
+
+
+@pytest.mark.slow
+def test_with_more_data_the_fit_identifies_the_dead_time():
+    """4 seeds of 3 s: the interval shrinks to at most half the bounds and holds the truth."""
+    spec = RunSpec(duration=3.0, settle=1.0)
+    cells = {}
+    for method in ("A", "B", "C"):
+        runs = run_seeds(spec.replace(method=method, **{"actuator.dead_time": TRUE_DEAD_TIME}),
+                         [0, 1, 2, 3])
+        cells[method] = {k: sum(r.rms[k] for r in runs) / len(runs)
+                         for k in ("body_acc", "body_vel", "susp_defl", "force")}
+    result = fit(spec, ["actuator.dead_time=5..40ms"], {"syn": TargetTable("syn", 5.0, cells)},
+                 seeds=[0, 1, 2, 3], budget=16, signals=("body_acc", "body_vel", "susp_defl",
+                                                         "force"), jobs=2)
+    entry = result["uncertainty"]["profile"]["unknowns"]["actuator.dead_time"]
+    lo, hi = entry["interval"]
+    assert lo <= TRUE_DEAD_TIME <= hi and entry["identified"]
+
+
+def test_fit_json_has_the_keys_the_issue_names(fitted):
+    assert fitted["schema"] == "onewheel-mj/fit" and fitted["version"] == 1
+    assert fitted["unknowns"] == {"actuator.dead_time": [0.005, 0.04]}
+    assert fitted["fit_on"] == ["syn"]
+    assert set(fitted["best"]) >= {"params", "misfit"}
+    table = fitted["tables"]["syn"]
+    assert set(table["paper"]["B"]) == set(table["paper"]["A"]) >= {"body_acc", "force"}
+    assert set(table["model"]["B"]) >= {"body_acc", "body_vel", "susp_defl", "tyre_defl", "J"}
+    assert len(fitted["history"]) == 12
+    assert min(h["misfit"] for h in fitted["history"]) == fitted["best"]["misfit"]
+    json.dumps(fitted)  # JSON-ready
+
+
+def test_targets_round_trip_through_json_and_csv(tmp_path):
+    tables = paper_targets()
+    path = tmp_path / "t.json"
+    path.write_text(json.dumps(targets_to_dict(tables)))
+    assert load_targets(path) == tables
+    csv = tmp_path / "t.csv"
+    lines = ["table,bandwidth,method,signal,value"] + [
+        f"{t.name},{t.bandwidth},{m},{s},{v}" for t in tables.values()
+        for m, cells in t.cells.items() for s, v in cells.items()]
+    csv.write_text("\n".join(lines) + "\n")
+    assert load_targets(csv) == tables
+
+
+@pytest.mark.parametrize("text, message", [
+    ('{"tables": {"9": {"bandwidth": 5, "cells": {"B": {"body_acc": 1}}}}}', "no method A"),
+    ('{"tables": {"9": {"bandwidth": 5, "cells": {"A": {"acc": 1}}}}}', "unknown signal"),
+    ('{"tables": {"9": {"bandwidth": 5, "cells": {"A": {"J": -1}}}}}', "not a number >= 0"),
+    ('[1]', "expected"),
+])
+def test_bad_target_files_name_the_bad_value(tmp_path, text, message):
+    path = tmp_path / "bad.json"
+    path.write_text(text)
+    with pytest.raises(ParameterError, match=message):
+        load_targets(path)
+
+
+def test_ranges_parse_units_and_refuse_the_ambiguous():
+    assert parse_range("20..50ms", "x") == pytest.approx((0.020, 0.050))
+    assert parse_range("20ms..50ms", "x") == pytest.approx((0.020, 0.050))
+    assert parse_range("1e-3..2e-3", "x") == (1e-3, 2e-3)
+    for bad in ("20ms..50", "20ms..50mm", "50..20", "20-50", "a..b", "1..2 parsecs"):
+        with pytest.raises(ParameterError):
+            parse_range(bad, "x")
+    v = parse_variation("body_mass=+-10%", RunSpec())
+    assert (v.low, v.high) == pytest.approx((0.9 * 46.16, 1.1 * 46.16))
+    u = parse_unknown("actuator.dead_time@3=10..40ms", RunSpec())
+    assert u.table == "3" and u.value(1 / 3) == pytest.approx(0.020)
+    assert parse_unknown("observer_sign=-1,1", RunSpec()).value(0.9) == 1
+
+
+def test_tune_on_a_tiny_budget_improves_j_over_the_papers_start():
+    result = tune(SHORT, "skyhook", seeds=[0, 1], budget=4, calibrate_amplitude=False,
+                  robustness_bandwidth=None)
+    assert result["paper"]["params"] == {"sky_damping": 250.0}
+    assert result["history"][0]["params"] == result["paper"]["params"]
+    assert result["best"]["J"] < result["paper"]["J"]
+
+
+def test_an_interrupted_tuning_resumes_instead_of_restarting(tmp_path):
+    state = tmp_path / "tune.state"
+    first = tune(SHORT, "skyhook", seeds=[0, 1], budget=3, state=state,
+                 calibrate_amplitude=False, robustness_bandwidth=None)
+    again = tune(SHORT, "skyhook", seeds=[0, 1], budget=5, state=state,
+                 calibrate_amplitude=False, robustness_bandwidth=None)
+    assert first["evaluations"] == {"run": 3, "from_state": 0}
+    assert again["evaluations"] == {"run": 2, "from_state": 3}
+    assert again["history"][:3] == first["history"]
+    fresh = tune(SHORT, "skyhook", seeds=[0, 1], budget=5, calibrate_amplitude=False,
+                 robustness_bandwidth=None)
+    assert fresh["history"] == again["history"]  # the same path as one uninterrupted run
+
+
+def test_ctrl_c_keeps_every_finished_evaluation(tmp_path):
+    state = tmp_path / "s.json"
+    calls = []
+
+    def evaluate(candidates):
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        calls.append(candidates)
+        return [{"J": float(c["x"])} for c in candidates]
+
+    search = Search(evaluate, lambda r: r["J"], 10, {"a": 1}, state)
+    search([{"x": 1}])
+    search([{"x": 2}])
+    with pytest.raises(KeyboardInterrupt):
+        search([{"x": 3}])
+    resumed = Search(evaluate, lambda r: r["J"], 2, {"a": 1}, state)
+    assert resumed([{"x": 1}, {"x": 2}]) == [1.0, 2.0]  # answered from the file
+    assert resumed.evaluated == 0
+    with pytest.raises(BudgetExhausted):
+        resumed([{"x": 5}])
+    with pytest.raises(ParameterError, match="another search"):
+        Search(evaluate, lambda r: r["J"], 2, {"a": 2}, state)
+
+
+def test_a_zero_variation_is_the_nominal_run():
+    """Exact equality: a zero-width range gives the nominal value itself."""
+    result = montecarlo(SHORT, "D", ["body_mass=+-0%", "actuator.dead_time=35..35ms"],
+                        samples=2, seeds=[0, 1], calibrate_amplitude=False)
+    nominal = run_seeds(SHORT.replace(method="D"), [0, 1])
+    j = sum(r.rms["J"] for r in nominal) / 2
+    assert result["nominal"]["J"] == j
+    assert [s["J"] for s in result["samples"]] == [j, j]
+    assert result["summary"]["J"]["worst"] == j
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["fit", "--unknowns", "actuator.dead_time=40..5ms"], "LOW above HIGH"),
+    (["fit", "--unknowns", "dead=1..2"], "dead"),
+    (["fit", "--fit-on", "4"], "no such target table"),
+    (["fit", "--unknowns", "g_d@7=0..1"], "no target table '7'"),
+    (["fit", "--signals", "speed"], "--signals"),
+    (["fit", "--targets", "/nonexistent.json"], "--targets"),
+    (["fit", "--json", "/proc/nope/x.json"], "--json"),
+    (["tune", "--method", "B", "--params", "foo=1..2"], "no option 'foo'"),
+    (["tune", "--method", "skyhook", "--params", "sky_damping=-5..5"], "sky_damping"),
+    (["tune", "--method", "B", "--rig", "fitted", "/nonexistent.json"], "--rig fitted"),
+    (["tune", "--method", "B", "--road-rms", "0.001"], "--no-calibration"),
+    (["montecarlo", "--method", "D", "--vary", "body_mass=10%"], "LOW..HIGH"),
+    (["montecarlo", "--method", "D", "--vary", "body_mass=-10..50"], "body_mass"),
+    (["montecarlo", "--method", "Z", "--vary", "body_mass=+-1%"], "'Z'"),
+])
+def test_bad_input_exits_2_before_any_run(monkeypatch, capsys, argv, message):
+    from onewheel_mj.experiments import batch
+
+    def no_run(spec):
+        raise AssertionError("a run started before the input was checked")
+
+    monkeypatch.setattr(batch, "run", no_run)
+    assert main([*argv, "--quiet", "--jobs", "1"]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
