@@ -214,3 +214,19 @@ def test_bad_input_exits_2_before_any_run(monkeypatch, capsys, argv, message):
     assert main([*argv, "--quiet", "--jobs", "1"]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+
+
+def test_tune_runs_on_the_rig_a_fit_wrote(tmp_path, fitted, capsys):
+    from onewheel_mj.jsonio import write_json
+
+    fit_json, out = tmp_path / "fit.json", tmp_path / "tune.json"
+    write_json(fit_json, fitted)
+    rc = main(["tune", "--method", "skyhook", "--rig", "fitted", str(fit_json), "--seeds", "1",
+               "--budget", "2", "--duration", "1", "--settle", "0.5", "--quiet", "--jobs", "1",
+               "--robustness-bandwidth", "2.5", "--json", str(out)])
+    assert rc == 0
+    data = json.loads(out.read_text())
+    dead_time = fitted["best"]["params"]["actuator.dead_time"]
+    assert data["spec"]["rig"]["actuator"]["dead_time"] == dead_time
+    assert data["rig"] == ["fitted", str(fit_json)] and (tmp_path / "tune.json.state").exists()
+    assert set(data["robustness"]) == {"bandwidth", "A", "paper", "best"}

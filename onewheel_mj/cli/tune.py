@@ -38,7 +38,8 @@ def add_subcommand(sub) -> None:
                    help="run the paper's and the best parameters unchanged there (default: "
                         "2.5, the paper's Table 3)")
     p.add_argument("--no-calibration", action="store_true",
-                   help="use --road-rms as it is (default: calibrate on A at the nominal rig)")
+                   help="use --road-rms as it is (default: calibrate on A at the nominal rig; "
+                        "on a fitted rig whose fit has the amplitude, the fitted amplitude)")
     add_run_length(p, bandwidth=True)
     add_jobs(p)
     add_state(p, "the tuning's")
@@ -84,11 +85,17 @@ def cmd_tune(args) -> int:
     check_outputs(args)
     state = state_path(args)
     spec = spec_from_args(args, method="A", options={})
+    calibrate = not args.no_calibration
     if args.rig[0] == "fitted":
-        spec = spec.replace(**fitted_changes(args.rig[1], spec.excitation.bandwidth))
+        from onewheel_mj.spec import resolve
+
+        changes = fitted_changes(args.rig[1], spec.excitation.bandwidth)
+        spec = spec.replace(**changes)
+        if any(resolve(name) == "excitation.road_rms" for name in changes):
+            calibrate = False  # the fit's amplitude belongs to the fitted rig
     on_update = (lambda partial: write_json(args.json, partial)) if args.json else None
     result = tune(spec, args.method, args.params, spec.excitation.bandwidth, args.seeds,
-                  args.budget, args.optimizer, state, not args.no_calibration,
+                  args.budget, args.optimizer, state, calibrate,
                   args.robustness_bandwidth, Progress(not args.quiet), args.jobs, on_update)
     result["rig"] = args.rig
     print(format_tune(result))
