@@ -75,7 +75,8 @@ def test_with_more_data_the_fit_identifies_the_dead_time():
                                                          "force"), jobs=2)
     entry = result["uncertainty"]["profile"]["unknowns"]["actuator.dead_time"]
     lo, hi = entry["interval"]
-    assert lo <= TRUE_DEAD_TIME <= hi and entry["identified"]
+    assert lo <= TRUE_DEAD_TIME <= hi
+    assert result["uncertainty"]["identified"]["actuator.dead_time"]
 
 
 def test_fit_json_has_the_keys_the_issue_names(fitted):

@@ -106,7 +106,8 @@ def _profiles(path: Path, result: dict, names: list[str], profile: dict) -> Path
         ax.set_ylabel("misfit chi^2")
         if ys and min(ys) > 0:
             ax.set_yscale("log")
-        ax.set_title("identified" if entry["identified"] else "not identified")
+        ok = result["uncertainty"].get("identified", {}).get(name)
+        ax.set_title("identified" if ok else "not identified")
     axes[0][0].legend(fontsize=7)
     return _save(fig, path)
 

@@ -47,8 +47,10 @@ def format_fit(result: dict) -> str:
         if name in boot:
             line += f"   bootstrap {_value(boot[name]['p16'])}..{_value(boot[name]['p84'])}"
         lines.append(line)
-        (identified if entry.get("identified") else not_identified).append(name)
-    lines.append(f"identified by the tables: {', '.join(identified) or 'none'}; not identified: "
+        ok = result["uncertainty"].get("identified", {}).get(name)
+        (identified if ok else not_identified).append(name)
+    lines.append(f"identified by the tables (profile and bootstrap within half the bounds): "
+                 f"{', '.join(identified) or 'none'}; not identified: "
                  f"{', '.join(not_identified) or 'none'}")
     for name, other in result.get("best_by_table", {}).items():
         lines.append(f"best evaluated for Table {name} alone: {_params(other['params'])}; "

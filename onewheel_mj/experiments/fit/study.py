@@ -210,16 +210,16 @@ def _summary(search: Search, unknowns, targets, chosen, use, on, floor, n_seeds,
         return {"best": None, "history": history, "tables": {}, "uncertainty": {},
                 "evaluations": {"run": search.evaluated, "from_state": search.replayed}}
     dof = len(use) - len([u for u in unknowns if u.numeric])
+    profile = uncertainty.profiles(search.history, unknowns, dof)
+    boot = uncertainty.bootstrap(
+        search.history, unknowns, lambda r, index: objective.misfit(r, targets, use, floor,
+                                                                    index),
+        n_seeds, resamples, rng_seed)
     return {
         "best": {"params": best["params"], "misfit": best["score"], "cells": len(use),
                  "dof": dof, "misfit_by_table": _by_table(best, targets, chosen, floor)},
-        "uncertainty": {
-            "profile": uncertainty.profiles(search.history, unknowns, dof),
-            "bootstrap": uncertainty.bootstrap(
-                search.history, unknowns,
-                lambda r, index: objective.misfit(r, targets, use, floor, index), n_seeds,
-                resamples, rng_seed),
-        },
+        "uncertainty": {"profile": profile, "bootstrap": boot,
+                        "identified": uncertainty.identified(profile, boot, unknowns)},
         "tables": _tables_of(best, targets, on),
         "best_by_table": _best_by_table(search.history, targets, chosen, floor),
         "history": history,

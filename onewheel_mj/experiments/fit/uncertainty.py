@@ -9,8 +9,9 @@ Profile
     counting as inside (nothing shows it is outside, so few evaluations give a wide
     interval), with ``delta = max(1, chi2_min / dof)``: chi^2 + 1 is one standard error when
     the weights are the errors; when the fit is poor (chi2_min / dof > 1) the threshold is
-    scaled by it, the usual inflation of the errors by the Birge ratio. An unknown is
-    *identified* when that interval covers at most half of its bounds.
+    scaled by it, the usual inflation of the errors by the Birge ratio. With few evaluations
+    over several unknowns a bin's lowest misfit comes from a candidate whose other unknowns
+    are off, so this interval is too narrow rather than too wide: see :func:`identified`.
 Bootstrap
     The seeds are resampled with replacement (the same resample for every candidate), the
     misfit of every evaluated candidate recomputed, and the best one taken; the spread of the
@@ -48,7 +49,7 @@ def profiles(history: list[dict], unknowns: list[Unknown], dof: int, bins: int =
             per_choice = {str(c): min((r["score"] for r in finite if r["params"][u.name] == c),
                                       default=None) for c in u.choices}
             out[u.name] = {"choices": per_choice, "within": sorted({str(v) for v in near}),
-                           "identified": len(set(near)) == 1}
+                           "narrow": len(set(near)) == 1}
             continue
         edges = np.linspace(u.low, u.high, bins + 1)
         values, lowest = [], []
@@ -69,7 +70,7 @@ def profiles(history: list[dict], unknowns: list[Unknown], dof: int, bins: int =
         lo, hi = float(edges[first]), float(edges[last + 1])
         out[u.name] = {
             "values": values, "misfit": lowest, "interval": [lo, hi],
-            "identified": span == 0 or (hi - lo) <= IDENTIFIED_FRACTION * span,
+            "narrow": span == 0 or (hi - lo) <= IDENTIFIED_FRACTION * span,
             "best_at_bound": bool(span and min(best_value - u.low, u.high - best_value)
                                   <= 0.02 * span),
         }
@@ -97,3 +98,18 @@ def bootstrap(history: list[dict], unknowns: list[Unknown], score, n_seeds: int,
         out[name] = {"mean": float(v.mean()), "sd": float(v.std(ddof=1)),
                      "p16": float(np.percentile(v, 16)), "p84": float(np.percentile(v, 84))}
     return {"resamples": resamples, "unknowns": out}
+
+
+def identified(profile: dict, boot: dict, unknowns: list[Unknown]) -> dict[str, bool]:
+    """An unknown is *identified* when both its profile interval and its bootstrap 16-84 %
+    range cover at most half of its bounds (a choice: when one choice alone is within the
+    profile threshold)."""
+    out = {}
+    for u in unknowns:
+        entry = profile.get("unknowns", {}).get(u.name, {})
+        ok = bool(entry.get("narrow"))
+        spread = boot.get("unknowns", {}).get(u.name)
+        if u.numeric and spread is not None and u.high > u.low:
+            ok = ok and (spread["p84"] - spread["p16"]) <= IDENTIFIED_FRACTION * (u.high - u.low)
+        out[u.name] = ok
+    return out
