@@ -197,6 +197,7 @@ def test_a_zero_variation_is_the_nominal_run():
     (["fit", "--signals", "speed"], "--signals"),
     (["fit", "--targets", "/nonexistent.json"], "--targets"),
     (["fit", "--json", "/proc/nope/x.json"], "--json"),
+    (["fit", "--road-rms", "0.001"], "--road-rms is unused"),
     (["tune", "--method", "B", "--params", "foo=1..2"], "no option 'foo'"),
     (["tune", "--method", "skyhook", "--params", "sky_damping=-5..5"], "sky_damping"),
     (["tune", "--method", "B", "--rig", "fitted", "/nonexistent.json"], "--rig fitted"),
@@ -231,3 +232,21 @@ def test_tune_runs_on_the_rig_a_fit_wrote(tmp_path, fitted, capsys):
     assert data["spec"]["rig"]["actuator"]["dead_time"] == dead_time
     assert data["rig"] == ["fitted", str(fit_json)] and (tmp_path / "tune.json.state").exists()
     assert set(data["robustness"]) == {"bandwidth", "A", "paper", "best"}
+
+
+def test_the_command_line_states_the_studies_defaults():
+    from onewheel_mj.cli import fit as fit_cli
+    from onewheel_mj.cli import montecarlo as mc_cli
+    from onewheel_mj.cli import tune as tune_cli
+    from onewheel_mj.experiments import montecarlo as mc_study
+    from onewheel_mj.experiments import tune as tune_study
+    from onewheel_mj.experiments.fit import objective, study
+
+    assert fit_cli.DEFAULT_UNKNOWNS == study.DEFAULT_UNKNOWNS
+    assert fit_cli.DEFAULT_SIGNALS == objective.DEFAULT_SIGNALS
+    assert (fit_cli.DEFAULT_SEEDS, fit_cli.DEFAULT_BUDGET, fit_cli.DEFAULT_FLOOR) == (
+        study.DEFAULT_SEEDS, study.DEFAULT_BUDGET, objective.DEFAULT_FLOOR)
+    assert (tune_cli.DEFAULT_SEEDS, tune_cli.DEFAULT_BUDGET) == (
+        tune_study.DEFAULT_SEEDS, tune_study.DEFAULT_BUDGET)
+    assert (mc_cli.DEFAULT_SAMPLES, mc_cli.DEFAULT_SEEDS) == (
+        mc_study.DEFAULT_SAMPLES, mc_study.DEFAULT_SEEDS)

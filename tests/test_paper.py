@@ -60,3 +60,11 @@ def test_an_unknown_amplitude_protocol_is_an_error():
     with pytest.raises(SystemExit) as exc:
         main(["reproduce", "--amplitude", "each"])
     assert exc.value.code == 2
+
+
+def test_the_command_line_states_the_reproduce_protocols():
+    from onewheel_mj.cli import studies
+    from onewheel_mj.experiments import reproduce as study
+
+    assert studies.AMPLITUDE_PROTOCOLS == study.AMPLITUDE_PROTOCOLS
+    assert studies.DEFAULT_AMPLITUDE == study.DEFAULT_AMPLITUDE

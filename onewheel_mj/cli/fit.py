@@ -68,11 +68,16 @@ def cmd_fit(args) -> int:
     from onewheel_mj.experiments.fit import fit
     from onewheel_mj.experiments.fit.targets import load_targets, paper_targets
     from onewheel_mj.report.fit_tables import format_fit
+    from onewheel_mj.spec import resolve
 
     if args.seeds < 1:
         raise ParameterError(f"--seeds must be >= 1, got {args.seeds}")
     check_outputs(args)
     state = state_path(args)
+    if args.road_rms is not None and any(
+            resolve(text.split("=", 1)[0].split("@")[0]) == "excitation.road_rms"
+            for text in args.unknowns):
+        raise ParameterError("--road-rms is unused: road_rms is among --unknowns")
     targets = load_targets(args.targets) if args.targets else paper_targets()
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")

@@ -5,14 +5,12 @@ from __future__ import annotations
 
 import argparse
 
-from onewheel_mj.cli.args import (
-    _EXCITATION,
-    _RUN,
-    add_rig_options,
-    add_road_rms,
-    writable_file,
-)
+from onewheel_mj.cli.args import add_rig_options, add_road_rms, writable_file
 from onewheel_mj.excitation import SHAPES
+from onewheel_mj.spec import RandomExcitation, RunSpec
+
+_RUN = RunSpec()  # the defaults the options state
+_EXCITATION = RandomExcitation()
 
 
 def add_run_length(p: argparse.ArgumentParser, bandwidth: bool) -> None:
