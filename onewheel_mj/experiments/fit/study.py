@@ -10,6 +10,8 @@ the evaluations (a candidate's runs do not depend on which tables its misfit use
 
 from __future__ import annotations
 
+import math
+
 from onewheel_mj.errors import ParameterError
 from onewheel_mj.experiments.batch import Progress, check_seeds
 from onewheel_mj.experiments.fit import objective, uncertainty
@@ -265,8 +267,6 @@ def _tables_of(record: dict, targets: dict[str, TargetTable], on: list[str]) -> 
 
 
 def _log_ratio(model: float, target: float | None) -> float | None:
-    import math
-
     if not target or model <= 0:
         return None
     return math.log(model / target)
