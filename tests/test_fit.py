@@ -250,3 +250,19 @@ def test_the_command_line_states_the_studies_defaults():
         tune_study.DEFAULT_SEEDS, tune_study.DEFAULT_BUDGET)
     assert (mc_cli.DEFAULT_SAMPLES, mc_cli.DEFAULT_SEEDS) == (
         mc_study.DEFAULT_SAMPLES, mc_study.DEFAULT_SEEDS)
+
+
+def test_the_ratio_misfit_pairs_each_method_with_a_on_the_same_seeds():
+    """Exact: B is half of A on every seed, so its paired ratio is 0.5 with no seed error."""
+    import math
+
+    from onewheel_mj.experiments.fit import objective
+
+    targets = {"t": TargetTable("t", 5.0, {"A": {"body_acc": 1.0}, "B": {"body_acc": 0.8}})}
+    record = {"cells": {"t": {"A": {"body_acc": [1.0, 2.0]}, "B": {"body_acc": [0.5, 1.0]}}}}
+    cells = objective.cells(targets, ["t"], ("body_acc",))
+    paired = objective.residuals(record, targets, cells, floor=0.1, ratios=True)
+    assert paired[("t", "B", "body_acc")] == (math.log(0.5 / 0.8), 0.1)
+    absolute = objective.residuals(record, targets, cells, floor=0.1)
+    assert absolute[("t", "B", "body_acc")][0] == math.log(0.75 / 0.8)
+    assert paired[("t", "A", "body_acc")] == absolute[("t", "A", "body_acc")]

@@ -41,6 +41,9 @@ def add_subcommand(sub) -> None:
     p.add_argument("--floor", type=float, default=DEFAULT_FLOOR,
                    help=f"relative model-error floor of each cell's sigma (default: "
                         f"{DEFAULT_FLOOR:g})")
+    p.add_argument("--ratios", action="store_true",
+                   help="fit the active methods' cells as ratios to A on the same seeds "
+                        "(the paper's claims); A's cells and the force stay absolute")
     p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS,
                    help=f"seeds 0..N-1, the same for every candidate (default: {DEFAULT_SEEDS})")
     p.add_argument("--budget", type=int, default=DEFAULT_BUDGET,
@@ -84,7 +87,7 @@ def cmd_fit(args) -> int:
     result = fit(spec, args.unknowns, targets, args.tables, args.fit_on, args.seeds,
                  args.budget, args.signals, args.methods, args.floor, args.optimizer,
                  args.cross_validate, options, state, Progress(not args.quiet), args.jobs,
-                 args.rng_seed)
+                 args.rng_seed, ratios=args.ratios)
     print(format_fit(result))
     if args.json:
         write_json(args.json, result)

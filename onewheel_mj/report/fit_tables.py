@@ -20,7 +20,8 @@ def format_fit(result: dict) -> str:
     lines = [f"fit on Table(s) {' '.join(result['fit_on'])}: {len(result['history'])} "
              f"evaluations ({result['evaluations']['run']} run, "
              f"{result['evaluations']['from_state']} from the state file), "
-             f"{len(result['seeds'])} seeds, optimiser {result['optimizer']}"]
+             f"{len(result['seeds'])} seeds, optimiser {result['optimizer']}"
+             + ("; active methods' cells as ratios to A" if result.get("ratios") else "")]
     if best is None:
         return "\n".join(lines + ["no candidate could be evaluated"])
     lines.append(f"misfit chi^2 = {best['misfit']:.4g} over {best['cells']} cells (dof "

@@ -8,6 +8,11 @@ relative standard error is the standard error of log(mean) to first order) and `
 relative model-error floor, so that no cell with little seed noise dominates. The misfit is
 chi^2 = sum r^2 / sigma^2 over the chosen cells. Cells whose target is 0 (the passive
 method's force) are left out: their log ratio does not exist.
+
+With ``ratios`` the cells of every method but A are its ratios to A instead (the paper's
+claims are in them): per seed, the method's value over A's on the same excitation, their
+mean and its standard error against the target's ratio. A's own cells stay absolute (they
+set the amplitude), and so does the force (A's is 0).
 """
 
 from __future__ import annotations
@@ -110,12 +115,20 @@ def cell_stats(values, index=None) -> tuple[float, float]:
 
 
 def residuals(record: dict, targets: dict[str, TargetTable], chosen: list[tuple],
-              floor: float = DEFAULT_FLOOR, index=None) -> dict[tuple, tuple[float, float]]:
-    """Each cell's (log ratio, sigma) for one candidate's record."""
+              floor: float = DEFAULT_FLOOR, index=None,
+              ratios: bool = False) -> dict[tuple, tuple[float, float]]:
+    """Each cell's (log ratio, sigma) for one candidate's record (``ratios``: see the
+    module docstring)."""
     out = {}
     for name, method, signal in chosen:
-        mean, se = cell_stats(record["cells"][name][method][signal], index)
+        values = record["cells"][name][method][signal]
         target = targets[name].cells[method][signal]
+        passive = targets[name].cells["A"].get(signal)
+        if ratios and method != "A" and passive:
+            values = (np.asarray(values, dtype=float)
+                      / np.asarray(record["cells"][name]["A"][signal], dtype=float))
+            target = target / passive
+        mean, se = cell_stats(values, index)
         if mean <= 0:
             out[(name, method, signal)] = (math.inf, 1.0)
             continue
@@ -125,9 +138,9 @@ def residuals(record: dict, targets: dict[str, TargetTable], chosen: list[tuple]
 
 
 def misfit(record: dict, targets: dict[str, TargetTable], chosen: list[tuple],
-           floor: float = DEFAULT_FLOOR, index=None) -> float:
+           floor: float = DEFAULT_FLOOR, index=None, ratios: bool = False) -> float:
     """chi^2 of the chosen cells (inf for a failed candidate)."""
     if "error" in record:
         return math.inf
     return float(sum((r / s) ** 2 for r, s in
-                     residuals(record, targets, chosen, floor, index).values()))
+                     residuals(record, targets, chosen, floor, index, ratios).values()))

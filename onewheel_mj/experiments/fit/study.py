@@ -106,6 +106,7 @@ def fit(
     jobs: int = 1,
     rng_seed: int = 0,
     resamples: int = 200,
+    ratios: bool = False,
 ) -> dict:
     """Fit ``unknowns`` to the target tables; return the JSON-ready result.
 
@@ -123,6 +124,7 @@ def fit(
         (default: all of ``tables``), the rest are predicted.
     signals, methods : the cells the misfit uses (methods default: every method of a table).
     floor : relative model-error floor of each cell's sigma (:mod:`.objective`).
+    ratios : the active methods' cells as ratios to A on the same seeds (:mod:`.objective`).
     cross_validate : also fit on each table alone and on all of them.
     state : path of a state file: resumed from if it exists, written after each batch.
 
@@ -181,7 +183,7 @@ def fit(
         use = [c for name in on for c in chosen[name]]
 
         def score(record, use=use):
-            return objective.misfit(record, targets, use, floor)
+            return objective.misfit(record, targets, use, floor, ratios=ratios)
 
         label = f"[fit on {' '.join(on)}] "
         search = Search(evaluate, score, budget, config, state if i == 0 else None,
@@ -189,11 +191,12 @@ def fit(
                         kind="onewheel-mj/fit-state", memo=memo)
         minimise(search, unknowns, optimizer, seed=rng_seed)
         fits[" ".join(on)] = _summary(search, unknowns, targets, chosen, use, on, floor,
-                                      len(seeds), resamples, rng_seed)
+                                      len(seeds), resamples, rng_seed, ratios)
     main = fits[" ".join(fit_on)]
     out = {"schema": SCHEMA, "version": VERSION,
            "unknowns": {u.name: u.bounds() for u in unknowns}, "fit_on": fit_on,
            **main, "signals": list(signals), "methods": methods, "floor": floor,
+           "ratios": ratios,
            "seeds": seeds, "budget": budget, "optimizer": optimizer,
            "spec": spec.to_dict(), "options": options or {}}
     if cross_validate:
@@ -203,10 +206,10 @@ def fit(
 
 
 def _summary(search: Search, unknowns, targets, chosen, use, on, floor, n_seeds, resamples,
-             rng_seed) -> dict:
+             rng_seed, ratios) -> dict:
     best = search.best
     history = [{"params": r["params"], "misfit": r["score"],
-                "misfit_by_table": _by_table(r, targets, chosen, floor)}
+                "misfit_by_table": _by_table(r, targets, chosen, floor, ratios)}
                for r in search.history]
     if best is None:
         return {"best": None, "history": history, "tables": {}, "uncertainty": {},
@@ -215,38 +218,40 @@ def _summary(search: Search, unknowns, targets, chosen, use, on, floor, n_seeds,
     profile = uncertainty.profiles(search.history, unknowns, dof)
     boot = uncertainty.bootstrap(
         search.history, unknowns, lambda r, index: objective.misfit(r, targets, use, floor,
-                                                                    index),
+                                                                    index, ratios),
         n_seeds, resamples, rng_seed)
     return {
         "best": {"params": best["params"], "misfit": best["score"], "cells": len(use),
-                 "dof": dof, "misfit_by_table": _by_table(best, targets, chosen, floor)},
+                 "dof": dof, "misfit_by_table": _by_table(best, targets, chosen, floor,
+                                                          ratios)},
         "uncertainty": {"profile": profile, "bootstrap": boot,
                         "identified": uncertainty.identified(profile, boot, unknowns)},
         "tables": _tables_of(best, targets, on),
-        "best_by_table": _best_by_table(search.history, targets, chosen, floor),
+        "best_by_table": _best_by_table(search.history, targets, chosen, floor, ratios),
         "history": history,
         "evaluations": {"run": search.evaluated, "from_state": search.replayed},
     }
 
 
-def _best_by_table(history, targets, chosen, floor) -> dict:
+def _best_by_table(history, targets, chosen, floor, ratios) -> dict:
     """For each table alone, the evaluated candidate that fits it best and its misfit on
     every table: a cross-validation over the evaluations made (no extra runs; a search of
     its own, ``cross_validate``, may find a better candidate)."""
     out = {}
     for name in targets:
-        scored = [(objective.misfit(r, targets, chosen[name], floor), r) for r in history
-                  if "cells" in r]
+        scored = [(objective.misfit(r, targets, chosen[name], floor, ratios=ratios), r)
+                  for r in history if "cells" in r]
         if not scored:
             continue
         _, record = min(scored, key=lambda pair: pair[0])
         out[name] = {"params": record["params"],
-                     "misfit_by_table": _by_table(record, targets, chosen, floor)}
+                     "misfit_by_table": _by_table(record, targets, chosen, floor, ratios)}
     return out
 
 
-def _by_table(record, targets, chosen, floor) -> dict:
-    return {name: objective.misfit(record, targets, chosen[name], floor) for name in targets}
+def _by_table(record, targets, chosen, floor, ratios) -> dict:
+    return {name: objective.misfit(record, targets, chosen[name], floor, ratios=ratios)
+            for name in targets}
 
 
 def _tables_of(record: dict, targets: dict[str, TargetTable], on: list[str]) -> dict:
