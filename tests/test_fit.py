@@ -62,7 +62,9 @@ def test_fit_recovers_a_known_dead_time_within_its_stated_uncertainty(fitted):
 
 @pytest.mark.slow
 def test_with_more_data_the_fit_identifies_the_dead_time():
-    """4 seeds of 3 s: the interval shrinks to at most half the bounds and holds the truth."""
+    """4 seeds of 3 s: the profile interval shrinks to at most half the bounds and holds the
+    truth, and so does the bootstrap's 16-84 % range (which stays wide: resampling 4 seeds
+    of 3 s is a large seed noise)."""
     spec = RunSpec(duration=3.0, settle=1.0)
     cells = {}
     for method in ("A", "B", "C"):
@@ -76,7 +78,9 @@ def test_with_more_data_the_fit_identifies_the_dead_time():
     entry = result["uncertainty"]["profile"]["unknowns"]["actuator.dead_time"]
     lo, hi = entry["interval"]
     assert lo <= TRUE_DEAD_TIME <= hi
-    assert result["uncertainty"]["identified"]["actuator.dead_time"]
+    assert entry["narrow"]  # the profile interval: at most half the bounds
+    spread = result["uncertainty"]["bootstrap"]["unknowns"]["actuator.dead_time"]
+    assert spread["p16"] <= TRUE_DEAD_TIME <= spread["p84"]
 
 
 def test_fit_json_has_the_keys_the_issue_names(fitted):
