@@ -22,16 +22,19 @@ from onewheel_mj.cli.args import (
 from onewheel_mj.cli.saturation import warn_saturation
 from onewheel_mj.errors import EXIT_FAILED
 
+# The protocol's names only (the study module loads MuJoCo; the parser must not).
+AMPLITUDE_PROTOCOLS = ("kept", "per-bandwidth")
+DEFAULT_AMPLITUDE = "kept"
 QUICK_SEEDS = 8
 DEFAULT_SEEDS = 16
 
 
 def add_subcommands(sub) -> None:
     p = sub.add_parser(
-        "reproduce", help="the paper's experiment: Methods A-D against Table 2",
+        "reproduce", help="the paper's experiment: Methods A-D against Tables 2 and 3",
         description="Calibrate the excitation on Method A to the paper's 0.8732 m/s^2, run "
-                    "Methods A-D on the same seeds, and print a table shaped like the paper's "
-                    "Table 2 with the paper's numbers beside ours.")
+                    "Methods A-D on the same seeds at 5 and 2.5 Hz, and print tables shaped like "
+                    "the paper's Tables 2 and 3 with the paper's numbers beside ours.")
     add_excitation_options(p, bandwidth_nargs="+")
     add_rig_options(p)
     p.add_argument("--seeds", type=int, default=None,
@@ -39,6 +42,10 @@ def add_subcommands(sub) -> None:
     p.add_argument("--quick", action="store_true",
                    help=f"a quick setting ({QUICK_SEEDS} seeds) for a first look")
     add_methods(p)
+    p.add_argument("--amplitude", choices=AMPLITUDE_PROTOCOLS, default=DEFAULT_AMPLITUDE,
+                   help="kept: calibrate on A at 5 Hz and keep that amplitude at 2.5 Hz, the "
+                        "paper's protocol for Table 3 (default); per-bandwidth: calibrate A to "
+                        "0.8732 m/s^2 at every bandwidth")
     add_study_options(p, plots="the paper's figures")
     p.add_argument("--rerun-save", metavar="RUNS.rrd",
                    help="write every run (each bandwidth, method and seed its own subtree) "
@@ -104,7 +111,7 @@ def cmd_reproduce(args) -> int:
     options = key_values(args.option, "--option")
     result = reproduce(spec, args.bandwidth, seeds, args.methods, options,
                        Progress(not args.quiet), keep_series=bool(args.plots or args.rerun_save),
-                       jobs=args.jobs)
+                       jobs=args.jobs, amplitude=args.amplitude)
     print(reproduce_report(public(result)), file=report_stream(args))
     warn_saturation((f"{key} Hz, method {m}", entry.get("saturated_fraction"))
                     for key in result["calibration"] for m, entry in result[key].items())
