@@ -213,10 +213,10 @@ def test_a_zero_variation_is_the_nominal_run():
 def test_bad_input_exits_2_before_any_run(monkeypatch, capsys, argv, message):
     from onewheel_mj.experiments import batch
 
-    def no_run(spec):
+    def no_run(specs):
         raise AssertionError("a run started before the input was checked")
 
-    monkeypatch.setattr(batch, "run", no_run)
+    monkeypatch.setattr(batch, "run_batch_of", no_run)  # what every study's batch runs
     assert main([*argv, "--quiet", "--jobs", "1"]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1

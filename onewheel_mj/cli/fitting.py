@@ -25,8 +25,9 @@ def add_run_length(p: argparse.ArgumentParser, bandwidth: bool) -> None:
                    help=f"settling time before the record [s] (default: {_RUN.settle:g})")
     p.add_argument("--shape", default=_EXCITATION.shape, choices=SHAPES,
                    help="excitation spectrum shape (default: ideal band limit)")
-    p.add_argument("--order", type=int, default=_EXCITATION.order,
-                   help=f"Butterworth order (default: {_EXCITATION.order})")
+    p.add_argument("--order", type=int, default=None,
+                   help=f"Butterworth order, with --shape butterworth (default: "
+                        f"{_EXCITATION.order})")
     add_road_rms(p)
     add_rig_options(p)
 
