@@ -17,7 +17,7 @@ from mujoco import batch as mj_batch
 import onewheel_mj
 from onewheel_mj import callbacks
 from onewheel_mj.callbacks import compiled, python_impl
-from onewheel_mj.model import RIG_MAGIC, TAG_ZETA, build_model
+from onewheel_mj.model import RIG_MAGIC, TAG_WN, TAG_ZETA, build_model
 
 IMPLS = ("python", "compiled")
 
@@ -138,6 +138,30 @@ def test_act_dyn_single_call_equals_python_in_every_damping_regime(zeta):
         d.act_dot[:] = np.nan
         assert c_act_dyn(model._address, d._address, cyl) == 0.0
         np.testing.assert_array_equal(d.act_dot, expected, err_msg=f"call {k}")
+
+
+@pytest.mark.parametrize("impl", IMPLS)
+def test_rk4_stages_of_a_step_all_read_the_delayed_voltage_of_the_step_start(impl):
+    """Exact: at d.time = t, t + h/2 and t + h (RK4's stages) act_dyn reads the voltage
+    pushed dead_time before t, although a new voltage was pushed every step."""
+    model = build_model(integrator="RK4")
+    cyl = model.actuator("cylinder").id
+    act_dyn = (python_impl.act_dyn if impl == "python"
+               else lambda m, d, i: compiled.callbacks()[1](m._address, d._address, i))
+    d = mujoco.MjData(model)
+    h, delay_steps = model.opt.timestep, round(0.035 / model.opt.timestep)
+    pushed = []
+    for k in range(200):
+        d.ctrl[cyl] = 0.01 * (k + 1)  # a different voltage every step
+        pushed.append(d.ctrl[cyl])
+        mujoco.mj_step(model, d)  # no callbacks: act stays 0, so act_dot[0] = wn^2 v
+    start, wn = d.time, model.numeric_data[model.numeric_adr[0] + TAG_WN]
+    seen = []
+    for fraction in (0.0, 0.5, 1.0):
+        d.time = start + fraction * h
+        act_dyn(model, d, cyl)
+        seen.append(d.act_dot[model.actuator_actadr[cyl]])
+    assert seen == [wn * wn * pushed[200 - delay_steps]] * 3
 
 
 def test_passive_single_call_equals_python_across_the_kinks():

@@ -75,6 +75,8 @@ MODEL_OFFSETS: dict[str, tuple[int, str]] = {
     "nnumeric": (504, "i32"),
     "opt.timestep": (792, "f64"),
     "actuator_actadr": (4840, "ptr_i32"),
+    "actuator_history": (4920, "ptr_i32"),
+    "actuator_historyadr": (4928, "ptr_i32"),
     "actuator_ctrlrange": (5016, "ptr_f64"),
     "numeric_adr": (5240, "ptr_i32"),
     "numeric_data": (5256, "ptr_f64"),
@@ -83,6 +85,7 @@ DATA_OFFSETS: dict[str, tuple[int, str]] = {
     "time": (160648, "f64"),
     "qpos": (160688, "ptr_f64"),
     "act": (160704, "ptr_f64"),
+    "history": (160712, "ptr_f64"),
     "act_dot": (160800, "ptr_f64"),
     "qfrc_passive": (161360, "ptr_f64"),
 }
@@ -143,7 +146,7 @@ def _probe_xml(nnumeric: int) -> str:
     <body name="c" pos="1 0 0"><joint name="k" type="slide"/><geom size="0.1"/></body>
   </worldbody>
   <actuator>
-    <general joint="j" dyntype="integrator" ctrlrange="-3 4"/>
+    <general joint="j" dyntype="integrator" ctrlrange="-3 4" delay="0.002" nsample="4"/>
     <general joint="k" dyntype="user" actdim="2" ctrlrange="-5 6"/>
   </actuator>
 </mujoco>"""
@@ -342,8 +345,8 @@ def _make_pyfuncs(consts: tuple) -> tuple[Callable, Callable]:
     Mirrors python_impl operation for operation (same expressions, same order).
     """
     (
-        m_nnumeric, m_timestep, m_actadr, m_ctrlrange, m_numeric_adr, m_numeric_data,
-        d_time, d_qpos, d_act, d_act_dot, d_qfrc_passive,
+        m_nnumeric, m_timestep, m_actadr, m_history, m_historyadr, m_ctrlrange, m_numeric_adr,
+        m_numeric_data, d_time, d_qpos, d_act, d_history, d_act_dot, d_qfrc_passive,
         magic, t_body, t_wheel, t_k1x, t_a, t_cyl, t_wn, t_zeta, t_spring_on, t_exact,
     ) = consts
 
@@ -381,7 +384,16 @@ def _make_pyfuncs(consts: tuple) -> tuple[Callable, Callable]:
         if _load_f64(tag) != magic or actuator_id != int(_load_f64(tag + 8 * t_cyl)):
             return 0.0
         da = _address(d)
-        v = _read_ctrl(m, d, actuator_id, _load_f64(da + d_time))
+        rk4 = _load_f64(tag + 8 * t_exact) == 0.0
+        t_read = _load_f64(da + d_time)
+        if rk4:  # python_impl.step_start_time
+            nsample = _load_i32(_load_ptr(ma + m_history) + 8 * np.int64(actuator_id))
+            if nsample != 0:
+                hist_adr = _load_i32(_load_ptr(ma + m_historyadr) + 4 * np.int64(actuator_id))
+                buf = _load_ptr(da + d_history) + 8 * np.int64(hist_adr)
+                cursor = np.int64(int(_load_f64(buf + 8)))
+                t_read = _load_f64(buf + 16 + 8 * cursor) + _load_f64(ma + m_timestep)
+        v = _read_ctrl(m, d, actuator_id, t_read)
         ctrlrange = _load_ptr(ma + m_ctrlrange) + 16 * np.int64(actuator_id)
         lo, hi = _load_f64(ctrlrange), _load_f64(ctrlrange + 8)
         v = lo if lo > v else v  # Python's max(v, lo)
@@ -391,7 +403,7 @@ def _make_pyfuncs(consts: tuple) -> tuple[Callable, Callable]:
         ydot, y = _load_f64(act), _load_f64(act + 8)
         wn, zeta = _load_f64(tag + 8 * t_wn), _load_f64(tag + 8 * t_zeta)
         act_dot = _load_ptr(da + d_act_dot) + 8 * act_adr
-        if _load_f64(tag + 8 * t_exact) == 0.0:  # RK4: python_impl's true derivative
+        if rk4:  # python_impl's true derivative
             _store_f64(act_dot, wn * wn * (v - y) - 2.0 * zeta * wn * ydot)
             _store_f64(act_dot + 8, ydot)
             return 0.0
@@ -426,9 +438,10 @@ def _compiled_for(key: tuple) -> tuple:
     model_offsets, data_offsets = (dict(part) for part in key)
     consts = (
         *(model_offsets[name][0] for name in (
-            "nnumeric", "opt.timestep", "actuator_actadr", "actuator_ctrlrange",
-            "numeric_adr", "numeric_data")),
-        *(data_offsets[name][0] for name in ("time", "qpos", "act", "act_dot", "qfrc_passive")),
+            "nnumeric", "opt.timestep", "actuator_actadr", "actuator_history",
+            "actuator_historyadr", "actuator_ctrlrange", "numeric_adr", "numeric_data")),
+        *(data_offsets[name][0] for name in (
+            "time", "qpos", "act", "history", "act_dot", "qfrc_passive")),
         RIG_MAGIC, TAG_BODY_DOF, TAG_WHEEL_DOF, TAG_K1X, TAG_A, TAG_CYL_ACT, TAG_WN, TAG_ZETA,
         TAG_SPRING_ON, TAG_EXACT_STEP,
     )
@@ -450,14 +463,20 @@ class _SelfTestFailed(RuntimeError):
 def _self_test(c_passive, c_act_dyn) -> list[str]:
     """Compare one call of each compiled callback with python_impl on a real rig state.
 
-    Exercises the offsets, the resolution of mj_readCtrl and the arithmetic
-    (deflection outside the soft zone, valve voltage beyond its range).
+    Exercises the offsets, the resolution of mj_readCtrl and the history buffer, and
+    the arithmetic (deflection outside the soft zone, valve voltage beyond its range),
+    on an implicitfast rig and at a mid-step stage of an RK4 rig.
     """
+    return [problem for integrator in ("implicitfast", "RK4")
+            for problem in _self_test_on(integrator, c_passive, c_act_dyn)]
+
+
+def _self_test_on(integrator: str, c_passive, c_act_dyn) -> list[str]:
     from onewheel_mj.callbacks import python_impl
     from onewheel_mj.mjcb import suspended
     from onewheel_mj.model import build_model
 
-    m = build_model()
+    m = build_model(integrator=integrator)
     d = mujoco.MjData(m)
     cyl = m.actuator("cylinder").id
     body, wheel = m.joint("body_z").qposadr[0], m.joint("wheel_z").qposadr[0]
@@ -465,6 +484,8 @@ def _self_test(c_passive, c_act_dyn) -> list[str]:
         for k in range(200):  # fill the valve's history buffer
             d.ctrl[cyl] = 15.0 * math.sin(0.05 * k)
             mujoco.mj_step(m, d)
+    if integrator == "RK4":  # a mid-step stage: the voltage is read at the step's start
+        d.time += 0.5 * m.opt.timestep
     problems = []
     d.qpos[body], d.qpos[wheel] = 3.1e-3, -0.4e-3
     d.act[:] = np.linspace(-1.7, 2.3, m.na)
@@ -480,7 +501,8 @@ def _self_test(c_passive, c_act_dyn) -> list[str]:
         out[:] = 0.25
         call_c()
         if not np.array_equal(out, expected) or np.array_equal(expected, np.full_like(out, 0.25)):
-            problems.append(f"self-test: compiled {name} gives {out} instead of {expected}")
+            problems.append(f"self-test ({integrator}): compiled {name} gives {out} "
+                            f"instead of {expected}")
     return problems
 
 

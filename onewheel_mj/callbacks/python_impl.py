@@ -80,6 +80,23 @@ def passive(m: mujoco.MjModel, d: mujoco.MjData) -> None:
     d.qfrc_passive[wheel] += force
 
 
+def step_start_time(m: mujoco.MjModel, d: mujoco.MjData, actuator_id: int) -> float:
+    """Start time of the physics step being integrated, at any stage of it (docs/model.md §5).
+
+    MuJoCo pushes ``ctrl`` into the actuator's history buffer at the end of every step,
+    stamped with that step's start time, and RK4 evaluates its stages at ``d.time`` =
+    t, t + h/2, t + h/2, t + h with the buffer untouched: the newest stamp plus one step
+    is the current step's start t at every stage (and ``d.time`` itself after a step or
+    a reset). Without a history buffer (no dead time) it is ``d.time``.
+    """
+    nsample = m.actuator_history[actuator_id, 0]
+    if nsample == 0:
+        return d.time
+    buf = d.history[m.actuator_historyadr[actuator_id]:]
+    cursor = int(buf[1])  # physical index of the newest sample
+    return float(buf[2 + cursor]) + m.opt.timestep
+
+
 _ctrl_buf = np.zeros(1)
 
 
@@ -91,18 +108,23 @@ def act_dyn(m: mujoco.MjModel, d: mujoco.MjData, actuator_id: int) -> float:
     is the undelayed command). act_dot is written so that MuJoCo's Euler
     update of act over one step lands on the filter's exact solution for the
     step's (held) input, which makes the actuator exact at every step; under
-    RK4 (tag flag TAG_EXACT_STEP = 0) it is the filter's true derivative.
+    RK4 (tag flag TAG_EXACT_STEP = 0) it is the filter's true derivative, and
+    every stage reads the delayed voltage at the step's start
+    (:func:`step_start_time`): the delayed voltage switches on step boundaries
+    only, so that is its exact value over the whole step.
     """
     tag = _rig_tag(m)
     if tag is None or actuator_id != int(tag[TAG_CYL_ACT]):
         return 0.0
-    v = float(mujoco.mj_readCtrl(m, d, actuator_id, d.time, _ctrl_buf, 0)[0])
+    rk4 = tag[TAG_EXACT_STEP] == 0.0
+    t_read = step_start_time(m, d, actuator_id) if rk4 else d.time
+    v = float(mujoco.mj_readCtrl(m, d, actuator_id, t_read, _ctrl_buf, 0)[0])
     lo, hi = m.actuator_ctrlrange[actuator_id]
     v = min(max(v, lo), hi)
     adr = m.actuator_actadr[actuator_id]
     ydot, y = d.act[adr], d.act[adr + 1]
     wn, zeta = tag[TAG_WN], tag[TAG_ZETA]
-    if tag[TAG_EXACT_STEP] == 0.0:  # RK4: the filter's true derivative
+    if rk4:  # the filter's true derivative
         d.act_dot[adr] = wn * wn * (v - y) - 2.0 * zeta * wn * ydot
         d.act_dot[adr + 1] = ydot
         return 0.0
