@@ -45,14 +45,19 @@ TAG_MAGIC, TAG_VERSION_IDX, TAG_BODY_DOF, TAG_WHEEL_DOF, TAG_K1X, TAG_A = range(
 TAG_CYL_ACT, TAG_WN, TAG_ZETA, TAG_SPRING_ON, TAG_EXACT_STEP = range(6, 11)
 TAG_SIZE = 11
 
-# implicitfast (default): semi-implicit Euler with implicit damping, first order; its
-# difference from the ODE halves with the step (0.74 % of RMS z1 at 0.5 ms, passive).
-# RK4: 4th order for the passive rig (1.3e-5 at 0.5 ms), about 3x the cost. Under RK4 the
+# Euler and implicitfast: semi-implicit Euler (implicitfast with implicit damping), first
+# order; against the ODE, 0.74 % of RMS z1 at 0.5 ms passive and 2.0-2.1 % in closed loop
+# (Methods C, D; scripts/convergence_physics.py). RK4: 4th order, also in closed loop: every
+# stage reads the delayed valve voltage at the step's start (the callbacks'
+# step_start_time; the delayed voltage switches on step boundaries only) and the vibrator
+# integrates fe's slope (below), so the stages see both inputs exactly. Under RK4 the
 # actuator callback writes the filter's true derivative (its exact-step form is exact only
-# for an Euler update of act); with the valve active RK4 stays first order all the same,
-# because its mid-step stages read the delayed valve voltage half a step early.
+# for an Euler update of act). The spring's kinks at +-a limit it to about 1e-7 of RMS z1.
 INTEGRATORS = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
-               "RK4": mujoco.mjtIntegrator.mjINT_RK4}
+               "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+               "Euler": mujoco.mjtIntegrator.mjINT_EULER}
+# Integrators whose vibrator is driven by fe's slope (act = fe; see build_spec).
+RAMPED_INTEGRATORS = ("RK4",)
 # MuJoCo's enums of the solver options that take names (onewheel_mj.spec.SOLVER_OPTIONS).
 SOLVER_ENUMS = {"cone": ("mjtCone", "mjCONE_", ("elliptic", "pyramidal")),
                 "solver": ("mjtSolver", "mjSOL_", ("newton", "cg", "pgs"))}
@@ -133,6 +138,13 @@ def build_spec(options: ModelOptions) -> mujoco.MjSpec:
     if options.actuator == "bare":
         cyl.dyntype = mujoco.mjtDyn.mjDYN_NONE
         cyl.actdim = 0
+    if options.integrator in RAMPED_INTEGRATORS:
+        # RK4 evaluates the force inside the step: a force held at the midpoint value is only
+        # second order there. The vibrator's act holds fe, its ctrl is fe's slope over the
+        # step (MujocoRig.step), so every stage sees the piecewise-linear fe(t) exactly.
+        vib = spec.actuator("vibrator")
+        vib.dyntype = mujoco.mjtDyn.mjDYN_INTEGRATOR
+        vib.actdim = 1
 
     options.friction.configure_spec(spec, p)
     return spec

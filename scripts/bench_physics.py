@@ -18,7 +18,11 @@ vibrator force changed every 10 ms control step):
   (default on), as ``mujoco.mj_step(m, d, 20)`` per control step;
 * ``runner``: ``onewheel_mj.run`` (closed loop, Method A, sensors read every
   10 ms) with compiled and Python callbacks, simulated steps per wall second
-  of its simulation loop.
+  of its simulation loop;
+* ``step cost``: the cost per simulated second of the (integrator, step)
+  pairs in :data:`STEP_CHOICES` (the default and the former default 0.5 ms
+  implicitfast), as a bare compiled ``mj_step`` loop and through the runner
+  with Method D (closed loop), as ratios to the former default in the same run.
 
 Also reports the cost of importing numba and of the first ``callbacks()``
 call (numba compile, or load from its on-disk cache).
@@ -42,6 +46,9 @@ import mujoco
 import numpy as np
 
 CONTROL_DT = 0.01
+# (integrator, timestep) pairs whose cost per simulated second is compared; the first is the
+# reference of the ratios (the default before RK4 at 1 ms, issue 13).
+STEP_CHOICES = (("implicitfast", 5e-4), ("RK4", 1e-3), ("RK4", 5e-4))
 
 
 def _first_call_costs() -> dict[str, float]:
@@ -117,17 +124,20 @@ class Case:
 class RunnerCase:
     """onewheel_mj.run (closed loop), simulated physics steps per second of its loop."""
 
-    def __init__(self, name: str, impl: str, timestep: float):
+    def __init__(self, name: str, impl: str, timestep: float, method: str = "A",
+                 integrator: str | None = None):
         self.name, self.impl, self.timestep = name, impl, timestep
+        self.method, self.integrator = method, integrator
 
     def run(self, nsteps: int) -> tuple[float, int]:
         import onewheel_mj
 
         # at least 1 s: the excitation generator needs a record longer than 1/bandwidth
         duration = max(1.0, round(nsteps * self.timestep / CONTROL_DT) * CONTROL_DT)
+        extra = {"integrator": self.integrator} if self.integrator else {}
         result = onewheel_mj.run(
-            "A", duration=duration, settle=0.0, seed=1, timestep=self.timestep,
-            callbacks_impl=self.impl,
+            self.method, duration=duration, settle=0.0, seed=1, timestep=self.timestep,
+            callbacks_impl=self.impl, **extra,
         )
         return result.wall_time, int(round(duration / self.timestep))
 
@@ -152,7 +162,17 @@ def build_cases(timestep: float, nstep: bool, friction_level: float) -> list:
             cases.append(Case(name + suffix, impl, timestep, loop_nstep, **options))
     cases.append(RunnerCase("runner compiled", "compiled", timestep))
     cases.append(RunnerCase("runner python", "python", timestep))
+    for integrator, step in STEP_CHOICES:
+        label = _choice_label(integrator, step)
+        case = Case(f"step cost loop {label}", "compiled", step, False, integrator=integrator)
+        case.timestep = step
+        cases.append(case)
+        cases.append(RunnerCase(f"step cost runner D {label}", "compiled", step, "D", integrator))
     return cases
+
+
+def _choice_label(integrator: str, step: float) -> str:
+    return f"{integrator} {step * 1e3:g} ms"
 
 
 def measure(cases: list, nsteps: int, repeats: int, python_fraction: float) -> dict[str, list]:
@@ -171,6 +191,8 @@ def measure(cases: list, nsteps: int, repeats: int, python_fraction: float) -> d
 
 def _steps_for(case, nsteps: int, python_fraction: float) -> int:
     slow = getattr(case, "impl", None) == "python"
+    if case.name.startswith("step cost"):  # the same simulated time at every step
+        return max(20, int(round(nsteps * 5e-4 / case.timestep)))
     return max(20, int(nsteps * python_fraction) if slow else nsteps)
 
 
@@ -197,6 +219,17 @@ def report(rates: dict[str, list], costs: dict, args) -> dict:
         verdict = "OK" if bare / comp <= 1.3 else "MISSED"
         print(f"bare/compiled{suffix}: {bare / comp:.2f}x (target <= 1.3x: {verdict}); "
               f"compiled is {comp / py:.1f}x faster than python")
+    print("Cost per simulated second (wall time per simulated second, ratio to the first pair):")
+    for kind in ("loop", "runner D"):
+        (ref_int, ref_h), *_ = STEP_CHOICES
+        ref = 1.0 / (med[f"step cost {kind} {_choice_label(ref_int, ref_h)}"] * ref_h)
+        for integrator, step in STEP_CHOICES:
+            label = _choice_label(integrator, step)
+            cost = 1.0 / (med[f"step cost {kind} {label}"] * step)
+            ratios[f"cost {kind} {label} / {_choice_label(ref_int, ref_h)}"] = cost / ref
+            print(f"  {kind:8s} {label:18s} {cost * 1e3:8.2f} ms per simulated s  "
+                  f"{cost / ref:5.2f}x")
+    print()
     ratios["runner compiled/python"] = med["runner compiled"] / med["runner python"]
     ratios["loop compiled/runner compiled"] = med["compiled"] / med["runner compiled"]
     print(f"runner: compiled {med['runner compiled']:,.0f} steps/s, "

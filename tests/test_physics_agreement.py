@@ -5,20 +5,22 @@ Each test states its tolerance and why it is fair in its docstring's first line.
 Measured on seed 0 (10 s record after 2 s settling, 5 Hz, road RMS 1.43 mm), RMS of the
 z1 difference over RMS z1, MuJoCo against the 3-DOF ODE:
 
-=================  ==========  ==========
-MuJoCo             passive A   2 V step
-=================  ==========  ==========
-implicitfast 0.5   0.74 %      0.80 %
-implicitfast 0.25  0.37 %      0.40 %
+=================  ==========  ==========  ===========
+MuJoCo             passive A   2 V step    Method D
+=================  ==========  ==========  ===========
+implicitfast 0.5   0.74 %      0.80 %      2.0 %
+implicitfast 0.25  0.37 %      0.40 %      1.0 %
 implicitfast 0.1   0.15 %      0.16 %
-RK4 0.5 ms         0.0013 %    0.079 %
-=================  ==========  ==========
+RK4 1 ms           0.0011 %                0.011 %
+RK4 0.5 ms         0.00023 %   0.00004 %   0.00073 %
+=================  ==========  ==========  ===========
 
-MuJoCo's default integrators (Euler, implicit, implicitfast: all semi-implicit Euler)
-are first order, so at the project's default 0.5 ms step the rig misses the 0.5 %
-target; it meets it from 0.25 ms on, or with RK4 at 0.5 ms. The 0.5 % bound is tested
-there; at the default step the test asserts the measured 1 % and that the error halves
-with the step (it is integration error, not a modelling difference).
+MuJoCo's Euler-type integrators (Euler, implicit, implicitfast: semi-implicit Euler) are
+first order, so at 0.5 ms implicitfast misses the 0.5 % target; it meets it open loop from
+0.25 ms on. RK4 is 4th order with the valve in the loop too (every stage reads the delayed
+voltage at the step's start, the vibrator force is fe(t) itself at every stage); the
+spring's kinks at +-a leave it second order near 1e-7 (passive A shows it first).
+scripts/convergence_physics.py measures the whole table of errors and orders.
 """
 
 from __future__ import annotations
@@ -61,7 +63,10 @@ def excitation():
 def agreement_run(backend: str, method: str, timestep: float = 5e-4,
                   **model_kwargs) -> dict[str, np.ndarray]:
     """Series of one 12 s run through ``onewheel_mj.run`` on the un-faded road of
-    :func:`excitation` (cached: several tests share runs)."""
+    :func:`excitation` (cached: several tests share runs); MuJoCo: implicitfast and the
+    Python callbacks unless ``model_kwargs`` say otherwise."""
+    if backend == "mujoco":
+        model_kwargs = {"integrator": "implicitfast", **model_kwargs}
     result = onewheel_mj.run(
         method=method, backend=backend, seed=SEED, settle=SETTLE, duration=DURATION,
         excitation=excitation(), timestep=timestep,
@@ -254,13 +259,15 @@ def test_reduced_2dof_ode_stays_within_2_percent_of_the_3dof(method):
     assert relative_rms_difference(reduced, full, "body_acc") > 1e-4
 
 
-def test_mujoco_rk4_with_the_valve_active_matches_the_3dof_ode_within_half_a_percent():
-    """0.5 % of RMS z1 (measured 0.079 %, 2 V step): under RK4 the act_dyn callback writes the
-    filter's true derivative; the order drops because RK4's mid-step stages read the delayed
-    valve voltage half a step early, which no derivative can undo."""
+def test_mujoco_rk4_with_the_valve_active_matches_the_3dof_ode_to_1e_4():
+    """1e-4 of RMS z1 (measured 2e-6, 2 V step): under RK4 the act_dyn callback writes the
+    filter's true derivative and every stage reads the delayed voltage at the step's start
+    (before: 7.9e-4, the mid-step stages read it half a step early); python = compiled."""
     mj = agreement_run("mujoco", "const", integrator="RK4")
     compiled = agreement_run("mujoco", "const", integrator="RK4", callbacks_impl="compiled")
-    assert relative_rms_difference(mj, agreement_run("ode", "const")) < AGREEMENT
+    error = relative_rms_difference(mj, agreement_run("ode", "const"))
+    print(f"\nMuJoCo RK4 0.5 ms vs ODE, 2 V step: z1 {error:.2e}")
+    assert error < 1e-4
     assert np.array_equal(mj["body_disp"], compiled["body_disp"])  # same RK4 branch in both
 
 
@@ -275,9 +282,28 @@ def test_closed_loop_method_d_differs_from_the_ode_by_first_order_integration_er
     assert 1.8 < coarse / fine < 2.2
 
 
-def test_rk4_closed_loop_uses_the_filters_true_derivative():
-    """2 % of RMS z1 for Method D under RK4 at 0.5 ms (measured 1.41 %; 3.2 % when the
-    callback wrote its Euler exact-step form under RK4, the bug this guards against)."""
-    error = relative_rms_difference(agreement_run("mujoco", "D", integrator="RK4"),
-                                    agreement_run("ode", "D"))
-    assert error < 0.02
+@pytest.mark.parametrize("method", ["C", "D"])
+def test_rk4_closed_loop_is_fourth_order(method):
+    """Error ratio > 10 from 1 ms to 0.5 ms (measured 17 for C, 15 for D; 2^4 = 16): the
+    exact delay keeps RK4 4th order with the valve in the loop (before, 1.41 % of RMS z1 for
+    D at 0.5 ms and first order); at 1 ms it is far inside the 0.5 % target (measured 0.018 %)."""
+    ode = agreement_run("ode", method)
+    coarse, fine = (relative_rms_difference(
+        agreement_run("mujoco", method, h, integrator="RK4", callbacks_impl="compiled"), ode)
+        for h in (1e-3, 5e-4))
+    print(f"\nRK4 closed loop {method} vs ODE: z1 {coarse:.2e} at 1 ms, {fine:.2e} at 0.5 ms")
+    assert coarse < AGREEMENT / 10
+    assert coarse / fine > 10
+
+
+def test_rk4_vibrator_force_is_the_piecewise_linear_excitation_at_every_step():
+    """1e-9 N: under RK4 the vibrator integrates fe's slope into act = fe, exactly at each
+    step boundary (grid points of fe lie on step boundaries), so its force is fe itself."""
+    options = ModelOptions(params=PARAMS, timestep=1e-3, integrator="RK4")
+    rig = MujocoRig(excitation(), options)
+    vib = rig.model.actuator("vibrator").id
+    with callbacks.installed("compiled"):
+        rig.reset()
+        for _ in range(300):
+            assert abs(rig.data.actuator_force[vib] - rig.exciting_force()) < 1e-9
+            rig.advance(0.0)

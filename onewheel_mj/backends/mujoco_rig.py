@@ -10,9 +10,12 @@ Each control step holds the valve voltage on the cylinder's ``ctrl`` (the
 native history buffer delays it by the dead time) and takes
 ``control_dt / timestep`` physics steps. The vibrator force is set before
 every physics step to fe at the step's midpoint, the exact step average of
-the piecewise-linear excitation. Sensors are read after ``mj_forward`` at
-the sample instant, so they describe the state at that instant (after
-``mj_step`` alone, ``sensordata`` describes the start of the last step).
+the piecewise-linear excitation; under RK4, whose stages evaluate the force
+inside the step, the vibrator instead integrates fe's slope over the step
+into its act (= fe), so that every stage sees fe(t) exactly. Sensors are
+read after ``mj_forward`` at the sample instant, so they describe the state
+at that instant (after ``mj_step`` alone, ``sensordata`` describes the start
+of the last step).
 
 The rig's callbacks must be installed (``onewheel_mj.callbacks.installed``)
 while the rig steps, unless the model was built with ``spring="native"``
@@ -89,6 +92,9 @@ class MujocoRig:
         self.max_voltage = self.options.params.actuator.max_voltage
         self._cyl = m.actuator("cylinder").id
         self._vib = m.actuator("vibrator").id
+        # RK4 models: the vibrator integrates its ctrl (fe's slope) into act = fe (model.py).
+        self._vib_ramp = m.actuator_dyntype[self._vib] == mujoco.mjtDyn.mjDYN_INTEGRATOR
+        self._vib_act = int(m.actuator_actadr[self._vib])
         self._sensor_index = {
             field: m.sensor_adr[m.sensor(name).id] + comp
             for field, (name, comp) in SENSOR_MAP.items()
@@ -132,7 +138,11 @@ class MujocoRig:
             mujoco.mj_resetDataKeyframe(m, d, keyframe)
         else:
             raise ValueError(f"keyframe must be in [0, {m.nkey - 1}], got {keyframe!r}")
-        d.ctrl[self._vib] = float(self.excitation.force(self.time))
+        if self._vib_ramp:
+            d.act[self._vib_act] = float(self.excitation.force(self.time))
+            d.ctrl[self._vib] = 0.0  # the slope, set before each step
+        else:
+            d.ctrl[self._vib] = float(self.excitation.force(self.time))
         mujoco.mj_forward(m, d)
 
     def state(self) -> dict[str, np.ndarray]:
@@ -181,9 +191,10 @@ class MujocoRig:
     def step(self, nstep: int | None = None) -> Divergence | None:
         """``nstep`` physics steps (default: one control step), then ``mj_forward``.
 
-        Before each step the vibrator's ``ctrl`` is set to fe at the step's midpoint;
-        the valve voltage is held as it is. The closing ``mj_forward`` makes the sensors
-        describe the new instant. Returns why the state is no longer valid (a MuJoCo
+        Before each step the vibrator's ``ctrl`` is set to fe at the step's midpoint
+        (RK4 models: to fe's slope over the step, which their vibrator integrates into
+        act = fe, so that RK4's stages see fe(t) itself); the valve voltage is held as it
+        is. The closing ``mj_forward`` makes the sensors describe the new instant. Returns why the state is no longer valid (a MuJoCo
         warning since reset, a non-finite or absurd displacement), or None.
         """
         if self._needs_callbacks:  # without them the valve and the extra spring vanish
@@ -193,8 +204,12 @@ class MujocoRig:
         nstep = self.substeps if nstep is None else int(nstep)
         h = m.opt.timestep
         end = self.step_index + nstep
-        for force in self.excitation.force_at_midpoints((end - nstep) * h, h, nstep):
-            d.ctrl[self._vib] = force
+        if self._vib_ramp:
+            drive = np.diff(self.excitation.force(np.arange(end - nstep, end + 1) * h)) / h
+        else:
+            drive = self.excitation.force_at_midpoints((end - nstep) * h, h, nstep)
+        for value in drive:
+            d.ctrl[self._vib] = value
             mujoco.mj_step(m, d)
         mujoco.mj_forward(m, d)
         return self.invalid_state(end * h)

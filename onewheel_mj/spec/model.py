@@ -10,7 +10,7 @@ from onewheel_mj.spec.common import CONTROL_DT, build, choice, is_number, json_o
 
 MIN_TIMESTEP = 1e-4  # s; the MJCF's history buffer is sized for it
 MAX_TIMESTEP = 1e-3  # s
-INTEGRATORS = ("implicitfast", "RK4")
+INTEGRATORS = ("implicitfast", "RK4", "Euler")
 SPRINGS = ("callback", "native")
 ACTUATORS = ("callback", "bare")
 CALLBACK_IMPLEMENTATIONS = ("compiled", "python")
