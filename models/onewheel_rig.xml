@@ -20,8 +20,8 @@
 <mujoco model="onewheel_rig">
   <compiler angle="radian" autolimits="true"/>
 
-  <!-- 0.5 ms step: 20 physics steps per 10 ms controller sample; the 35 ms dead time is 70 steps. -->
-  <option timestep="0.0005" integrator="implicitfast" gravity="0 0 0" cone="elliptic"/>
+  <!-- 1 ms RK4 step: 10 physics steps per 10 ms controller sample; the 35 ms dead time is 35 steps. -->
+  <option timestep="0.001" integrator="RK4" gravity="0 0 0" cone="elliptic"/>
 
   <visual>
     <global offwidth="1280" offheight="720"/>

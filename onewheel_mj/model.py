@@ -74,10 +74,12 @@ class ModelOptions:
 
     params: RigParams = RigParams()
     friction: FrictionConfig = FrictionConfig()
-    timestep: float = 5e-4
+    # RK4 at 1 ms (issue 13): 0.011-0.018 % of RMS z1 off the ODE in closed loop; the former
+    # default, implicitfast at 0.5 ms (2.0-2.1 %), stays available through these options.
+    timestep: float = 1e-3
     spring: str = "callback"
     actuator: str = "callback"
-    integrator: str = "implicitfast"
+    integrator: str = "RK4"
     # MuJoCo solver options, e.g. {"impratio": 100} or {"noslip_iterations": 10}; stored as
     # sorted (name, value) pairs so that the options stay hashable.
     solver: tuple = ()

@@ -4,8 +4,9 @@
 Everything is measured in one process, with the cases interleaved (every
 repeat runs each case once, in a rotated order) and the median reported, so a
 shared, noisy machine shifts all cases alike. Cases, all at the same timestep
-(default 0.5 ms) and driven the way the runner drives them (valve voltage and
-vibrator force changed every 10 ms control step):
+and integrator (default: the rig's, RK4 at 1 ms; ``--integrator implicitfast
+--timestep 0.0005`` for the former default) and driven the way the runner
+drives them (valve voltage and vibrator force changed every 10 ms control step):
 
 * ``bare``: ``build_model(spring="native", actuator="bare")``, no callbacks at
   all (native tendon spring, no valve filter): the limit to compare against;
@@ -45,7 +46,10 @@ import time
 import mujoco
 import numpy as np
 
+from onewheel_mj.model import ModelOptions
+
 CONTROL_DT = 0.01
+DEFAULT_OPTIONS = ModelOptions()
 # (integrator, timestep) pairs whose cost per simulated second is compared; the first is the
 # reference of the ratios (the default before RK4 at 1 ms, issue 13).
 STEP_CHOICES = (("implicitfast", 5e-4), ("RK4", 1e-3), ("RK4", 5e-4))
@@ -142,7 +146,8 @@ class RunnerCase:
         return result.wall_time, int(round(duration / self.timestep))
 
 
-def build_cases(timestep: float, nstep: bool, friction_level: float) -> list:
+def build_cases(timestep: float, nstep: bool, friction_level: float,
+                integrator: str = DEFAULT_OPTIONS.integrator) -> list:
     from onewheel_mj.params import FrictionConfig
 
     coulomb = FrictionConfig.from_level("coulomb", friction_level)
@@ -159,9 +164,10 @@ def build_cases(timestep: float, nstep: bool, friction_level: float) -> list:
     for loop_nstep in (False, True) if nstep else (False,):
         suffix = " [mj_step n=20]" if loop_nstep else ""
         for name, impl, options in variants:
-            cases.append(Case(name + suffix, impl, timestep, loop_nstep, **options))
-    cases.append(RunnerCase("runner compiled", "compiled", timestep))
-    cases.append(RunnerCase("runner python", "python", timestep))
+            cases.append(Case(name + suffix, impl, timestep, loop_nstep,
+                              integrator=integrator, **options))
+    cases.append(RunnerCase("runner compiled", "compiled", timestep, integrator=integrator))
+    cases.append(RunnerCase("runner python", "python", timestep, integrator=integrator))
     for integrator, step in STEP_CHOICES:
         label = _choice_label(integrator, step)
         case = Case(f"step cost loop {label}", "compiled", step, False, integrator=integrator)
@@ -199,7 +205,7 @@ def _steps_for(case, nsteps: int, python_fraction: float) -> int:
 def report(rates: dict[str, list], costs: dict, args) -> dict:
     med = {name: statistics.median(r) for name, r in rates.items()}
     print()
-    print(f"Physics throughput, timestep {args.timestep * 1e3:g} ms, "
+    print(f"Physics throughput, {args.integrator}, timestep {args.timestep * 1e3:g} ms, "
           f"{args.repeats} interleaved repeats, {args.steps} steps each (median; min-max)")
     print(f"{'case':34s} {'steps/s':>12s} {'min':>10s} {'max':>10s} {'x bare':>8s}")
     for name, r in rates.items():
@@ -241,7 +247,7 @@ def report(rates: dict[str, list], costs: dict, args) -> dict:
           f"first callbacks() call: {costs['first_callbacks_call_s']:.2f} s "
           f"({'loaded from numba cache' if costs['loaded_from_numba_cache'] else 'compiled'})")
     return {"median_steps_per_s": med, "ratios": ratios, "first_call": costs,
-            "raw_steps_per_s": rates, "timestep": args.timestep}
+            "raw_steps_per_s": rates, "timestep": args.timestep, "integrator": args.integrator}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -255,8 +261,12 @@ def main(argv: list[str] | None = None) -> int:
                         help="physics steps per measurement (default 40000; quick 10000)")
     parser.add_argument("--repeats", type=int, default=None,
                         help="interleaved repeats per case (default 7; quick 3)")
-    parser.add_argument("--timestep", type=float, default=5e-4,
-                        help="physics timestep [s] (default 0.0005, the rig's default)")
+    parser.add_argument("--timestep", type=float, default=DEFAULT_OPTIONS.timestep,
+                        help=f"physics timestep [s] (default {DEFAULT_OPTIONS.timestep}, the "
+                             f"rig's default)")
+    parser.add_argument("--integrator", default=DEFAULT_OPTIONS.integrator,
+                        help=f"MuJoCo integrator of the cases (default "
+                             f"{DEFAULT_OPTIONS.integrator}, the rig's default)")
     parser.add_argument("--python-fraction", type=float, default=0.25,
                         help="fraction of the steps given to the slow Python-callback cases")
     parser.add_argument("--friction-level", type=float, default=5.0,
@@ -269,7 +279,7 @@ def main(argv: list[str] | None = None) -> int:
     args.repeats = args.repeats or (3 if args.quick else 7)
 
     costs = _first_call_costs()
-    cases = build_cases(args.timestep, args.nstep, args.friction_level)
+    cases = build_cases(args.timestep, args.nstep, args.friction_level, args.integrator)
     print(f"MuJoCo {mujoco.__version__}; {len(cases)} cases x {args.repeats} repeats",
           file=sys.stderr)
     rates = measure(cases, args.steps, args.repeats, args.python_fraction)

@@ -153,7 +153,7 @@ friction          "none"              guide friction mode: "none", "coulomb", "c
                                       or a ``FrictionConfig``
 friction_level    0.0                 sliding friction force on body and wheel [N]
 mu                0.3                 contact mode's friction coefficient
-timestep          5e-4                physics step [s], in [0.1, 1] ms, dividing 10 ms
+timestep          1e-3                physics step [s] (RK4), in [0.1, 1] ms, dividing 10 ms
                                       and the dead time
 callbacks_impl    "compiled"          rig callbacks: "compiled" (numba) or "python"
 params            RigParams()         rig parameters (``max_voltage`` sets the action
@@ -200,7 +200,8 @@ Physics stepping
 ----------------
 ``Physics.step(n)`` is ``physics.rig.step(n)``: n physics steps, setting the
 vibrator's force to fe at each step's midpoint (the exact step average of the
-piecewise-linear excitation), then ``mj_forward`` so that the sensors describe
+piecewise-linear excitation; under RK4, the default, fe's slope, which the
+vibrator integrates into its act = fe), then ``mj_forward`` so that the sensors describe
 the new instant. It ignores dm-control's ``legacy_step`` flag: the rig always
 steps as :class:`~onewheel_mj.backends.mujoco_rig.MujocoRig` does.
 """
@@ -429,7 +430,7 @@ def _environment(
     friction="none",
     friction_level: float = 0.0,
     mu: float = 0.3,
-    timestep: float = 5e-4,
+    timestep: float = ModelOptions.timestep,
     callbacks_impl: str = callbacks.DEFAULT_IMPLEMENTATION,
     params: RigParams | None = None,
     observe_road: bool = False,

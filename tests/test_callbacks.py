@@ -122,8 +122,9 @@ def test_compiled_state_equals_python_at_every_physics_step(friction):
 
 @pytest.mark.parametrize("zeta", [0.2, 0.5, 1.0, 1.8])
 def test_act_dyn_single_call_equals_python_in_every_damping_regime(zeta):
-    """Exact: act_dot from one call, under-, critically and over-damped branches of the filter."""
-    model = build_model()
+    """Exact: act_dot from one call, under-, critically and over-damped branches of the filter
+    (the exact-step form, used by the Euler-type integrators)."""
+    model = build_model(integrator="implicitfast")
     model.numeric_data[model.numeric_adr[0] + TAG_ZETA] = zeta
     _, c_act_dyn = compiled.callbacks()
     cyl = model.actuator("cylinder").id

@@ -88,14 +88,18 @@ def test_a_study_that_stops_carries_the_runs_record_and_seed():
 
 
 class Push:
-    """An episode excitation maker for the task: a constant vibrator force."""
+    """An episode excitation maker for the task: a vibrator force stepping from 0 to
+    ``force`` over the first millisecond, then constant (a steep slope, which is what the
+    RK4 rig's vibrator ctrl carries, and a huge midpoint force for implicitfast)."""
 
     def __init__(self, force):
         self.force = force
 
     def make(self, duration, support_stiffness, seed):
         n = int(round(duration / 1e-3)) + 2
-        return Excitation(np.full(n, self.force), 1e-3, support_stiffness, "constant push")
+        samples = np.full(n, self.force)
+        samples[0] = 0.0
+        return Excitation(samples, 1e-3, support_stiffness, "constant push")
 
 
 def push_env(force):

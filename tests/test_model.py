@@ -50,7 +50,8 @@ def test_the_compiled_model_carries_the_dataclass_numbers():
     assert model.tendon_stiffness[model.tendon("tyre").id] == 9e4
     assert model.actuator("cylinder").gainprm[0] == 70.0
     # half a step of margin below the dead time: see model.build_spec
-    assert model.actuator_delay[model.actuator("cylinder").id] == pytest.approx(0.02 - 0.5 * 5e-4)
+    assert model.actuator_delay[model.actuator("cylinder").id] == pytest.approx(
+        0.02 - 0.5 * model.opt.timestep)
     assert is_rig(model)
 
 
@@ -92,7 +93,7 @@ def test_changing_the_integrator_after_building_is_refused_when_stepping():
     from onewheel_mj.backends.mujoco_rig import MujocoRig
     from onewheel_mj.excitation import zero_force
 
-    rig = MujocoRig(zero_force(1.0, 1e5))
+    rig = MujocoRig(zero_force(1.0, 1e5), ModelOptions(integrator="implicitfast"))
     rig.model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
     with callbacks.installed("python"), pytest.raises(ParameterError, match="integrator"):
         rig.advance(1.0)

@@ -69,9 +69,9 @@ def agreement_run(backend: str, method: str, timestep: float = 5e-4,
         model_kwargs = {"integrator": "implicitfast", **model_kwargs}
     result = onewheel_mj.run(
         method=method, backend=backend, seed=SEED, settle=SETTLE, duration=DURATION,
-        excitation=excitation(), timestep=timestep,
-        method_options=STEP_OPTIONS if method == "const" else None,
-        **({"callbacks_impl": "python", **model_kwargs} if backend == "mujoco" else {}),
+        excitation=excitation(), method_options=STEP_OPTIONS if method == "const" else None,
+        **({"callbacks_impl": "python", "timestep": timestep, **model_kwargs}
+           if backend == "mujoco" else {}),
     )
     assert result.diverged is None
     return result.series
@@ -136,8 +136,8 @@ def test_mujoco_linearised_eigenvalues_equal_the_3dof_equations(timestep):
     continuous eigenvalues. mjd_transitionFD rejects actuator delays, so the model is built
     with dead time 0: the delay only shifts the input in time and changes no eigenvalue.
     """
-    params = PARAMS.replace(**{"actuator.dead_time": 0.0})
-    model = build_model(ModelOptions(params=params, timestep=timestep))
+    params = PARAMS.replace(**{"actuator.dead_time": 0.0})  # implicitfast: RK4 is refused
+    model = build_model(ModelOptions(params=params, timestep=timestep, integrator="implicitfast"))
     data = mujoco.MjData(model)
     n = 2 * model.nv + model.na
     transition = np.zeros((n, n))
@@ -158,11 +158,16 @@ def test_mujoco_linearised_eigenvalues_equal_the_3dof_equations(timestep):
           f"max relative eigenvalue error at {timestep * 1e3:g} ms: {relative.max():.2e}")
 
 
+@pytest.mark.parametrize("integrator,tolerance", [("implicitfast", 1e-9), ("RK4", 1e-6)])
 @pytest.mark.parametrize("dead_time", [0.0, 0.012, 0.035])
-def test_mujoco_actuator_step_matches_scipy_signal_with_exact_dead_time(dead_time):
-    """1e-9 N (spec: 0.5 N): act_dyn's filter step is exact for a held input; delay to one step."""
+def test_mujoco_actuator_step_matches_scipy_signal_with_exact_dead_time(dead_time, integrator,
+                                                                        tolerance):
+    """1e-9 N implicitfast, 1e-6 N RK4 at 1 ms (spec: 0.5 N; measured 4.1e-7 N): act_dyn's
+    exact filter step for a held input, or RK4 on its true derivative; delay to one step."""
     params = PARAMS.replace(**{"actuator.dead_time": dead_time})
-    rig = MujocoRig(zero_force(0.3, params.support_stiffness), ModelOptions(params=params))
+    options = ModelOptions(params=params, integrator=integrator,
+                           timestep=5e-4 if integrator == "implicitfast" else 1e-3)
+    rig = MujocoRig(zero_force(0.3, params.support_stiffness), options)
     model, data = rig.model, rig.data
     cylinder = model.actuator("cylinder").id
     h = model.opt.timestep
@@ -176,7 +181,7 @@ def test_mujoco_actuator_step_matches_scipy_signal_with_exact_dead_time(dead_tim
             forces.append(float(data.actuator_force[cylinder]))
     forces = np.array(forces)
     t = (np.arange(len(forces)) + 1) * h
-    assert np.max(np.abs(forces - actuator_step_reference(t, params))) < 1e-9
+    assert np.max(np.abs(forces - actuator_step_reference(t, params))) < tolerance
     onset = int(round(dead_time / h))  # forces[onset - 1] is at t = dead_time
     assert np.all(forces[:onset] == 0.0)  # exactly nothing up to the dead time...
     assert forces[onset] > 0.0  # ...and a force one physics step after it
@@ -189,7 +194,7 @@ def test_mujoco_actuator_step_matches_scipy_signal_with_exact_dead_time(dead_tim
             rig.advance(1.0)
             sampled.append(rig.truth()["force"])
     t_ctrl = (np.arange(30) + 1) * CONTROL_DT
-    assert np.max(np.abs(np.array(sampled) - actuator_step_reference(t_ctrl, params))) < 1e-9
+    assert np.max(np.abs(np.array(sampled) - actuator_step_reference(t_ctrl, params))) < tolerance
 
 
 @pytest.mark.parametrize("method", ["A", "const"])
@@ -205,9 +210,10 @@ def test_mujoco_matches_the_3dof_ode_within_half_a_percent_at_quarter_ms_step(me
 
 
 @pytest.mark.parametrize("method", ["A", "const"])
-def test_mujoco_at_the_default_step_is_within_1_percent_of_the_3dof_ode(method):
+def test_mujoco_implicitfast_at_half_a_ms_is_within_1_percent_of_the_3dof_ode(method):
     """1 % of RMS z1 at 0.5 ms (measured 0.74 % passive, 0.80 % step): first-order integration
-    error, which the 0.5 % target does not allow at this step; see the 0.25 ms and RK4 tests."""
+    error, which the 0.5 % target does not allow at this step (the default before RK4 at 1 ms);
+    see the 0.25 ms and RK4 tests."""
     error = relative_rms_difference(agreement_run("mujoco", method), agreement_run("ode", method))
     print(f"\nMuJoCo 0.5 ms vs ODE, method {method}: z1 {error:.3%}")
     assert error < 2 * AGREEMENT
@@ -286,7 +292,9 @@ def test_closed_loop_method_d_differs_from_the_ode_by_first_order_integration_er
 def test_rk4_closed_loop_is_fourth_order(method):
     """Error ratio > 10 from 1 ms to 0.5 ms (measured 17 for C, 15 for D; 2^4 = 16): the
     exact delay keeps RK4 4th order with the valve in the loop (before, 1.41 % of RMS z1 for
-    D at 0.5 ms and first order); at 1 ms it is far inside the 0.5 % target (measured 0.018 %)."""
+    D at 0.5 ms and first order); at 1 ms, the default, it is far inside the 0.5 % target
+    (measured 0.018 % C, 0.011 % D)."""
+    assert (ModelOptions().integrator, ModelOptions().timestep) == ("RK4", 1e-3)  # the default
     ode = agreement_run("ode", method)
     coarse, fine = (relative_rms_difference(
         agreement_run("mujoco", method, h, integrator="RK4", callbacks_impl="compiled"), ode)

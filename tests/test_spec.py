@@ -36,11 +36,11 @@ def test_replace_reaches_every_part_by_dotted_path_and_short_name():
 
 
 def test_replace_applies_all_changes_before_validating():
-    """Backend and model changed together: ode with RK4 alone would be refused."""
-    rk4 = RunSpec().replace(integrator="RK4")
-    assert rk4.replace(backend="ode", model=ModelSettings()).backend == "ode"
+    """Backend and model changed together: ode with a non-default integrator alone is refused."""
+    euler = RunSpec().replace(integrator="implicitfast")  # not the default (RK4)
+    assert euler.replace(backend="ode", model=ModelSettings()).backend == "ode"
     with pytest.raises(ParameterError, match="model.integrator applies to the MuJoCo backend"):
-        rk4.replace(backend="ode")
+        euler.replace(backend="ode")
 
 
 @pytest.mark.parametrize("changes,needle", [

@@ -192,10 +192,11 @@ class MujocoRig:
         """``nstep`` physics steps (default: one control step), then ``mj_forward``.
 
         Before each step the vibrator's ``ctrl`` is set to fe at the step's midpoint
-        (RK4 models: to fe's slope over the step, which their vibrator integrates into
-        act = fe, so that RK4's stages see fe(t) itself); the valve voltage is held as it
-        is. The closing ``mj_forward`` makes the sensors describe the new instant. Returns why the state is no longer valid (a MuJoCo
-        warning since reset, a non-finite or absurd displacement), or None.
+        (RK4 models: the vibrator's act is set to fe at the first step's start and its
+        ``ctrl`` to fe's slope over each step, which it integrates, so that RK4's stages
+        see fe(t) itself); the valve voltage is held as it is. The closing ``mj_forward``
+        makes the sensors describe the new instant. Returns why the state is no longer
+        valid (a MuJoCo warning since reset, a non-finite or absurd displacement), or None.
         """
         if self._needs_callbacks:  # without them the valve and the extra spring vanish
             require_installed()
@@ -205,7 +206,9 @@ class MujocoRig:
         h = m.opt.timestep
         end = self.step_index + nstep
         if self._vib_ramp:
-            drive = np.diff(self.excitation.force(np.arange(end - nstep, end + 1) * h)) / h
+            force = self.excitation.force(np.arange(end - nstep, end + 1) * h)
+            d.act[self._vib_act] = force[0]  # fe itself at the start: no drift, and an
+            drive = np.diff(force) / h  # excitation replaced since reset takes effect now
         else:
             drive = self.excitation.force_at_midpoints((end - nstep) * h, h, nstep)
         for value in drive:

@@ -107,8 +107,8 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--timestep", type=float, default=_MODEL.timestep,
                    help=f"MuJoCo physics step [s], dividing 10 ms (default: {_MODEL.timestep})")
     p.add_argument("--integrator", default=_MODEL.integrator, choices=INTEGRATORS,
-                   help="MuJoCo integrator: implicitfast (1st order, default) or RK4 (4th "
-                        "order for the passive rig, ~3x the cost)")
+                   help="MuJoCo integrator: RK4 (4th order, default) or implicitfast / Euler "
+                        "(1st order; the former default was implicitfast at 0.5 ms)")
     p.add_argument("--callbacks", default=_MODEL.callbacks, choices=CALLBACK_IMPLEMENTATIONS,
                    help=f"MuJoCo callback implementation (default: {_MODEL.callbacks})")
     p.add_argument("--set", action="append", metavar="PARAM=VALUE",

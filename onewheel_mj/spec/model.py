@@ -82,8 +82,8 @@ class ModelSettings:
     """
 
     friction: FrictionConfig = FrictionConfig()
-    timestep: float = 5e-4
-    integrator: str = "implicitfast"
+    timestep: float = 1e-3  # with RK4: see onewheel_mj.model.ModelOptions
+    integrator: str = "RK4"
     # MuJoCo solver options, e.g. {"impratio": 100}; stored as sorted (name, value) pairs so
     # that the settings stay hashable.
     solver: tuple = ()
