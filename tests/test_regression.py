@@ -1,7 +1,8 @@
 """The headline numbers of ``onewheel reproduce --quick`` (8 seeds, both bandwidths), pinned.
 
-The expected values were measured with the code before the run-spec refactoring (issue
-"One run, one spec"), which promised not to change one number. Tolerance: 1e-9 relative.
+The expected values were re-measured when the default physics became RK4 at 1 ms (issue 13,
+"Accuracy at the default settings"; before: implicitfast at 0.5 ms, reachable with
+``RunSpec().replace(integrator="implicitfast", timestep=5e-4)``). Tolerance: 1e-9 relative.
 On one machine the runs are bit-for-bit deterministic (0 would pass there); 1e-9 allows for
 another CPU's or BLAS's last-bit rounding, while any change of the model, the controllers, the
 excitation or the calibration moves these numbers by far more (a 1 % parameter change moves
@@ -19,18 +20,17 @@ REL = 1e-9
 # bandwidth -> calibrated road RMS [m], calibration iterations, and per method the mean over
 # seeds 0-7 of RMS body_acc [m/s^2], of J and of susp_defl [m], and the paired body_acc ratio.
 PINNED = {
-    "5.0": (0.001440050237576775, 3, {
-        "A": (0.8732085943267033, 7.9714984485605065, 0.0021080550719533965, 1.0),
-        "B": (0.9645704036637833, 9.860881919364015, 0.0013763362992466463, 1.127908411718665),
-        "C": (0.9236015184554115, 8.885795260468194, 0.0013428721719134945, 1.081605582221464),
-        "D": (0.853284524662718, 7.585836455717406, 0.0015062575952318178, 0.9976929413024261),
+    "5.0": (0.0014443786664801435, 3, {
+        "A": (0.8732253085679101, 7.973244954896723, 0.0021107181227220983, 1.0),
+        "B": (0.9719951628530531, 10.027763582828612, 0.001376719836260034, 1.137508513552033),
+        "C": (0.9282858359410225, 8.977965709778926, 0.0013419825712530573, 1.086972212330732),
+        "D": (0.8581802589638208, 7.6740209670333, 0.001505894757068088, 1.0033676177134496),
     }),
-    "2.5": (0.002676239398568955, 4, {
-        "A": (0.8731846348359018, 7.919991534774333, 0.002230712807803427, 1.0),
-        "B": (0.4153344238091163, 1.7649621378488247, 0.001461236626442393, 0.47997574984625474),
-        "C": (0.40433548421544546, 1.6751637572582232, 0.0015665289331742377,
-              0.46707249397648054),
-        "D": (0.464092084904578, 2.19043224275468, 0.0020277253779312924, 0.5383214456652516),
+    "2.5": (0.00270398243396859, 4, {
+        "A": (0.8731864597254426, 7.917962507635624, 0.0022327416129143997, 1.0),
+        "B": (0.4167844818015556, 1.7770821623567163, 0.0014682884815196723, 0.4816227348862416),
+        "C": (0.4060767354541384, 1.6895919466184661, 0.0015752292803006289, 0.4690246947551294),
+        "D": (0.4665996570169481, 2.2139944532736573, 0.002040409846789155, 0.5411623086214126),
     }),
 }
 
