@@ -161,6 +161,8 @@ friction_level    0.0                 sliding friction force on body and wheel [
 mu                0.3                 contact mode's friction coefficient
 timestep          1e-3                physics step [s] (RK4), in [0.1, 1] ms, dividing 10 ms
                                       and the dead time
+integrator        "RK4"               MuJoCo integrator: "RK4", "implicitfast" or "Euler"
+                                      (the former default: implicitfast at 5e-4 s)
 callbacks_impl    "compiled"          rig callbacks: "compiled" (numba) or "python"
 params            RigParams()         rig parameters (``max_voltage`` sets the action
                                       bounds)
@@ -509,6 +511,7 @@ def _environment(
     friction_level: float | None = None,
     mu: float | None = None,
     timestep: float = ModelOptions.timestep,
+    integrator: str = ModelOptions.integrator,
     callbacks_impl: str = callbacks.DEFAULT_IMPLEMENTATION,
     params: RigParams | None = None,
     observe_road: bool = False,
@@ -535,7 +538,7 @@ def _environment(
         )
     options = ModelOptions(params=params or RigParams(),
                            friction=_friction(friction, friction_level, mu), timestep=timestep,
-                           susp_travel=susp_travel)
+                           integrator=integrator, susp_travel=susp_travel)
     probe = excitation.make(task.time_limit + CONTROL_DT, options.params.support_stiffness, 0)
     if not np.all(np.isfinite(probe.force_samples)):
         # e.g. an ideal band limit below the record's frequency resolution 1 / duration.

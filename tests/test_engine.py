@@ -55,6 +55,31 @@ def test_a_batch_of_every_method_seed_friction_and_rig_matches_one_at_a_time_run
         _same(result, runner._run_single(spec))
 
 
+FORMER_DEFAULT = dict(integrator="implicitfast", timestep=5e-4)
+
+
+def test_both_vibrator_drives_batch_bit_for_bit_the_rk4_default_and_the_former_default():
+    """RK4 (the default: the vibrator integrates fe's slope, act reset to fe every sample)
+    and implicitfast at 0.5 ms (the former default: fe at the step's midpoint) in one
+    run_batch call, so in two batches; every run equal bit for bit to its own mj_step
+    loop (_run_single: MujocoRig.step)."""
+    from onewheel_mj.backends.mujoco_rig import vibrator_act
+    from onewheel_mj.model import ModelOptions, build_model
+
+    assert vibrator_act(build_model(ModelOptions())) is not None  # the default ramps
+    assert vibrator_act(build_model(ModelOptions(**FORMER_DEFAULT))) is None
+    specs = [runner.spec_from_kwargs(method=m, seed=s, **SHORT, **model)
+             for model in ({}, FORMER_DEFAULT) for m in ("A", "D") for s in (0, 3)]
+    specs.append(runner.spec_from_kwargs(method="C", seed=1, friction="coulomb",
+                                         friction_level=20.0, **SHORT, **FORMER_DEFAULT))
+    batched = runner.run_batch(specs)
+    for spec, result in zip(specs, batched, strict=True):
+        assert result.spec == spec and result.divergence is None
+        _same(result, runner._run_single(spec))
+    # the two drives are different physics (not one scheme twice)
+    assert batched[0].rms["body_acc"] != batched[4].rms["body_acc"]
+
+
 def test_a_run_alone_equals_the_same_run_inside_a_batch():
     specs = [runner.spec_from_kwargs(method="D", seed=s, **SHORT) for s in range(5)]
     batched = runner.run_batch(specs)

@@ -474,10 +474,27 @@ def test_paper_and_baseline_controllers_give_the_runner_numbers(method):
     _assert_same_run(result, ref)
 
 
+def test_the_former_default_physics_gives_the_batched_runner_numbers():
+    """implicitfast at 0.5 ms (the vibrator at fe's midpoint value, not RK4's slope): Method
+    D through the task and through the batched engine (onewheel_mj.run), bit-identical."""
+    former = {"integrator": "implicitfast", "timestep": 5e-4}
+    env = tasks.load("random_2p5hz", task_kwargs={"seed": 5, "time_limit": 1.5,
+                                                   "settle": 0.5, **former})
+    try:
+        assert env.physics.options.integrator == "implicitfast"
+        result = tasks.run_policy(env, "D")
+    finally:
+        env.close()
+    ref = onewheel_mj.run("D", bandwidth=2.5, seed=5, duration=1.0, settle=0.5, **former)
+    _assert_same_run(result, ref)
+
+
 @pytest.mark.parametrize("options", [
     {"friction": "coulomb", "friction_level": 3.0},
     {"friction": "contact", "friction_level": 3.0},
     {"timestep": 1e-3, "callbacks_impl": "python"},
+    {"timestep": 5e-4},
+    {"integrator": "implicitfast", "timestep": 5e-4},  # the former default
 ])
 def test_friction_timestep_and_callbacks_options_reach_the_rig(options):
     env = tasks.load("random_5hz", task_kwargs={"seed": 2, "time_limit": 1.5, **options})

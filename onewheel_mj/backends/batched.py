@@ -9,8 +9,11 @@ bit-identical to a loop over one MjData per simulation):
 
 * the valve voltage is held on the cylinder's ``ctrl`` for the ``control_dt / timestep``
   substeps of a sample, the vibrator's ``ctrl`` set before each substep to fe at the
-  step's midpoint; these controls are computed for the whole run when the rig is made
-  (the same arithmetic as ``Excitation.force_at_midpoints`` called sample by sample);
+  step's midpoint, or, when the vibrator integrates its ctrl (RK4 models:
+  :func:`~onewheel_mj.backends.mujoco_rig.vibrator_act`), to fe's slope over the
+  substep, its act set to fe at the sample's start; these inputs are computed for the
+  whole run when the rig is made (the same arithmetic as ``Excitation.force_at_midpoints``
+  or :func:`~onewheel_mj.backends.mujoco_rig.ramp_inputs` called sample by sample);
 * after the substeps, one ``forward`` makes the sensors describe the new instant;
 * the state is checked once per sample for the whole batch (MuJoCo's state warnings,
   non-finite or absurd displacements); a simulation found invalid is reported by
@@ -39,7 +42,12 @@ from onewheel_mj.backends.base import (
     SensorReading,
     find_divergence,
 )
-from onewheel_mj.backends.mujoco_rig import SENSOR_MAP, STATE_WARNINGS
+from onewheel_mj.backends.mujoco_rig import (
+    SENSOR_MAP,
+    STATE_WARNINGS,
+    ramp_inputs,
+    vibrator_act,
+)
 from onewheel_mj.callbacks import require_installed
 from onewheel_mj.excitation import Excitation
 from onewheel_mj.model import CONTROL_DT, check_tag, is_rig
@@ -50,11 +58,12 @@ QPOS_NAMES = ("body_disp", "wheel_disp", "table_disp")
 
 def layout_key(model: mujoco.MjModel) -> tuple:
     """What must agree for two models to share one batch: MjData's layout (every size of
-    the model) and the timestep (the substeps of a sample)."""
+    the model), the timestep (the substeps of a sample) and the integrator (how the
+    vibrator is driven: :func:`~onewheel_mj.backends.mujoco_rig.vibrator_act`)."""
     sizes = tuple((name, getattr(model, name)) for name in sorted(dir(model))
                   if name.startswith("n") and isinstance(getattr(model, name, None), int))
-    return (float(model.opt.timestep), mujoco.mj_stateSize(
-        model, mujoco.mjtState.mjSTATE_INTEGRATION), sizes)
+    return (float(model.opt.timestep), int(model.opt.integrator), vibrator_act(model),
+            mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION), sizes)
 
 
 class BatchedRig:
@@ -112,18 +121,23 @@ class BatchedRig:
         self.needs_callbacks = needs_callbacks
         self._cyl = m.actuator("cylinder").id
         self._vib = m.actuator("vibrator").id
+        self._vib_act = vibrator_act(m)  # None: ctrl is the force (not an integrator)
         self._sensor_columns = np.array([m.sensor_adr[m.sensor(SENSOR_MAP[f][0]).id]
                                          + SENSOR_MAP[f][1] for f in SENSOR_FIELDS])
         self._qpos_columns = np.array([int(m.jnt_qposadr[m.joint(f"{mass}_z").id])
                                        for mass in ("body", "wheel", "table")])
         self._ctrl = self.batch.bind("ctrl")
+        self._act = self.batch.bind("act")
         self._qpos = self.batch.bind("qpos")
         self._sensordata = self.batch.bind("sensordata")
         self._actuator_force = self.batch.bind("actuator_force")
         self._warning_ids = np.array([int(w) for w in STATE_WARNINGS])
         self._warning_counts = self.batch.warning[:, :, 1]  # a live view
         self._control = np.empty((self.n, self.substeps, self._ctrl.shape[1]))
-        self.forces = self._midpoint_forces()
+        if self._vib_act is None:
+            self.forces, self.start_forces = self._midpoint_forces(), None
+        else:
+            self.start_forces, self.forces = self._ramp_inputs()
         self.roads = self._sample_roads()
         self.active = np.ones(self.n, dtype=bool)
         self.sample = 0
@@ -146,6 +160,28 @@ class BatchedRig:
                                  " the batched rig cannot precompute it")
         return out
 
+    def _ramp_inputs(self) -> tuple[np.ndarray, np.ndarray]:
+        """(n, n_samples) fe at each sample's start and (n, n_samples, substeps) fe's slope
+        over each substep [N/s], computed as ``ramp_inputs(k substeps, substeps, h)``
+        computes them for sample k (fe elementwise at the step boundaries, then np.diff)."""
+        h, s, k = self.timestep, self.substeps, self.n_samples
+        times = np.arange(k * s + 1) * h  # int * float, as ramp_inputs' boundaries
+        starts = np.empty((self.n, k))
+        slopes = np.empty((self.n, k, s))
+        for i, exc in enumerate(self.excitations):
+            force = np.asarray(exc.force(times))
+            starts[i] = force[:-1:s]
+            slopes[i] = (np.diff(force) / h).reshape(k, s)
+            # the batch assumes the rig's definition of the substep inputs: check the
+            # first and the last sample
+            for sample in (0, k - 1):
+                start, slope = ramp_inputs(exc, sample * s, s, h)
+                if not (start == starts[i, sample]
+                        and np.array_equal(slope, slopes[i, sample])):
+                    raise ValueError("the excitation's force is not elementwise: the batched"
+                                     " rig cannot precompute its slopes")
+        return starts, slopes
+
     def _sample_roads(self) -> np.ndarray:
         """(n, n_samples + 1): the road input w at each sample instant [m]."""
         times = (np.arange(self.n_samples + 1) * self.substeps) * self.timestep
@@ -164,7 +200,12 @@ class BatchedRig:
     def reset(self) -> None:
         """Every rig back to rest, vibrator force fe(0), derived quantities up to date."""
         self.batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
-        self._ctrl[:, self._vib] = [float(exc.force(0.0)) for exc in self.excitations]
+        fe0 = [float(exc.force(0.0)) for exc in self.excitations]
+        if self._vib_act is None:
+            self._ctrl[:, self._vib] = fe0
+        else:  # as MujocoRig.reset: act = fe, ctrl (the slope) set before each step
+            self._act[:, self._vib_act] = fe0
+            self._ctrl[:, self._vib] = 0.0
         self.batch.forward()
         self.active[:] = True
         self.sample = 0
@@ -209,6 +250,8 @@ class BatchedRig:
                            self.max_voltage[rows])
         control[:, :, self._cyl] = volts[:, None]
         control[:, :, self._vib] = self.forces[rows, k]
+        if self._vib_act is not None:  # fe itself at the sample's start, as MujocoRig.step
+            self._act[rows, self._vib_act] = self.start_forces[rows, k]
         failed: list[tuple[int, Divergence]] = []
         end_time = self.time_of(k + 1)
         try:

@@ -55,6 +55,26 @@ STATE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BAD
                   mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
 
 
+def vibrator_act(model: mujoco.MjModel) -> int | None:
+    """Index in ``act`` of the vibrator force fe when the vibrator integrates its ``ctrl``
+    (RK4 models, ``model.RAMPED_INTEGRATORS``: ctrl is fe's slope over each physics step,
+    act is reset to fe at the start of every control step), or None when its ``ctrl`` is
+    the force itself (fe at the step's midpoint)."""
+    vib = model.actuator("vibrator").id
+    if model.actuator_dyntype[vib] != mujoco.mjtDyn.mjDYN_INTEGRATOR:
+        return None
+    return int(model.actuator_actadr[vib])
+
+
+def ramp_inputs(excitation: Excitation, first_step: int, nstep: int,
+                h: float) -> tuple[float, np.ndarray]:
+    """A ramped vibrator's inputs for ``nstep`` physics steps of ``h`` from step
+    ``first_step``: fe at the first step's start (its act) and fe's slope over each step
+    [N/s] (its ctrl), from fe at the step boundaries."""
+    force = excitation.force(np.arange(first_step, first_step + nstep + 1) * h)
+    return force[0], np.diff(force) / h
+
+
 class MujocoRig:
     """The rig simulated by MuJoCo on one model/data pair.
 
@@ -94,8 +114,9 @@ class MujocoRig:
         self._cyl = m.actuator("cylinder").id
         self._vib = m.actuator("vibrator").id
         # RK4 models: the vibrator integrates its ctrl (fe's slope) into act = fe (model.py).
-        self._vib_ramp = m.actuator_dyntype[self._vib] == mujoco.mjtDyn.mjDYN_INTEGRATOR
-        self._vib_act = int(m.actuator_actadr[self._vib])
+        vib_act = vibrator_act(m)
+        self._vib_ramp = vib_act is not None
+        self._vib_act = -1 if vib_act is None else vib_act
         self._sensor_index = {
             field: m.sensor_adr[m.sensor(name).id] + comp
             for field, (name, comp) in SENSOR_MAP.items()
@@ -209,9 +230,9 @@ class MujocoRig:
         h = m.opt.timestep
         end = self.step_index + nstep
         if self._vib_ramp:
-            force = self.excitation.force(np.arange(end - nstep, end + 1) * h)
-            d.act[self._vib_act] = force[0]  # fe itself at the start: no drift, and an
-            drive = np.diff(force) / h  # excitation replaced since reset takes effect now
+            start, drive = ramp_inputs(self.excitation, end - nstep, nstep, h)
+            d.act[self._vib_act] = start  # fe itself at the start: no drift, and an
+            # excitation replaced since reset takes effect now
         else:
             drive = self.excitation.force_at_midpoints((end - nstep) * h, h, nstep)
         for value in drive:
