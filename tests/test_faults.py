@@ -41,8 +41,9 @@ def one_line(err: str, needle: str) -> None:
 # (command, seconds before the interrupt): at start-up, mid-run, mid-study with workers.
 # The studies run --quiet, so that the interrupt's line is the only one whenever it comes.
 INTERRUPTS = {
-    "run start-up": (["run", "--duration", "200", "--settle", "0"], 0.3),
-    "run mid-run": (["run", "--duration", "200", "--settle", "0"], 2.5),
+    # 1000 s: at the RK4 1 ms default a 200 s run could end (~2 s) before the interrupt
+    "run start-up": (["run", "--duration", "1000", "--settle", "0"], 0.3),
+    "run mid-run": (["run", "--duration", "1000", "--settle", "0"], 2.5),
     "reproduce mid-study": (["reproduce", "--bandwidths", "5", "--seeds", "4", "--methods",
                              "A", "D", "--duration", "30", "--settle", "1", "--jobs", "2",
                              "--quiet"], 3.0),
