@@ -159,8 +159,10 @@ friction          "none"              guide friction mode: "none", "coulomb", "c
                                       or a ``FrictionConfig``
 friction_level    0.0                 sliding friction force on body and wheel [N]
 mu                0.3                 contact mode's friction coefficient
-timestep          5e-4                physics step [s], in [0.1, 1] ms, dividing 10 ms
+timestep          1e-3                physics step [s] (RK4), in [0.1, 1] ms, dividing 10 ms
                                       and the dead time
+integrator        "RK4"               MuJoCo integrator: "RK4", "implicitfast" or "Euler"
+                                      (the former default: implicitfast at 5e-4 s)
 callbacks_impl    "compiled"          rig callbacks: "compiled" (numba) or "python"
 params            RigParams()         rig parameters (``max_voltage`` sets the action
                                       bounds)
@@ -207,7 +209,8 @@ Physics stepping
 ----------------
 ``Physics.step(n)`` is ``physics.rig.step(n)``: n physics steps, setting the
 vibrator's force to fe at each step's midpoint (the exact step average of the
-piecewise-linear excitation), then ``mj_forward`` so that the sensors describe
+piecewise-linear excitation; under RK4, the default, fe's slope, which the
+vibrator integrates into its act = fe), then ``mj_forward`` so that the sensors describe
 the new instant. It ignores dm-control's ``legacy_step`` flag: the rig always
 steps as :class:`~onewheel_mj.backends.mujoco_rig.MujocoRig` does.
 """
@@ -507,7 +510,8 @@ def _environment(
     friction="none",
     friction_level: float | None = None,
     mu: float | None = None,
-    timestep: float = 5e-4,
+    timestep: float = ModelOptions.timestep,
+    integrator: str = ModelOptions.integrator,
     callbacks_impl: str = callbacks.DEFAULT_IMPLEMENTATION,
     params: RigParams | None = None,
     observe_road: bool = False,
@@ -534,7 +538,7 @@ def _environment(
         )
     options = ModelOptions(params=params or RigParams(),
                            friction=_friction(friction, friction_level, mu), timestep=timestep,
-                           susp_travel=susp_travel)
+                           integrator=integrator, susp_travel=susp_travel)
     probe = excitation.make(task.time_limit + CONTROL_DT, options.params.support_stiffness, 0)
     if not np.all(np.isfinite(probe.force_samples)):
         # e.g. an ideal band limit below the record's frequency resolution 1 / duration.
