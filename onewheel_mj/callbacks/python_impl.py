@@ -94,8 +94,11 @@ def act_dyn(m: mujoco.MjModel, d: mujoco.MjData, actuator_id: int) -> float:
     if tag is None or actuator_id != int(tag[TAG_CYL_ACT]):
         return 0.0
     # A buffer of this call's own (rigs stepped in several threads run this callback
-    # concurrently); zero-order hold returns the history entry itself and leaves it unused.
-    v = float(mujoco.mj_readCtrl(m, d, actuator_id, d.time, np.zeros(1), 0)[0])
+    # concurrently), kept alive until the value is read: the array mj_readCtrl returns
+    # is a view of `result`'s memory that does not own it (MuJoCo 4.0.1: base None), so
+    # with a temporary buffer it reads freed memory that another allocation may reuse.
+    result = np.zeros(1)
+    v = float(mujoco.mj_readCtrl(m, d, actuator_id, d.time, result, 0)[0])
     lo, hi = m.actuator_ctrlrange[actuator_id]
     v = min(max(v, lo), hi)
     adr = m.actuator_actadr[actuator_id]
