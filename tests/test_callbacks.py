@@ -497,3 +497,68 @@ def test_python_callbacks_in_two_threads_equal_sequential_stepping():
                 t.join()
             for i in range(len(rigs)):
                 assert np.array_equal(threaded[i], sequential[i]), f"rig {i}"
+
+
+def _env_episode(env, seed: int) -> np.ndarray:
+    """qpos, act and the observations after every step of a short episode of seeded random
+    valve voltages."""
+    rng = np.random.default_rng(seed)
+    time_step = env.reset()
+    rows = []
+    while not time_step.last():
+        time_step = env.step([rng.uniform(-8.0, 8.0)])
+        d = env.physics.data
+        rows.append(np.concatenate([d.qpos, d.act, *map(np.ravel, time_step.observation.values())]))
+    return np.array(rows)
+
+
+def test_python_callback_environments_in_two_threads_equal_sequential_stepping():
+    """Two dm-control environments with the Python callbacks, stepped at once in two threads,
+    give the sequential trajectories bit for bit, over 100 short episodes (issue 13: act_dyn
+    read the delayed valve voltage through a view of a freed temporary buffer, which another
+    thread's allocations overwrote; 68 of 80 200-step episodes differed, and this test fails
+    on that code). A failure rate of 5% per episode would go unseen with probability
+    0.95^100 = 0.6%."""
+    import threading
+
+    from onewheel_mj.tasks import load
+
+    seeds = (1, 2)
+    envs = [load("random_5hz", task_kwargs={"seed": s, "callbacks_impl": "python",
+                                            "time_limit": 0.25, "settle": 0.0})
+            for s in seeds]
+    try:
+        sequential = [_env_episode(env, s) for env, s in zip(envs, seeds, strict=True)]
+        assert np.abs(sequential[0][:, 3:5]).max() > 1.0  # the valve filter was driven
+        differing = 0
+        for _ in range(50):
+            threaded: dict[int, np.ndarray] = {}
+            barrier = threading.Barrier(len(envs))
+
+            def work(i: int, barrier=barrier, threaded=threaded) -> None:
+                barrier.wait()
+                threaded[i] = _env_episode(envs[i], seeds[i])
+
+            threads = [threading.Thread(target=work, args=(i,)) for i in range(len(envs))]
+            for t in threads:
+                t.start()
+            for t in threads:
+                t.join()
+            differing += sum(not np.array_equal(threaded[i], sequential[i])
+                             for i in range(len(envs)))
+        assert differing == 0, f"{differing} of 100 threaded episodes differ from sequential"
+    finally:
+        for env in envs:
+            env.close()
+
+
+def test_mj_readctrl_returns_a_view_of_its_result_buffer():
+    """Documents MuJoCo 4.0.1: the array mj_readCtrl returns shares the memory of ``result``
+    without keeping it alive, so the caller must hold ``result`` while reading it (why
+    python_impl.act_dyn keeps a named buffer)."""
+    model = build_model()
+    data = mujoco.MjData(model)
+    result = np.zeros(1)
+    out = mujoco.mj_readCtrl(model, data, model.actuator("cylinder").id, data.time, result, 0)
+    assert out.base is None and not out.flags.owndata
+    assert out.ctypes.data == result.ctypes.data
