@@ -75,6 +75,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import shutil
 import socket
 import subprocess
@@ -813,13 +814,23 @@ def _method_rgb(method: str) -> list[int]:
     return [int(round(255 * c)) for c in to_rgb(color)]
 
 
+def entity_part(name: str) -> str:
+    """``name`` as one part of an entity path: characters other than letters, digits,
+    ``_``, ``-`` and ``.`` (spaces, ``=``, ``:``, ``/``) become ``_`` ("mujoco coulomb 1N" ->
+    ``mujoco_coulomb_1N``), so the path needs no escaping in a blueprint query."""
+    part = re.sub(r"[^A-Za-z0-9_.\-]", "_", str(name))
+    return part or "_"
+
+
 def run_entity(group: str, method: str, seed: int) -> str:
-    """The subtree of one run of a study: ``runs/<group>/<method>/seed<k>``."""
-    return f"runs/{group}/{method}/seed{seed}"
+    """The subtree of one run of a study: ``runs/<group>/<method>/seed<k>`` (group and
+    method through :func:`entity_part`)."""
+    return f"runs/{entity_part(group)}/{entity_part(method)}/seed{seed}"
 
 
 class StudyRecorder:
-    """The runs of a study (``reproduce``: each bandwidth, method and seed) in one recording,
+    """The runs of a study (``reproduce``: each bandwidth, method and seed; ``sweep``: each
+    value; ``compare``: each variant) in one recording,
     each run in its own subtree ``runs/<group>/<method>/seed<k>/signals/<signal>``, with a
     blueprint overlaying the methods' body acceleration per group (first seed), a view per
     group and method with every seed, and the study's summary as a document.
@@ -839,11 +850,16 @@ class StudyRecorder:
         self.rec.set_sinks(rr.FileSink(str(self._tmp_path)))
         self.rec.send_recording_name(study)
         self.runs: dict[str, dict[str, list[int]]] = {}  # group -> method -> seeds
+        self._parts: dict[str, str] = {}  # entity path part -> group
         self._closed = False
 
     def log_run(self, result, group: str, method: str, seed: int) -> None:
         """Log one run's signals under :func:`run_entity`."""
         base = run_entity(group, method, seed)
+        part = entity_part(group)
+        if self._parts.setdefault(part, group) != group:
+            raise ValueError(f"study groups {self._parts[part]!r} and {group!r} would share "
+                             f"the entity path runs/{part}")
         t = np.asarray(result.series["t"], dtype=float)
         color = _method_rgb(method)
         labels = {s.key: s.label for s in SIGNALS}
@@ -878,7 +894,8 @@ class StudyRecorder:
                 name=f"body acceleration z1'' [m/s²], {group}: "
                      f"{', '.join(methods)} (seed {next(iter(methods.values()))[0]})")
             per_method = [rrb.TimeSeriesView(
-                origin="/", contents=[f"+ /runs/{group}/{m}/**/signals/body_acc"],
+                origin="/", contents=[f"+ /runs/{entity_part(group)}/{entity_part(m)}"
+                                      "/**/signals/body_acc"],
                 name=f"{m}: body acceleration [m/s²], seeds {seeds[0]}-{seeds[-1]}")
                 for m, seeds in methods.items()]
             tabs.append(rrb.Vertical(overlay, rrb.Grid(*per_method), row_shares=[2, 2],

@@ -17,6 +17,7 @@ from onewheel_mj.cli.args import (
     spec_from_args,
     status,
 )
+from onewheel_mj.cli.recording import add_rerun_save, check_rerun_save, record_study
 from onewheel_mj.cli.saturation import warn_saturation
 
 # The study's defaults, as in onewheel_mj.experiments.compare (not imported here, so that
@@ -64,6 +65,7 @@ def add_subcommand(sub) -> None:
                         "friction model and solver setting")
     add_model_options(p)
     add_study_options(p, plots="the study's figures")
+    add_rerun_save(p, "each variant")
     p.set_defaults(func=cmd_compare)
 
 
@@ -77,7 +79,8 @@ def cmd_compare(args) -> int:
     )
     from onewheel_mj.report.compare_tables import format_compare
 
-    args.seeds = check_study_args(args, args.seeds)
+    args.seeds = check_study_args(args, args.seeds, **{"--rerun-save": args.rerun_save})
+    check_rerun_save(args.rerun_save)
     check_number(args.stick_threshold, "--stick-threshold [m/s]", strict=True)
     for level in args.friction_levels:
         check_number(level, "--friction-levels: a friction level [N]")
@@ -91,7 +94,8 @@ def cmd_compare(args) -> int:
     progress = Progress(not args.quiet)
     result = compare(spec, args.method, args.friction_levels, args.contact_mu, args.preload,
                      args.seeds, args.calibrate, args.stick_threshold, solver, progress,
-                     args.jobs, keep_series=bool(args.plots), options=options)
+                     args.jobs, keep_series=bool(args.plots), options=options,
+                     keep_runs=bool(args.rerun_save))
     if args.limits:
         level = max([*args.friction_levels, 0.0]) or 10.0
         progress(f"[limits] creep at {level:g} N")
@@ -99,6 +103,13 @@ def cmd_compare(args) -> int:
     print(format_compare(result), file=report_stream(args))
     warn_saturation((f"method {e['method']}, {e['name']}", e.get("saturated_fraction"))
                     for e in result["variants"])
+    if args.rerun_save:  # per variant: the methods overlaid
+        runs = result["_all_runs"]  # {method: {variant: [run per seed]}}
+        variants = next(iter(runs.values()))
+        record_study(args.rerun_save, "compare",
+                     {name: {m: runs[m][name] for m in runs} for name in variants},
+                     result["meta"]["seeds"], format_compare(result))
+        status(args, f"recording of every run written to {args.rerun_save}")
     if args.json:
         from onewheel_mj.outputs import write_json
         from onewheel_mj.report.documents import compare_document

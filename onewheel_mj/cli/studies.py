@@ -19,6 +19,7 @@ from onewheel_mj.cli.args import (
     spec_from_args,
     status,
 )
+from onewheel_mj.cli.recording import add_rerun_save, check_rerun_save, record_study
 from onewheel_mj.cli.saturation import warn_saturation
 from onewheel_mj.errors import EXIT_FAILED
 
@@ -40,9 +41,7 @@ def add_subcommands(sub) -> None:
                    help=f"a quick setting ({QUICK_SEEDS} seeds) for a first look")
     add_methods(p)
     add_study_options(p, plots="the paper's figures")
-    p.add_argument("--rerun-save", metavar="RUNS.rrd",
-                   help="write every run (each bandwidth, method and seed its own subtree) "
-                        "to one Rerun recording, its layout overlaying the methods")
+    add_rerun_save(p, "each bandwidth")
     p.set_defaults(func=cmd_reproduce)
 
     p = sub.add_parser(
@@ -65,6 +64,7 @@ def add_subcommands(sub) -> None:
     p.add_argument("--recalibrate", action="store_true",
                    help="recalibrate the amplitude on A at every value (default: once, nominal)")
     add_study_options(p, plots="the sweep's figure (RMS and ratio to A against the value)")
+    add_rerun_save(p, "each value")
     p.set_defaults(func=cmd_sweep)
 
 
@@ -96,10 +96,7 @@ def cmd_reproduce(args) -> int:
                                                        else DEFAULT_SEEDS)
     seeds = check_study_args(args, seeds, **{"--rerun-save": args.rerun_save})
     check_bandwidths(args.bandwidth)
-    if args.rerun_save:
-        from onewheel_mj import rerun_log
-
-        rerun_log.check_output_path(args.rerun_save)
+    check_rerun_save(args.rerun_save)
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")
     result = reproduce(spec, args.bandwidth, seeds, args.methods, options,
@@ -109,7 +106,10 @@ def cmd_reproduce(args) -> int:
     warn_saturation((f"{key} Hz, method {m}", entry.get("saturated_fraction"))
                     for key in result["calibration"] for m, entry in result[key].items())
     if args.rerun_save:
-        _record_study(args.rerun_save, result, reproduce_report(public(result)))
+        record_study(args.rerun_save, "reproduce",
+                     {f"{key}Hz": by_method for key, by_method in result["_all_runs"].items()},
+                     result["meta"]["seeds"], reproduce_report(public(result)))
+        status(args, f"recording of every run written to {args.rerun_save}")
     if args.json:
         from onewheel_mj.outputs import write_json
         from onewheel_mj.report.documents import reproduce_document
@@ -125,33 +125,28 @@ def cmd_reproduce(args) -> int:
     return _exit_code(result, "part(s) of the study")
 
 
-def _record_study(path: str, result: dict, report: str) -> None:
-    """Every run of a reproduce result into one Rerun recording."""
-    from onewheel_mj import rerun_log
-
-    seeds = result["meta"]["seeds"]
-    with rerun_log.StudyRecorder(path, study="reproduce") as rec:
-        for key, by_method in result["_all_runs"].items():
-            for method, runs in by_method.items():
-                for seed, run in zip(seeds, runs, strict=True):
-                    rec.log_run(run, f"{key}Hz", method, seed)
-        rec.log_summary("# onewheel reproduce\n\n```\n" + report + "\n```\n")
-    print(f"recording of every run written to {path}")
-
-
 def cmd_sweep(args) -> int:
     from onewheel_mj.experiments.batch import Progress
     from onewheel_mj.experiments.sweep import sweep
     from onewheel_mj.report.tables import format_sweep
 
-    args.seeds = check_study_args(args, args.seeds)
+    args.seeds = check_study_args(args, args.seeds, **{"--rerun-save": args.rerun_save})
+    check_rerun_save(args.rerun_save)
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")
     result = sweep(spec, args.param, args.values, args.methods, args.seeds, options,
-                   args.recalibrate, Progress(not args.quiet), jobs=args.jobs)
+                   args.recalibrate, Progress(not args.quiet), jobs=args.jobs,
+                   keep_series=bool(args.rerun_save))
     print(format_sweep(result), file=report_stream(args))
     def text(value) -> str:
         return f"{value:g}" if isinstance(value, int | float) else str(value)
+
+    if args.rerun_save:
+        record_study(args.rerun_save, "sweep",
+                     {f"{args.param}={text(result['rows'][i]['value'])}": by_method
+                      for i, by_method in result["_all_runs"].items()},
+                     result["seeds"], format_sweep(result))
+        status(args, f"recording of every run written to {args.rerun_save}")
 
     warn_saturation((f"{args.param}={text(row['value'])}, method {m}", fraction)
                     for row in result["rows"] for m, fraction in

@@ -75,8 +75,13 @@ def sweep(
     recalibrate: bool = False,
     progress: Progress | None = None,
     jobs: int = 1,
+    keep_series: bool = False,
 ) -> dict:
-    """Run ``methods`` for each value of ``param`` on ``spec``; return a JSON-ready dict."""
+    """Run ``methods`` for each value of ``param`` on ``spec``; return a JSON-ready dict.
+
+    With ``keep_series`` every seed's RunResult per value and method is under
+    ``"_all_runs"`` (``{row index: {method: [RunResult per seed]}}``, not JSON; for a
+    recording); without it the runs are dropped once summarised."""
     spec = spec or RunSpec()
     path = resolve(param)
     if path in NOT_SWEPT:
@@ -117,6 +122,7 @@ def sweep(
         road_rms = calibrate(for_method(spec, "A", options), seeds, progress=progress,
                              label="[nominal] ", jobs=jobs).road_rms
     rows = []
+    all_runs: dict = {}  # keep_series: every seed's RunResult per value and method
     labels = {i: f"[{param}={value}] " for i, (value, _) in enumerate(configs)}
     if not recalibrate:  # every value's runs in one call: they share batches
         done = run_groups({(i, m): [_at(per_method[m], amplitude, road_rms).replace(seed=s)
@@ -140,6 +146,8 @@ def sweep(
                 summary[m] = statistics(outcome)
                 values[m] = seed_values(outcome)
                 limits[m] = limit_counts(outcome)
+            if keep_series:
+                all_runs[i] = {m: done[(i, m)] for m in methods}
         except StudyFailed as exc:  # keep the other values' rows
             rows.append({"value": value, "error": str(exc)})
             continue
@@ -157,6 +165,9 @@ def sweep(
         })
     errors = [row["error"] for row in rows if "error" in row]
     bandwidth = getattr(spec.excitation, "bandwidth", None)
-    return {"param": param, "path": path, "bandwidth": bandwidth,
-            "seeds": seeds, "methods": methods, "recalibrate": recalibrate,
-            "spec": spec.to_dict(), "rows": rows, **({"errors": errors} if errors else {})}
+    out = {"param": param, "path": path, "bandwidth": bandwidth,
+           "seeds": seeds, "methods": methods, "recalibrate": recalibrate,
+           "spec": spec.to_dict(), "rows": rows, **({"errors": errors} if errors else {})}
+    if keep_series:
+        out["_all_runs"] = all_runs
+    return out

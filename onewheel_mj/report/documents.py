@@ -71,7 +71,8 @@ def sweep_document(result: dict) -> dict:
         for method, per_seed in row["per_seed"].items():
             runs += _runs(group, method, per_seed)
             summary.append(_summary(group, method, per_seed))
-    extra = {k: v for k, v in result.items() if k not in ("spec", "seeds")}
+    extra = {k: v for k, v in result.items()
+             if k not in ("spec", "seeds") and not k.startswith("_")}  # "_all_runs": no JSON
     return study_document("sweep", result["spec"], result["seeds"], runs, summary, **extra)
 
 

@@ -58,6 +58,7 @@ def compare(
     keep_series: bool = False,
     variants: list[Variant] | None = None,
     options: dict | None = None,
+    keep_runs: bool = False,
 ) -> dict:
     """Run the study on ``spec`` (excitation, rig, settle/duration, timestep, integrator,
     callbacks; its backend, friction and controller are set per row); return a JSON-ready
@@ -70,7 +71,9 @@ def compare(
     ratio_to_A, diff_vs_ode3, diff_vs_ode3_max, diff_vs_coulomb (contact rows with a Coulomb
     row at the same force), stick_fraction, holding_fraction, friction_peak, wall_time,
     saturated, calibrated``. With ``keep_series`` the first seed's
-    series per method and variant are under ``"_series"`` (not JSON; for the plots).
+    series per method and variant are under ``"_series"`` (not JSON; for the plots); with
+    ``keep_runs`` every seed's RunResult, ``{method: {variant name: [RunResult per seed]}}``,
+    is under ``"_all_runs"`` (for a recording).
     """
     started = wallclock.perf_counter()
     spec = spec or RunSpec()
@@ -104,6 +107,8 @@ def compare(
                           for m in methods}
         out["_variants"] = rows
         out["_params"] = spec.rig
+    if keep_runs:
+        out["_all_runs"] = results
     return out
 
 
