@@ -6,14 +6,24 @@ its ffmpeg).
 The record is replayed, not re-simulated: each frame sets the three slide joints to the
 recorded z1, z2, z3 (times ``scale``, the displacements being millimetres on a 1 m rig)
 and runs ``mj_forward``, so the picture is the run that the numbers describe.
+
+The rig's springs, damper and cylinder are fixed tendons and joint stiffness in the MJCF:
+they have no geometry, and MuJoCo draws only spatial tendons. Each frame therefore adds
+decoration geoms to the scene (never to the model, whose numbers stay those of the
+simulation), between the sites of the moving bodies (:data:`ELEMENTS`): the support spring K
+(coil, ground to table), the tyre's air spring k2' (a dark bellows, table to wheel), the
+suspension springs k1 (coil, wheel to body), the damper c beside them and the pneumatic
+cylinder on the other side (barrel on the body, rod on the wheel). Geometry is illustrative.
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import tempfile
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +40,44 @@ CAMERAS = ("oblique", "front", "side")
 DEFAULT_SIZE = (960, 720)
 JOINTS = {"body_z": "body_disp", "wheel_z": "wheel_disp", "table_z": "table_disp"}
 VIDEO_SUFFIXES = (".gif", ".mp4")
+
+
+@dataclass(frozen=True)
+class Element:
+    """A force element drawn between two sites (lower, upper), ``offset`` [m] in x beside them.
+
+    ``kind``: "coil" (a helix of ``turns`` turns and radius ``radius``), "bellows" (a solid
+    cylinder) or "telescope" (a barrel of radius ``radius`` hanging from the upper site and
+    a rod of a third of it rising from the lower one into the barrel; the barrel is
+    ``reach`` of the rest gap long, at most 0.9 of the current gap).
+    """
+
+    name: str
+    kind: str
+    lower: str
+    upper: str
+    radius: float  # m
+    rgba: tuple[float, float, float, float]
+    turns: int = 0
+    offset: float = 0.0  # m, in x
+    reach: float = 0.5  # telescope: the barrel's length over the rest gap
+
+
+ELEMENTS = (
+    Element("support spring K", "coil", "ground_anchor", "table_bottom", 0.06,
+            (0.35, 0.63, 0.9, 1.0), turns=6),
+    Element("tyre air spring k2'", "bellows", "table_top", "wheel_bottom", 0.06,
+            (0.25, 0.25, 0.27, 1.0)),
+    Element("suspension springs k1", "coil", "wheel_top", "body_bottom", 0.06,
+            (0.24, 0.78, 0.35, 1.0), turns=8),
+    Element("damper c", "telescope", "wheel_top", "body_bottom", 0.018,
+            (0.95, 0.75, 0.2, 1.0), offset=0.14),
+    Element("pneumatic cylinder", "telescope", "wheel_top", "body_bottom", 0.03,
+            (0.75, 0.75, 0.8, 1.0), offset=-0.14),
+)
+ROD_RGBA = (0.85, 0.85, 0.9, 1.0)  # the telescopes' piston rods
+COIL_WIRE = 0.005  # m, the coils' wire radius
+COIL_POINTS_PER_TURN = 16
 
 
 class RenderUnavailable(RuntimeError):
@@ -73,6 +121,11 @@ class RigRenderer:
             self.camera = camera
         self.data = mujoco.MjData(self.model)
         self.qpos_index = {j: self.model.joint(j).qposadr[0] for j in JOINTS}
+        self.draw_elements = True  # False: the MJCF's geoms only
+        self.site_id = {name: self.model.site(name).id
+                        for e in ELEMENTS for name in (e.lower, e.upper)}
+        mujoco.mj_forward(self.model, self.data)  # the rest gaps, for the telescopes
+        self._rest_gap = {e.name: self._ends(e)[1][2] - self._ends(e)[0][2] for e in ELEMENTS}
         try:
             self.renderer = mujoco.Renderer(self.model, height=size[1], width=size[0])
         except Exception as exc:  # no OpenGL context: MUJOCO_GL was not set before import
@@ -90,7 +143,52 @@ class RigRenderer:
                 self.data.qpos[self.qpos_index[joint]] += scale * float(displacements[key])
         self.mujoco.mj_forward(self.model, self.data)
         self.renderer.update_scene(self.data, camera=self.camera)
+        if self.draw_elements:
+            for element in ELEMENTS:
+                self._draw(element)
         return self.renderer.render().copy()
+
+    def _ends(self, e: Element) -> tuple[np.ndarray, np.ndarray]:
+        """The element's lower and upper end in the current pose [m]."""
+        shift = np.array([e.offset, 0.0, 0.0])
+        return (self.data.site_xpos[self.site_id[e.lower]] + shift,
+                self.data.site_xpos[self.site_id[e.upper]] + shift)
+
+    def _draw(self, e: Element) -> None:
+        lower, upper = self._ends(e)
+        if e.kind == "coil":
+            n = e.turns * COIL_POINTS_PER_TURN
+            phase = np.linspace(0.0, 2 * math.pi * e.turns, n + 1)
+            points = np.empty((n + 1, 3))
+            points[:, 0] = lower[0] + e.radius * np.cos(phase)
+            points[:, 1] = lower[1] + e.radius * np.sin(phase)
+            points[:, 2] = np.linspace(lower[2], upper[2], n + 1)
+            for a, b in zip(points[:-1], points[1:], strict=True):
+                self._segment(self.mujoco.mjtGeom.mjGEOM_CAPSULE, COIL_WIRE, a, b, e.rgba)
+        elif e.kind == "bellows":
+            self._segment(self.mujoco.mjtGeom.mjGEOM_CYLINDER, e.radius, lower, upper, e.rgba)
+        else:  # telescope: barrel from the upper end down, rod from the lower end into it
+            gap = upper[2] - lower[2]
+            barrel = np.array([0.0, 0.0, min(e.reach * self._rest_gap[e.name], 0.9 * gap)])
+            self._segment(self.mujoco.mjtGeom.mjGEOM_CYLINDER, e.radius, upper - barrel,
+                          upper, e.rgba)
+            # The rod ends inside the barrel whatever the (exaggerated) deflection.
+            self._segment(self.mujoco.mjtGeom.mjGEOM_CYLINDER, e.radius / 3, lower,
+                          upper - 0.5 * barrel, ROD_RGBA)
+
+    def _segment(self, kind, width: float, a: np.ndarray, b: np.ndarray, rgba) -> None:
+        """One decoration geom from ``a`` to ``b`` in the scene (not in the model)."""
+        scene = self.renderer.scene
+        if scene.ngeom >= scene.maxgeom:
+            raise RuntimeError("the scene's geom buffer is full")
+        geom = scene.geoms[scene.ngeom]
+        mj = self.mujoco
+        mj.mjv_initGeom(geom, kind, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
+                        np.asarray(rgba, dtype=np.float32))
+        mj.mjv_connector(geom, kind, width, np.asarray(a, dtype=float),
+                         np.asarray(b, dtype=float))
+        geom.category = mj.mjtCatBit.mjCAT_DECOR
+        scene.ngeom += 1
 
     def replay(self, series: dict, scale: float = DEFAULT_SCALE, fps: float = 25.0,
                seconds: float | None = None) -> Iterator[np.ndarray]:
