@@ -61,12 +61,20 @@ _SCRIPT = Path(sys.executable).with_name("onewheel")
 ONEWHEEL = [str(_SCRIPT)] if _SCRIPT.exists() else [sys.executable, "-m", "onewheel_mj.cli"]
 
 
+def _default_sigint() -> None:
+    """In the child: SIGINT back to its default. A test run started in the background of a
+    non-interactive shell (as CI may start it) inherits SIGINT ignored, and an ignored
+    SIGINT stays ignored across exec: the command would never see the Ctrl-C."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _interrupt(tmp_path: Path, argv: list[str], after: float, outputs_: list[str]):
     """Start ``onewheel argv`` in its own process group, send SIGINT to the group (as a
     terminal's Ctrl-C does) after ``after`` seconds, and wait for it."""
     proc = subprocess.Popen([*ONEWHEEL, *argv, *outputs_],
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+                            text=True, start_new_session=True,
+                            preexec_fn=_default_sigint)
     time.sleep(after)
     os.killpg(proc.pid, signal.SIGINT)
     out, err = proc.communicate(timeout=120)
