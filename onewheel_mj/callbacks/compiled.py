@@ -102,6 +102,15 @@ def cache_dir() -> str:
     return os.path.join(root, "onewheel-mj", "numba")
 
 
+_USER_CACHED_FILES = {os.path.abspath(__file__)}
+
+
+def cache_in_user_dir(py_file: str) -> None:
+    """Cache the numba functions of module file ``py_file`` where this module's are (the
+    controllers' kernels use it); call before they are compiled."""
+    _USER_CACHED_FILES.add(os.path.abspath(py_file))
+
+
 class _UserCacheLocator(caching.UserProvidedCacheLocator):
     """numba's cache locator for this module's functions only: the user's cache directory
     instead of ``__pycache__`` beside the installed file."""
@@ -113,7 +122,7 @@ class _UserCacheLocator(caching.UserProvidedCacheLocator):
 
     @classmethod
     def from_function(cls, py_func, py_file):
-        if os.path.abspath(py_file) != os.path.abspath(__file__):
+        if os.path.abspath(py_file) not in _USER_CACHED_FILES:
             return None  # other code's numba functions keep numba's own rules
         locator = cls(py_func, py_file)
         try:

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
-from onewheel_mj.controllers.rowwise import RowDot, RowMap
+from onewheel_mj.controllers.rowwise import RowDot, RowMap, kernels
 from onewheel_mj.params import ParameterError
 
 DISCRETIZATIONS = {"tustin": "bilinear", "foh": "foh", "zoh": "zoh"}
@@ -105,6 +105,11 @@ class DiscreteFilter:
         u = np.asarray(u, dtype=float)
         if self.state is None or self.state.shape[:-1] != u.shape:
             self.state = np.zeros((*u.shape, self.b.size))
+        if kernels().ENABLED:  # the same operations, compiled; the state updated in place
+            y = np.empty(u.shape)
+            kernels().filter_step(u.reshape(-1), self.state.reshape(-1, self.b.size), self.a,
+                                   self.b, self.c, self.d, y.reshape(-1))
+            return y[()]
         x = self.state
         y = self._output(x) + self.d * u  # x @ c, the same bits for a rig and a batch
         self.state = self._transition(x) + u[..., None] * self.b  # x @ a.T

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from onewheel_mj.controllers.rowwise import kernels
 from onewheel_mj.params import ParameterError
 
 
@@ -160,6 +161,21 @@ class FuzzyReasoner:
         self.params = params or FuzzyParams()
         self._terms = [(r.constant, r.slope, r.abs_slope) for r in self.params.rules]
         self._uses_abs = any(r.abs_slope for r in self.params.rules)
+        # the rule base as tables for the compiled kernel (controllers/kernels.py)
+        rules, widest = self.params.rules, max(len(r.breakpoints) for r in self.params.rules)
+        self._sizes = np.array([len(r.breakpoints) for r in rules], dtype=np.int64)
+        self._breakpoints = np.zeros((len(rules), widest))
+        self._grades = np.zeros((len(rules), widest))
+        for i, rule in enumerate(rules):
+            self._breakpoints[i, :len(rule.breakpoints)] = rule.breakpoints
+            self._grades[i, :len(rule.grades)] = rule.grades
+        self._coefficients = np.array(self._terms, dtype=float).reshape(len(rules), 3)
+
+    @property
+    def tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The rule base for :func:`~onewheel_mj.controllers.kernels.fuzzy_output`:
+        breakpoints and grades (rules, widest), table sizes, (constant, slope, abs_slope)."""
+        return self._breakpoints, self._grades, self._sizes, self._coefficients
 
     def switching_variable(
         self, body_acc: np.ndarray, body_vel: np.ndarray, body_disp: np.ndarray
@@ -177,6 +193,10 @@ class FuzzyReasoner:
         its grade: the same numbers in fewer numpy calls, which are the cost here.
         """
         s = np.asarray(s, dtype=float)
+        if kernels().ENABLED:  # the same operations, compiled
+            out = np.empty(s.shape)
+            kernels().fuzzy_output(s.reshape(-1), *self.tables, out.reshape(-1))
+            return out[()]
         magnitude = np.abs(s) if self._uses_abs else None
         weighted = np.zeros_like(s)
         total = np.zeros_like(s)

@@ -34,6 +34,7 @@ from onewheel_mj.controllers.compensator import CompensatorParams, discretize_co
 from onewheel_mj.controllers.fuzzy import FuzzyParams, FuzzyReasoner
 from onewheel_mj.controllers.observer import DisturbanceObserver, ObserverParams, output_like
 from onewheel_mj.controllers.registry import register
+from onewheel_mj.controllers.rowwise import kernels
 from onewheel_mj.params import ParameterError, RigParams
 from onewheel_mj.spec import CONTROL_DT
 
@@ -81,6 +82,9 @@ class FuzzyController:
         self.compensator = None if compensator is None else discretize_compensator(compensator, dt)
         self.observer = None if observer is None else DisturbanceObserver(rig, observer, dt)
         self.observer_gain_force = observer_sign * float(g_d)  # N/m, signed
+        p = self.reasoner.params
+        self._weights = np.array([p.alpha, p.beta, p.gamma, p.s_max], dtype=float)
+        self._no_filter = (np.zeros((1, 1)), np.zeros((1, 1)), np.zeros(1), np.zeros(1), 0.0)
         self.reset()
 
     def reset(self) -> None:
@@ -94,19 +98,39 @@ class FuzzyController:
     def step(self, reading: SensorReading) -> float | np.ndarray:
         body = [np.asarray(v, dtype=float)
                 for v in (reading.body_acc, reading.body_vel, reading.body_disp)]
-        numerator = self.reasoner.switching_variable(*body)
-        if self.compensator is not None:
-            numerator = self.compensator(numerator)
-        s = numerator / self.reasoner.params.s_max
-        voltage = self.reasoner.output(s)
+        if kernels().ENABLED:  # s and u_f by the compiled kernel: the same operations
+            s, voltage = self._fuzzy_law_compiled(*body)
+        else:
+            numerator = self.reasoner.switching_variable(*body)
+            if self.compensator is not None:
+                numerator = self.compensator(numerator)
+            s = numerator / self.reasoner.params.s_max
+            voltage = self.reasoner.output(s)
         self.fuzzy_variable = output_like(s)
         if self.observer is not None:
             road = np.asarray(self.observer.update(reading))
             voltage = voltage + self.observer_gain_force * road / self.rig.actuator.force_per_volt
-            limit = self.rig.actuator.max_voltage
-            self.observer.provisional(np.clip(voltage, -limit, limit))
+            limit = self.rig.actuator.max_voltage  # np.clip's selection, in two cheaper calls
+            self.observer.provisional(np.minimum(np.maximum(voltage, -limit), limit))
             self.road_estimate = output_like(road)
         return output_like(voltage)
+
+    def _fuzzy_law_compiled(self, *body: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """s and u_f(s) of :meth:`step` for the body signals (z1'', z1', z1), by
+        :func:`~onewheel_mj.controllers.kernels.fuzzy_law` (the compensator's state in place)."""
+        shape = body[0].shape
+        s, voltage = np.empty(shape), np.empty(shape)
+        reasoner, filtered = self.reasoner, self.compensator
+        if filtered is not None and (filtered.state is None
+                                     or filtered.state.shape[:-1] != shape):
+            filtered.state = np.zeros((*shape, filtered.b.size))
+        state, a, b, c, d = ((filtered.state.reshape(-1, filtered.b.size), filtered.a,
+                              filtered.b, filtered.c, filtered.d) if filtered is not None
+                             else self._no_filter)
+        kernels().fuzzy_law(*(v.reshape(-1) for v in body), self._weights,
+                             filtered is not None, state, a, b, c, d, *reasoner.tables,
+                             s.reshape(-1), voltage.reshape(-1))
+        return s[()], voltage[()]
 
     def applied(self, voltage: float | np.ndarray) -> None:
         """The (saturated) valve voltage [V] applied after the last step (feeds the observer)."""

@@ -59,7 +59,7 @@ import numpy as np
 import scipy.linalg
 
 from onewheel_mj.backends.base import SensorReading
-from onewheel_mj.controllers.rowwise import RowDot, RowMap
+from onewheel_mj.controllers.rowwise import RowDot, RowMap, kernels
 from onewheel_mj.params import ActuatorParams, ParameterError, RigParams
 from onewheel_mj.spec import CONTROL_DT
 
@@ -294,6 +294,10 @@ class DisturbanceObserver:
         # the products of update(), row by row: the same bits for one rig and a batch
         self._transition, self._inputs = RowMap(self.phi), RowMap(self.g_samples)
         self._gain = RowDot(self.gain)
+        # the update's constants side by side for the compiled kernel: [phi | g_samples |
+        # g_early | g_late]
+        self._update_matrix = np.ascontiguousarray(np.column_stack(
+            [self.phi, self.g_samples, self.g_early, self.g_late]))
         self.reset()
 
     @property
@@ -317,6 +321,9 @@ class DisturbanceObserver:
 
     def update(self, reading: SensorReading) -> float | np.ndarray:
         """Advance to the reading's instant and return what [m] (float, or array for a batch)."""
+        if (kernels().ENABLED and self.state is not None
+                and self.state.shape[:-1] == np.shape(reading.body_vel)):
+            return self._update_compiled(reading)
         current = self.samples(reading)
         batch = current.shape[:-1]
         if self.state is None or self.state.shape[:-1] != batch:
@@ -337,6 +344,27 @@ class DisturbanceObserver:
         self._previous = current
         self._pending = None
         estimate = self._gain(current[..., :4]) + self.state[..., 0]  # y @ T
+        self.estimate = output_like(estimate)
+        return self.estimate
+
+    def _update_compiled(self, reading: SensorReading) -> float | np.ndarray:
+        """:meth:`update` after the first sample, by the compiled kernel (the same operations;
+        state and history updated in place)."""
+        batch = self.state.shape[:-1]
+        signals = [np.asarray(v, dtype=float).reshape(-1) for v in (
+            reading.body_vel, reading.body_disp, reading.wheel_vel, reading.wheel_disp,
+            reading.body_acc, reading.wheel_acc)]
+        current = np.empty((*batch, 8))
+        estimate = np.empty(batch)
+        shift = self._pending is not None
+        kernels().observer_step(
+            *signals, current.reshape(-1, 8), self._previous.reshape(-1, 8),
+            self.state.reshape(-1, self.phi.shape[0]),
+            self._history.reshape(-1, self.delay_samples + 2),
+            self._pending.reshape(-1) if shift else estimate.reshape(-1), shift,
+            self._update_matrix, self.gain, estimate.reshape(-1))
+        self._previous = current
+        self._pending = None
         self.estimate = output_like(estimate)
         return self.estimate
 

@@ -11,7 +11,19 @@ batch shape. This keeps BLAS, and its threads, out of the 10 ms loop, in three n
 
 from __future__ import annotations
 
+import functools
+from types import ModuleType
+
 import numpy as np
+
+
+@functools.cache
+def kernels() -> ModuleType:
+    """:mod:`onewheel_mj.controllers.kernels`, the same arithmetic compiled, imported on first
+    use (importing the controllers does not load numba)."""
+    from onewheel_mj.controllers import kernels as module
+
+    return module
 
 
 def _joined(parts: tuple[np.ndarray, ...]) -> np.ndarray:
