@@ -11,7 +11,8 @@ ratios compare cases timed in the same run. Sections:
 * ``single``: one default run (2 s settle + 10 s record = 12 s) of Methods A and D with
   ``onewheel_mj.run`` against bare ``mujoco.mj_step(model, data, nstep)`` over the same
   physics steps of the same model (the rig's compiled callbacks installed, no Python
-  between the steps);
+  between the steps); D also on the per-run ``mj_step`` loop and with the controllers'
+  numpy reference code instead of their compiled kernels (controllers/kernels.py);
 * ``rigs``: steps/s of the batched runner (``run_batch``) for N = 1, 16, 64, 256 rigs of
   A and D against one bare ``Batch.rollout`` of the same steps of the same model, on one
   thread; at N = 256 also two Batch threads in one process and two worker processes
@@ -39,6 +40,7 @@ import mujoco.batch
 
 import onewheel_mj
 from onewheel_mj import callbacks, runner
+from onewheel_mj.controllers import kernels
 from onewheel_mj.experiments import batch as study_batch
 from onewheel_mj.experiments.reproduce import reproduce
 from onewheel_mj.model import CONTROL_DT, ModelOptions, build_model
@@ -98,14 +100,26 @@ def section_single(repeats: int) -> dict:
              "A run": lambda: onewheel_mj.run(spec_a),
              "D run": lambda: onewheel_mj.run(spec_d),
              # the per-run loop (MujocoRig, one mj_step call per substep), for comparison
-             "D run, mj_step loop": lambda: runner._run_single(spec_d)}
+             "D run, mj_step loop": lambda: runner._run_single(spec_d),
+             # the controllers' numpy reference code instead of their compiled kernels
+             "D run, numpy controllers": lambda: _numpy_controllers(onewheel_mj.run, spec_d)}
     onewheel_mj.run(spec_d.replace(duration=1.0))  # compile the callbacks, warm the caches
     t = interleaved(cases, repeats)
     bare = t["bare mj_step"]
     return {"steps": _steps(spec_a), "seconds": t,
             "ratio A / bare mj_step": t["A run"] / bare,
             "ratio D / bare mj_step": t["D run"] / bare,
-            "ratio D mj_step loop / bare mj_step": t["D run, mj_step loop"] / bare}
+            "ratio D mj_step loop / bare mj_step": t["D run, mj_step loop"] / bare,
+            "ratio D numpy controllers / bare mj_step": t["D run, numpy controllers"] / bare}
+
+
+def _numpy_controllers(fn, *args):
+    """``fn(*args)`` with the controllers stepped by their numpy reference code."""
+    kernels.ENABLED = False
+    try:
+        return fn(*args)
+    finally:
+        kernels.ENABLED = True
 
 
 def section_rigs(repeats: int) -> dict:

@@ -19,6 +19,7 @@ about 17 % at 5 Hz (a half-sample lag). Up to 20 Hz Tustin stays within 4.4 % /
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -127,9 +128,16 @@ class DiscreteFilter:
 
 def discretize_compensator(params: CompensatorParams, dt: float) -> DiscreteFilter:
     """Gc(s) as a :class:`DiscreteFilter` at sampling interval ``dt`` [s]."""
+    return DiscreteFilter(*(np.array(m) for m in _discrete_matrices(params, dt)))
+
+
+@functools.lru_cache(maxsize=64)
+def _discrete_matrices(params: CompensatorParams, dt: float) -> tuple:
+    """A, B, C, D of Gc at ``dt``: computed once per design (scipy's calls cost more than a
+    run's worth of filter steps)."""
     num, den = params.transfer_function()
     a, b, c, d = scipy.signal.tf2ss(num, den)
     ad, bd, cd, dd, _ = scipy.signal.cont2discrete(
         (a, b, c, d), dt, method=DISCRETIZATIONS[params.discretization]
     )
-    return DiscreteFilter(ad, bd, cd, dd)
+    return ad, bd, cd, dd

@@ -52,6 +52,7 @@ for the LQR baseline.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -247,6 +248,32 @@ def output_like(value: np.ndarray) -> float | np.ndarray:
     return float(value) if np.ndim(value) == 0 else value
 
 
+@functools.lru_cache(maxsize=64)
+def _discretised(rig: RigParams, params: ObserverParams, dt: float) -> tuple:
+    """The observer's gain T, continuous pole Ahat, whole samples of dead time and exact
+    update (phi, g_samples, g_early, g_late): the same for every observer of one design, so
+    computed once (the matrix exponentials, not the run, are what building one costs)."""
+    gain = params.gain(rig)
+    a_hat, j_hat, b_hat = observer_matrices(rig, gain)
+    force_per_volt = rig.actuator.force_per_volt
+    if params.observer_force == "estimated":
+        act_a, act_b = actuator_model(rig.actuator)
+        a = np.zeros((3, 3))
+        a[0, 0], a[0, 1] = a_hat, b_hat * force_per_volt
+        a[1:, 1:] = act_a
+        b_voltage = np.concatenate([[0.0], act_b])
+        delay_samples, split = split_delay(rig.actuator.dead_time, dt)
+    else:
+        a = np.array([[a_hat]])
+        b_voltage = np.array([b_hat * force_per_volt])
+        delay_samples, split = 0, 0.0
+    b_input = np.zeros((a.shape[0], 4))
+    b_input[0] = j_hat
+    phi, g_poly, g_early, g_late = delayed_hold_map(a, b_voltage, dt, split, b_input)
+    interp = np.kron(interpolation_matrix(params.observer_interpolation, dt), np.eye(4))
+    return gain, a_hat, delay_samples, phi, g_poly @ interp, g_early, g_late
+
+
 class DisturbanceObserver:
     """The minimum-order observer of w, stepped every ``dt`` over one rig or a batch.
 
@@ -268,28 +295,10 @@ class DisturbanceObserver:
         self, rig: RigParams, params: ObserverParams | None = None, dt: float = CONTROL_DT
     ) -> None:
         self.rig, self.params, self.dt = rig, params or ObserverParams(), dt
-        self.gain = self.params.gain(rig)
-        a_hat, j_hat, b_hat = observer_matrices(rig, self.gain)
-        force_per_volt = rig.actuator.force_per_volt
-        if self.params.observer_force == "estimated":
-            act_a, act_b = actuator_model(rig.actuator)
-            a = np.zeros((3, 3))
-            a[0, 0], a[0, 1] = a_hat, b_hat * force_per_volt
-            a[1:, 1:] = act_a
-            b_voltage = np.concatenate([[0.0], act_b])
-            self.delay_samples, split = split_delay(rig.actuator.dead_time, dt)
-        else:
-            a = np.array([[a_hat]])
-            b_voltage = np.array([b_hat * force_per_volt])
-            self.delay_samples, split = 0, 0.0
-        b_input = np.zeros((a.shape[0], 4))
-        b_input[0] = j_hat
-        phi, g_poly, g_early, g_late = delayed_hold_map(a, b_voltage, dt, split, b_input)
-        interp = np.kron(interpolation_matrix(self.params.observer_interpolation, dt), np.eye(4))
-        self.phi = phi
         # x[k] = phi x[k-1] + g_samples [y[k-1], y'[k-1], y[k], y'[k]] + g_early v_e + g_late v_l
-        self.g_samples = g_poly @ interp
-        self.g_early, self.g_late = g_early, g_late
+        gain, a_hat, self.delay_samples, *update = _discretised(rig, self.params, dt)
+        self.gain = gain.copy()  # (copies: the cached arrays are shared by every observer)
+        self.phi, self.g_samples, self.g_early, self.g_late = (m.copy() for m in update)
         self.pole = a_hat  # continuous pole [rad/s]
         # the products of update(), row by row: the same bits for one rig and a batch
         self._transition, self._inputs = RowMap(self.phi), RowMap(self.g_samples)
