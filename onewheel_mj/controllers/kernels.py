@@ -168,7 +168,7 @@ def observer_estimate(current, state, gain, out):
 
 
 @njit(**_JIT)
-def fuzzy_law(body_acc, body_vel, body_disp, weights, filtered, state, a, b, c, d, breakpoints,
+def fuzzy_law(body_acc, body_vel, body_disp, filtered, state, weights, a, b, c, d, breakpoints,
               grades, sizes, coefficients, s_out, voltage_out):
     """:meth:`.methods.FuzzyController.step` before the observer: ``s_out`` the normalised
     fuzzy input s, ``voltage_out`` u_f(s).

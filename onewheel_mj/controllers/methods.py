@@ -82,9 +82,13 @@ class FuzzyController:
         self.compensator = None if compensator is None else discretize_compensator(compensator, dt)
         self.observer = None if observer is None else DisturbanceObserver(rig, observer, dt)
         self.observer_gain_force = observer_sign * float(g_d)  # N/m, signed
-        p = self.reasoner.params
-        self._weights = np.array([p.alpha, p.beta, p.gamma, p.s_max], dtype=float)
-        self._no_filter = (np.zeros((1, 1)), np.zeros((1, 1)), np.zeros(1), np.zeros(1), 0.0)
+        # fuzzy_law's constants: the weights, the compensator (zeros without) and the rules
+        p, gc = self.reasoner.params, self.compensator
+        weights = np.array([p.alpha, p.beta, p.gamma, p.s_max], dtype=float)
+        filter_matrices = ((gc.a, gc.b, gc.c, gc.d) if gc is not None
+                           else (np.zeros((1, 1)), np.zeros(1), np.zeros(1), 0.0))
+        self._law_constants = (weights, *filter_matrices, *self.reasoner.tables)
+        self._no_state = np.zeros((1, 1))
         self.reset()
 
     def reset(self) -> None:
@@ -115,21 +119,22 @@ class FuzzyController:
             self.road_estimate = output_like(road)
         return output_like(voltage)
 
-    def _fuzzy_law_compiled(self, *body: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """s and u_f(s) of :meth:`step` for the body signals (z1'', z1', z1), by
-        :func:`~onewheel_mj.controllers.kernels.fuzzy_law` (the compensator's state in place)."""
-        shape = body[0].shape
+    def _fuzzy_law_compiled(self, body_acc: np.ndarray, body_vel: np.ndarray,
+                            body_disp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """s and u_f(s) of :meth:`step` by :func:`~onewheel_mj.controllers.kernels.fuzzy_law`
+        (the compensator's state updated in place)."""
+        shape = body_acc.shape
         s, voltage = np.empty(shape), np.empty(shape)
-        reasoner, filtered = self.reasoner, self.compensator
-        if filtered is not None and (filtered.state is None
-                                     or filtered.state.shape[:-1] != shape):
-            filtered.state = np.zeros((*shape, filtered.b.size))
-        state, a, b, c, d = ((filtered.state.reshape(-1, filtered.b.size), filtered.a,
-                              filtered.b, filtered.c, filtered.d) if filtered is not None
-                             else self._no_filter)
-        kernels().fuzzy_law(*(v.reshape(-1) for v in body), self._weights,
-                             filtered is not None, state, a, b, c, d, *reasoner.tables,
-                             s.reshape(-1), voltage.reshape(-1))
+        filtered = self.compensator
+        if filtered is None:
+            state = self._no_state
+        else:
+            if filtered.state is None or filtered.state.shape[:-1] != shape:
+                filtered.state = np.zeros((*shape, filtered.b.size))
+            state = filtered.state.reshape(-1, filtered.b.size)
+        kernels().fuzzy_law(body_acc.reshape(-1), body_vel.reshape(-1), body_disp.reshape(-1),
+                            filtered is not None, state, *self._law_constants, s.reshape(-1),
+                            voltage.reshape(-1))
         return s[()], voltage[()]
 
     def applied(self, voltage: float | np.ndarray) -> None:
