@@ -19,13 +19,14 @@ about 17 % at 5 Hz (a half-sample lag). Up to 20 Hz Tustin stays within 4.4 % /
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.signal
 
-from onewheel_mj.controllers.rowwise import RowDot, RowMap
+from onewheel_mj.controllers.rowwise import RowDot, RowMap, kernels
 from onewheel_mj.params import ParameterError
 
 DISCRETIZATIONS = {"tustin": "bilinear", "foh": "foh", "zoh": "zoh"}
@@ -105,6 +106,11 @@ class DiscreteFilter:
         u = np.asarray(u, dtype=float)
         if self.state is None or self.state.shape[:-1] != u.shape:
             self.state = np.zeros((*u.shape, self.b.size))
+        if kernels().ENABLED:  # the same operations, compiled; the state updated in place
+            y = np.empty(u.shape)
+            kernels().filter_step(u.reshape(-1), self.state.reshape(-1, self.b.size), self.a,
+                                   self.b, self.c, self.d, y.reshape(-1))
+            return y[()]
         x = self.state
         y = self._output(x) + self.d * u  # x @ c, the same bits for a rig and a batch
         self.state = self._transition(x) + u[..., None] * self.b  # x @ a.T
@@ -122,9 +128,16 @@ class DiscreteFilter:
 
 def discretize_compensator(params: CompensatorParams, dt: float) -> DiscreteFilter:
     """Gc(s) as a :class:`DiscreteFilter` at sampling interval ``dt`` [s]."""
+    return DiscreteFilter(*(np.array(m) for m in _discrete_matrices(params, dt)))
+
+
+@functools.lru_cache(maxsize=64)
+def _discrete_matrices(params: CompensatorParams, dt: float) -> tuple:
+    """A, B, C, D of Gc at ``dt``: computed once per design (scipy's calls cost more than a
+    run's worth of filter steps)."""
     num, den = params.transfer_function()
     a, b, c, d = scipy.signal.tf2ss(num, den)
     ad, bd, cd, dd, _ = scipy.signal.cont2discrete(
         (a, b, c, d), dt, method=DISCRETIZATIONS[params.discretization]
     )
-    return DiscreteFilter(ad, bd, cd, dd)
+    return ad, bd, cd, dd

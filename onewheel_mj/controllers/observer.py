@@ -52,6 +52,7 @@ for the LQR baseline.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -59,7 +60,7 @@ import numpy as np
 import scipy.linalg
 
 from onewheel_mj.backends.base import SensorReading
-from onewheel_mj.controllers.rowwise import RowDot, RowMap
+from onewheel_mj.controllers.rowwise import RowDot, RowMap, kernels
 from onewheel_mj.params import ActuatorParams, ParameterError, RigParams
 from onewheel_mj.spec import CONTROL_DT
 
@@ -247,6 +248,32 @@ def output_like(value: np.ndarray) -> float | np.ndarray:
     return float(value) if np.ndim(value) == 0 else value
 
 
+@functools.lru_cache(maxsize=64)
+def _discretised(rig: RigParams, params: ObserverParams, dt: float) -> tuple:
+    """The observer's gain T, continuous pole Ahat, whole samples of dead time and exact
+    update (phi, g_samples, g_early, g_late): the same for every observer of one design, so
+    computed once (the matrix exponentials, not the run, are what building one costs)."""
+    gain = params.gain(rig)
+    a_hat, j_hat, b_hat = observer_matrices(rig, gain)
+    force_per_volt = rig.actuator.force_per_volt
+    if params.observer_force == "estimated":
+        act_a, act_b = actuator_model(rig.actuator)
+        a = np.zeros((3, 3))
+        a[0, 0], a[0, 1] = a_hat, b_hat * force_per_volt
+        a[1:, 1:] = act_a
+        b_voltage = np.concatenate([[0.0], act_b])
+        delay_samples, split = split_delay(rig.actuator.dead_time, dt)
+    else:
+        a = np.array([[a_hat]])
+        b_voltage = np.array([b_hat * force_per_volt])
+        delay_samples, split = 0, 0.0
+    b_input = np.zeros((a.shape[0], 4))
+    b_input[0] = j_hat
+    phi, g_poly, g_early, g_late = delayed_hold_map(a, b_voltage, dt, split, b_input)
+    interp = np.kron(interpolation_matrix(params.observer_interpolation, dt), np.eye(4))
+    return gain, a_hat, delay_samples, phi, g_poly @ interp, g_early, g_late
+
+
 class DisturbanceObserver:
     """The minimum-order observer of w, stepped every ``dt`` over one rig or a batch.
 
@@ -268,32 +295,18 @@ class DisturbanceObserver:
         self, rig: RigParams, params: ObserverParams | None = None, dt: float = CONTROL_DT
     ) -> None:
         self.rig, self.params, self.dt = rig, params or ObserverParams(), dt
-        self.gain = self.params.gain(rig)
-        a_hat, j_hat, b_hat = observer_matrices(rig, self.gain)
-        force_per_volt = rig.actuator.force_per_volt
-        if self.params.observer_force == "estimated":
-            act_a, act_b = actuator_model(rig.actuator)
-            a = np.zeros((3, 3))
-            a[0, 0], a[0, 1] = a_hat, b_hat * force_per_volt
-            a[1:, 1:] = act_a
-            b_voltage = np.concatenate([[0.0], act_b])
-            self.delay_samples, split = split_delay(rig.actuator.dead_time, dt)
-        else:
-            a = np.array([[a_hat]])
-            b_voltage = np.array([b_hat * force_per_volt])
-            self.delay_samples, split = 0, 0.0
-        b_input = np.zeros((a.shape[0], 4))
-        b_input[0] = j_hat
-        phi, g_poly, g_early, g_late = delayed_hold_map(a, b_voltage, dt, split, b_input)
-        interp = np.kron(interpolation_matrix(self.params.observer_interpolation, dt), np.eye(4))
-        self.phi = phi
         # x[k] = phi x[k-1] + g_samples [y[k-1], y'[k-1], y[k], y'[k]] + g_early v_e + g_late v_l
-        self.g_samples = g_poly @ interp
-        self.g_early, self.g_late = g_early, g_late
+        gain, a_hat, self.delay_samples, *update = _discretised(rig, self.params, dt)
+        self.gain = gain.copy()  # (copies: the cached arrays are shared by every observer)
+        self.phi, self.g_samples, self.g_early, self.g_late = (m.copy() for m in update)
         self.pole = a_hat  # continuous pole [rad/s]
         # the products of update(), row by row: the same bits for one rig and a batch
         self._transition, self._inputs = RowMap(self.phi), RowMap(self.g_samples)
         self._gain = RowDot(self.gain)
+        # the update's constants side by side for the compiled kernel: [phi | g_samples |
+        # g_early | g_late]
+        self._update_matrix = np.ascontiguousarray(np.column_stack(
+            [self.phi, self.g_samples, self.g_early, self.g_late]))
         self.reset()
 
     @property
@@ -317,6 +330,9 @@ class DisturbanceObserver:
 
     def update(self, reading: SensorReading) -> float | np.ndarray:
         """Advance to the reading's instant and return what [m] (float, or array for a batch)."""
+        if (kernels().ENABLED and self.state is not None
+                and self.state.shape[:-1] == np.shape(reading.body_vel)):
+            return self._update_compiled(reading)
         current = self.samples(reading)
         batch = current.shape[:-1]
         if self.state is None or self.state.shape[:-1] != batch:
@@ -337,6 +353,27 @@ class DisturbanceObserver:
         self._previous = current
         self._pending = None
         estimate = self._gain(current[..., :4]) + self.state[..., 0]  # y @ T
+        self.estimate = output_like(estimate)
+        return self.estimate
+
+    def _update_compiled(self, reading: SensorReading) -> float | np.ndarray:
+        """:meth:`update` after the first sample, by the compiled kernel (the same operations;
+        state and history updated in place)."""
+        batch = self.state.shape[:-1]
+        signals = [np.asarray(v, dtype=float).reshape(-1) for v in (
+            reading.body_vel, reading.body_disp, reading.wheel_vel, reading.wheel_disp,
+            reading.body_acc, reading.wheel_acc)]
+        current = np.empty((*batch, 8))
+        estimate = np.empty(batch)
+        shift = self._pending is not None
+        kernels().observer_step(
+            *signals, current.reshape(-1, 8), self._previous.reshape(-1, 8),
+            self.state.reshape(-1, self.phi.shape[0]),
+            self._history.reshape(-1, self.delay_samples + 2),
+            self._pending.reshape(-1) if shift else estimate.reshape(-1), shift,
+            self._update_matrix, self.gain, estimate.reshape(-1))
+        self._previous = current
+        self._pending = None
         self.estimate = output_like(estimate)
         return self.estimate
 
