@@ -11,7 +11,7 @@ def format_rms(rms: dict[str, float]) -> str:
     """One run's RMS values, one line per signal."""
     lines = [f"{'RMS of':<8} {'value':>11}  unit"]
     for key in RESULT_KEYS:
-        label = LABELS[key] if key != "J" else "J (10E[])"
+        label = LABELS[key] if key != "J" else "J (10 E[..])"
         lines.append(f"{label:<8} {rms[key]:>11.4g}  {UNITS[key]}  ({key})")
     return "\n".join(lines)
 
