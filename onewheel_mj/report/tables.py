@@ -123,8 +123,9 @@ def reproduce_report(result: dict) -> str:
             title += (f"kept from the {float(cal['kept_from']):g} Hz calibration (the paper's "
                       f"protocol; controllers unchanged)")
         else:
-            title += (f"calibrated on A to {cal['body_acc']:.4f} m/s^2 in {cal['iterations']} "
-                      f"iterations")
+            n = cal["iterations"]
+            title += (f"calibrated on A to {cal['body_acc']:.4f} m/s^2 in {n} "
+                      f"iteration{'' if n == 1 else 's'}")
         paper = paper_table(bw)
         if paper:
             title += f"; paper: Table {table_number(bw)}"
