@@ -120,59 +120,62 @@ def simulate_batch(
     for controller, _ in controllers:
         controller.reset()
     applied = [getattr(c, "applied", None) for c, _ in controllers]
-    saturated = np.zeros(n, dtype=np.int64)
-    n_done = np.zeros(n, dtype=np.int64)
+    tells = [(tell, rows) for (_, rows), tell in zip(controllers, applied, strict=True)
+             if tell is not None]
+    # samples each rig recorded: all of them, unless it stops (set when it does)
+    n_done = np.full(n, n_record, dtype=np.int64)
     divergence: list[Divergence | None] = [None] * n
-    command = np.empty(n)
-    road_hat = np.full(n, np.nan)
-    fuzzy_s = np.full(n, np.nan)
+    settle_row = np.full((len(_LOOP), n), np.nan)  # what a settling sample computes
     max_voltage = rig.max_voltage
+    min_voltage = -max_voltage
     total = n_settle + n_record
-    single = len(controllers) == 1 and controllers[0][1] is None
+    sample_times = [rig.time_of(k) for k in range(total)]
+
+    def stopped(i: int, record: Divergence, k: int, recorded: bool) -> None:
+        divergence[i] = record
+        n_done[i] = min(max(k - n_settle + recorded, 0), n_record)
+
     for k in range(total):
+        time = sample_times[k]
         measured = rig.sensors()
-        reading = SensorReading(rig.time, *measured)
-        if single:
-            controller = controllers[0][0]
-            command[:] = controller.step(reading)
-            road_hat[:] = getattr(controller, "road_estimate", np.nan)
-            fuzzy_s[:] = getattr(controller, "fuzzy_variable", np.nan)
-        else:
-            for controller, rows in controllers:
-                where = slice(None) if rows is None else rows
-                command[where] = controller.step(_rows(reading, rows))
-                road_hat[where] = getattr(controller, "road_estimate", np.nan)
-                fuzzy_s[where] = getattr(controller, "fuzzy_variable", np.nan)
+        reading = SensorReading(time, *measured)
+        j = k - n_settle
+        row = loop[j] if j >= 0 else settle_row  # row[1] the command, row[0] the voltage
+        command = row[1]
+        for controller, rows in controllers:
+            where = slice(None) if rows is None else rows
+            command[where] = controller.step(reading if rows is None else _rows(reading, rows))
+            if j >= 0:  # what the controller estimated, as it says after its step
+                row[2, where] = getattr(controller, "road_estimate", np.nan)
+                row[3, where] = getattr(controller, "fuzzy_variable", np.nan)
         if not np.isfinite(command).all():
-            finite = np.isfinite(command)
-            for i in np.flatnonzero(~finite & rig.active):
-                divergence[i] = Divergence(reading.time, "valve_voltage", float(command[i]),
-                                           "controller output not finite")
-                rig.active[i] = False
+            for i in np.flatnonzero(~np.isfinite(command) & rig.active):
+                stopped(i, Divergence(time, "valve_voltage", float(command[i]),
+                                      "controller output not finite"), k, recorded=False)
+                rig.stop(i)
             if not rig.active.any():
                 break
-        voltage = np.minimum(np.maximum(command, -max_voltage), max_voltage)
-        for (_, rows), tell in zip(controllers, applied, strict=True):
-            if tell is not None:
-                tell(voltage if rows is None else voltage[rows])
-        j = k - n_settle
+        voltage = np.minimum(np.maximum(command, min_voltage), max_voltage)
+        for tell, rows in tells:
+            tell(voltage if rows is None else voltage[rows])
         if j >= 0:
-            live = rig.active
             sensors[j] = measured
-            row = loop[j]
-            row[0], row[1], row[2], row[3], row[4] = (voltage, command, road_hat, fuzzy_s,
-                                                      rig.cylinder_force())
-            saturated += live & (np.abs(command) > max_voltage)
-            n_done[live] = j + 1
+            row[0] = voltage
+            row[4] = rig.cylinder_force()
             if live_view:
-                _fill(first, j, reading.time, sensors[j, :, 0], loop[j, :, 0], rig.road()[0])
+                _fill(first, j, time, sensors[j, :, 0], row[:, 0], rig.road()[0])
                 on_record(j, first)
         if progress is not None:
             progress(k + 1, total)
-        for i, record in rig.advance(voltage):
-            divergence[i] = record
-        if not rig.active.any():
-            break
+        failed = rig.advance(voltage)
+        if failed:
+            for i, record in failed:
+                stopped(i, record, k, recorded=True)
+            if not rig.active.any():
+                break
+    # the saturated samples of each rig's record (a stopped rig's: before it stopped)
+    over = np.abs(loop[:, 1, :]) > max_voltage
+    saturated = [int(np.count_nonzero(over[:n_done[i], i])) for i in range(n)]
     times = np.array([rig.time_of(n_settle + j) for j in range(n_record)])
     roads = rig.roads[:, n_settle:n_settle + n_record]
     outcomes = []
@@ -180,5 +183,5 @@ def simulate_batch(
         series = _series(times, sensors[:, :, i], loop[:, :, i], roads[i])
         if divergence[i] is not None:
             series = {name: values[:n_done[i]].copy() for name, values in series.items()}
-        outcomes.append(RigOutcome(series, int(saturated[i]), divergence[i]))
+        outcomes.append(RigOutcome(series, saturated[i], divergence[i]))
     return outcomes

@@ -54,6 +54,7 @@ from onewheel_mj.model import CONTROL_DT, check_tag, is_rig
 from onewheel_mj.params import ParameterError
 
 QPOS_NAMES = ("body_disp", "wheel_disp", "table_disp")
+_CTRL_SPEC = int(mujoco.mjtState.mjSTATE_CTRL)
 
 
 def layout_key(model: mujoco.MjModel) -> tuple:
@@ -114,6 +115,7 @@ class BatchedRig:
             self.batch.set_models(list(models))
         self.excitations = list(excitations)
         self.max_voltage = np.array([float(v) for v in max_voltages])
+        self._min_voltage = -self.max_voltage
         m = first
         self.timestep = float(m.opt.timestep)
         self.substeps = int(round(CONTROL_DT / self.timestep))
@@ -133,6 +135,11 @@ class BatchedRig:
         self._actuator_force = self.batch.bind("actuator_force")
         self._warning_ids = np.array([int(w) for w in STATE_WARNINGS])
         self._warning_counts = self.batch.warning[:, :, 1]  # a live view
+        # the per-sample checks read these as views where the indices are a range
+        self._state_warnings = _as_slice(np.sort(self._warning_ids))  # any(): order is moot
+        self._state_qpos = _as_slice(self._qpos_columns)
+        # the inputs other than the valve and the vibrator: held as they are over a sample
+        self._held = np.setdiff1d(np.arange(self._ctrl.shape[1]), [self._cyl, self._vib])
         self._control = np.empty((self.n, self.substeps, self._ctrl.shape[1]))
         if self._vib_act is None:
             self.forces, self.start_forces = self._midpoint_forces(), None
@@ -140,6 +147,7 @@ class BatchedRig:
             self.start_forces, self.forces = self._ramp_inputs()
         self.roads = self._sample_roads()
         self.active = np.ones(self.n, dtype=bool)
+        self._everyone = True  # every rig active (kept with active by stop and reset)
         self.sample = 0
 
     # -- the excitation, precomputed ---------------------------------------------------------
@@ -208,13 +216,19 @@ class BatchedRig:
             self._ctrl[:, self._vib] = 0.0
         self.batch.forward()
         self.active[:] = True
+        self._everyone = True
         self.sample = 0
+
+    def stop(self, rig: int) -> None:
+        """Step rig ``rig`` no more (it reads zeros from now on)."""
+        self.active[rig] = False
+        self._everyone = False
 
     def sensors(self) -> np.ndarray:
         """(7, n): sensors S1-S7 of every rig in SensorReading's field order (a rig no
         longer active reads zeros)."""
         s = self._sensordata.T[self._sensor_columns]
-        if not self.active.all():
+        if not self._everyone:
             s[:, ~self.active] = 0.0
         return s
 
@@ -238,16 +252,18 @@ class BatchedRig:
         if self.needs_callbacks:  # without them the valve and the extra spring vanish
             require_installed()
         k, s = self.sample, self.substeps
-        everyone = self.active.all()
-        ids = None if everyone else np.flatnonzero(self.active)
-        rows = slice(None) if ids is None else ids
-        if everyone:
-            control = self._control
+        if self._everyone:
+            ids, rows, control = None, slice(None), self._control
         else:
-            control = np.empty((len(ids), s, self._ctrl.shape[1]))
-        control[:] = self._ctrl[rows, None, :]  # the inputs held as they are
-        volts = np.minimum(np.maximum(voltages[rows], -self.max_voltage[rows]),
-                           self.max_voltage[rows])
+            ids = np.flatnonzero(self.active)
+            rows, control = ids, np.empty((len(ids), s, self._ctrl.shape[1]))
+        if self._held.size:  # the inputs held as they are
+            control[:, :, self._held] = self._ctrl[rows][:, None, self._held]
+        if ids is None:
+            volts = np.minimum(np.maximum(voltages, self._min_voltage), self.max_voltage)
+        else:
+            volts = np.minimum(np.maximum(voltages[ids], -self.max_voltage[ids]),
+                               self.max_voltage[ids])
         control[:, :, self._cyl] = volts[:, None]
         control[:, :, self._vib] = self.forces[rows, k]
         if self._vib_act is not None:  # fe itself at the sample's start, as MujocoRig.step
@@ -255,12 +271,15 @@ class BatchedRig:
         failed: list[tuple[int, Divergence]] = []
         end_time = self.time_of(k + 1)
         try:
-            self.batch.rollout(s, control, record=(), ids=ids)
+            if ids is None:
+                self._rollout_all(control)
+            else:
+                self.batch.rollout(s, control, record=(), ids=ids)
         except mujoco.batch.SimulationError as exc:
             for i in exc.ids:
                 failed.append((int(i), Divergence(end_time, "MuJoCo", float("nan"),
                                                   f"MuJoCo error: {self.batch.error(int(i))}")))
-                self.active[int(i)] = False
+                self.stop(int(i))
             ids = np.flatnonzero(self.active)
         if ids is None or len(ids):
             self.batch.forward(ids)
@@ -268,11 +287,19 @@ class BatchedRig:
         failed.extend(self._invalid(end_time))
         return failed
 
+    def _rollout_all(self, control: np.ndarray) -> None:
+        """``batch.rollout(substeps, control, record=())`` for every simulation: the same C
+        call without the wrapper's per-call argument handling (broadcasting, a contiguous
+        copy, record buffers), which costs as much as a tenth of the physics of a sample.
+        ``control`` is already the C-contiguous float64 (n, substeps, nu) array it wants."""
+        batch = self.batch
+        batch._check(None, batch._b.rollout(None, self.substeps, control, _CTRL_SPEC, []))
+
     def _invalid(self, time: float) -> list[tuple[int, Divergence]]:
         """Active rigs whose state is not valid now, as MujocoRig.invalid_state judges one."""
-        qpos = self._qpos[:, self._qpos_columns]
-        warned_any = self._warning_counts[:, self._warning_ids].any()
-        if not warned_any and np.abs(qpos).max() <= DIVERGENCE_LIMIT:  # NaN fails it too
+        qpos = self._qpos[:, self._state_qpos]
+        if (not self._warning_counts[:, self._state_warnings].any()
+                and np.abs(qpos).max() <= DIVERGENCE_LIMIT):  # NaN fails it too
             return []
         warned = (self._warning_counts[:, self._warning_ids] > 0) & self.active[:, None]
         with np.errstate(invalid="ignore"):
@@ -287,5 +314,14 @@ class BatchedRig:
             else:
                 divergence = find_divergence(time, dict(zip(QPOS_NAMES, qpos[i], strict=True)))
             out.append((int(i), divergence))
-            self.active[i] = False
+            self.stop(int(i))
         return out
+
+
+def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
+    """``indices`` as a slice when they are consecutive increasing integers (selecting the
+    same elements in the same order, as a view), else as they are."""
+    n = len(indices)
+    if n and np.array_equal(indices, np.arange(indices[0], indices[0] + n)):
+        return slice(int(indices[0]), int(indices[0]) + n)
+    return indices
