@@ -130,6 +130,7 @@ def simulate_batch(
     min_voltage = -max_voltage
     total = n_settle + n_record
     sample_times = [rig.time_of(k) for k in range(total)]
+    drivers = [(c, rows, slice(None) if rows is None else rows) for c, rows in controllers]
 
     def stopped(i: int, record: Divergence, k: int, recorded: bool) -> None:
         divergence[i] = record
@@ -142,8 +143,7 @@ def simulate_batch(
         j = k - n_settle
         row = loop[j] if j >= 0 else settle_row  # row[1] the command, row[0] the voltage
         command = row[1]
-        for controller, rows in controllers:
-            where = slice(None) if rows is None else rows
+        for controller, rows, where in drivers:
             command[where] = controller.step(reading if rows is None else _rows(reading, rows))
             if j >= 0:  # what the controller estimated, as it says after its step
                 row[2, where] = getattr(controller, "road_estimate", np.nan)

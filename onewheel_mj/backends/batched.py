@@ -55,6 +55,7 @@ from onewheel_mj.params import ParameterError
 
 QPOS_NAMES = ("body_disp", "wheel_disp", "table_disp")
 _CTRL_SPEC = int(mujoco.mjtState.mjSTATE_CTRL)
+_ACC_STAGE = int(mujoco.mjtStage.mjSTAGE_ACC)
 
 
 def layout_key(model: mujoco.MjModel) -> tuple:
@@ -135,9 +136,9 @@ class BatchedRig:
         self._actuator_force = self.batch.bind("actuator_force")
         self._warning_ids = np.array([int(w) for w in STATE_WARNINGS])
         self._warning_counts = self.batch.warning[:, :, 1]  # a live view
-        # the per-sample checks read these as views where the indices are a range
-        self._state_warnings = _as_slice(np.sort(self._warning_ids))  # any(): order is moot
-        self._state_qpos = _as_slice(self._qpos_columns)
+        # what the per-sample check reads: live views where the indices are a range
+        self._checked_warnings = _columns(self._warning_counts, np.sort(self._warning_ids))
+        self._checked_qpos = _columns(self._qpos, self._qpos_columns)
         # the inputs other than the valve and the vibrator: held as they are over a sample
         self._held = np.setdiff1d(np.arange(self._ctrl.shape[1]), [self._cyl, self._vib])
         self._control = np.empty((self.n, self.substeps, self._ctrl.shape[1]))
@@ -281,7 +282,9 @@ class BatchedRig:
                                                   f"MuJoCo error: {self.batch.error(int(i))}")))
                 self.stop(int(i))
             ids = np.flatnonzero(self.active)
-        if ids is None or len(ids):
+        if ids is None:
+            self._forward_all()
+        elif len(ids):
             self.batch.forward(ids)
         self.sample = k + 1
         failed.extend(self._invalid(end_time))
@@ -295,10 +298,15 @@ class BatchedRig:
         batch = self.batch
         batch._check(None, batch._b.rollout(None, self.substeps, control, _CTRL_SPEC, []))
 
+    def _forward_all(self) -> None:
+        """``batch.forward()`` for every simulation, likewise without the wrapper."""
+        batch = self.batch
+        batch._check(None, batch._b.forward(None, _ACC_STAGE))
+
     def _invalid(self, time: float) -> list[tuple[int, Divergence]]:
         """Active rigs whose state is not valid now, as MujocoRig.invalid_state judges one."""
-        qpos = self._qpos[:, self._state_qpos]
-        if (not self._warning_counts[:, self._state_warnings].any()
+        qpos = self._checked_qpos()
+        if (not self._checked_warnings().any()
                 and np.abs(qpos).max() <= DIVERGENCE_LIMIT):  # NaN fails it too
             return []
         warned = (self._warning_counts[:, self._warning_ids] > 0) & self.active[:, None]
@@ -318,10 +326,12 @@ class BatchedRig:
         return out
 
 
-def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
-    """``indices`` as a slice when they are consecutive increasing integers (selecting the
-    same elements in the same order, as a view), else as they are."""
+def _columns(array: np.ndarray, indices: np.ndarray):
+    """A function returning ``array[:, indices]`` as it is now: one live view made here
+    when the indices are consecutive increasing integers (the same elements in the same
+    order), else a fancy index per call."""
     n = len(indices)
     if n and np.array_equal(indices, np.arange(indices[0], indices[0] + n)):
-        return slice(int(indices[0]), int(indices[0]) + n)
-    return indices
+        view = array[:, int(indices[0]):int(indices[0]) + n]
+        return lambda: view
+    return lambda: array[:, indices]
