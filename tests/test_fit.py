@@ -270,3 +270,21 @@ def test_the_ratio_misfit_pairs_each_method_with_a_on_the_same_seeds():
     absolute = objective.residuals(record, targets, cells, floor=0.1)
     assert absolute[("t", "B", "body_acc")][0] == math.log(0.75 / 0.8)
     assert paired[("t", "A", "body_acc")] == absolute[("t", "A", "body_acc")]
+
+
+def test_the_commands_run_with_their_default_jobs_and_write_every_output(tmp_path, capsys):
+    """Without --jobs (the default worker count), the JSON on stdout with '-', the figures
+    in the chosen format, status lines on stderr: as the other studies."""
+    import json
+
+    argv = ["--seeds", "1", "--duration", "1", "--settle", "0.5", "--json", "-"]
+    assert main(["tune", "--method", "B", "--budget", "1", *argv,
+                 "--plots", str(tmp_path / "tune"), "--format", "svg"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["schema"] == "onewheel-mj/tune"
+    assert "figures written" in err and (tmp_path / "tune" / "tune_history.svg").stat().st_size
+    assert main(["montecarlo", "--method", "A", "--vary", "body_mass=+-5%", "--samples", "1",
+                 *argv, "--quiet"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["schema"] == "onewheel-mj/montecarlo"
+    assert "written" not in err  # --quiet: no status line (the report is on stderr: --json -)

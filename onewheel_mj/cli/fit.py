@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
-from onewheel_mj.cli.args import add_jobs, check_outputs, key_values, spec_from_args
-from onewheel_mj.cli.fitting import add_run_length, add_state, state_path
-from onewheel_mj.jsonio import write_json
+from onewheel_mj.cli.args import add_jobs, check_study_args, key_values, spec_from_args
+from onewheel_mj.cli.fitting import (
+    add_outputs,
+    add_run_length,
+    add_state,
+    state_path,
+    write_outputs,
+)
 from onewheel_mj.params import ParameterError
 
 # The study's defaults (as in onewheel_mj.experiments.fit; not imported, so that the parser
@@ -59,10 +64,7 @@ def add_subcommand(sub) -> None:
                    help="controller option for every method that takes it (repeatable)")
     add_jobs(p)
     add_state(p, "the fit's")
-    p.add_argument("--json", metavar="OUT.json", help="write the result as JSON")
-    p.add_argument("--plots", metavar="DIR",
-                   help="write the misfit convergence, residual heat map and profiles")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    add_outputs(p, "the misfit convergence, residual heat map and profiles")
     p.set_defaults(func=cmd_fit)
 
 
@@ -73,9 +75,7 @@ def cmd_fit(args) -> int:
     from onewheel_mj.report.fit_tables import format_fit
     from onewheel_mj.spec import resolve
 
-    if args.seeds < 1:
-        raise ParameterError(f"--seeds must be >= 1, got {args.seeds}")
-    check_outputs(args)
+    args.seeds = check_study_args(args, args.seeds)
     state = state_path(args)
     if args.road_rms is not None and any(
             resolve(text.split("=", 1)[0].split("@")[0]) == "excitation.road_rms"
@@ -88,13 +88,7 @@ def cmd_fit(args) -> int:
                  args.budget, args.signals, args.methods, args.floor, args.optimizer,
                  args.cross_validate, options, state, Progress(not args.quiet), args.jobs,
                  args.rng_seed, ratios=args.ratios)
-    print(format_fit(result))
-    if args.json:
-        write_json(args.json, result)
-        print(f"\nresults written to {args.json}")
-    if args.plots:
-        from onewheel_mj.report import fit_plots
+    from onewheel_mj.report import fit_plots
 
-        written = fit_plots.fit_figures(args.plots, result)
-        print(f"{len(written)} figures written to {args.plots}")
+    write_outputs(args, result, format_fit(result), fit_plots.fit_figures)
     return 0

@@ -5,7 +5,18 @@ from __future__ import annotations
 
 import argparse
 
-from onewheel_mj.cli.args import add_rig_options, add_road_rms, writable_file
+from onewheel_mj.cli.args import (
+    add_format,
+    add_quiet,
+    add_rig_options,
+    add_road_rms,
+    make_dir,
+    output_path,
+    report_stream,
+    shown,
+    status,
+    writable_file,
+)
 from onewheel_mj.excitation import SHAPES
 from onewheel_mj.spec import RandomExcitation, RunSpec
 
@@ -44,3 +55,27 @@ def state_path(args) -> str | None:
     if path:
         writable_file(path, "--state")
     return path
+
+
+def add_outputs(p: argparse.ArgumentParser, plots: str) -> None:
+    """``--json`` (``-``: stdout), ``--plots DIR`` with ``--format``, ``--quiet``: as the
+    other studies have them."""
+    p.add_argument("--json", metavar="OUT.json", type=output_path,
+                   help="write the result as JSON ('-': stdout)")
+    p.add_argument("--plots", metavar="DIR", type=output_path, help=f"write {plots} into DIR")
+    add_format(p)
+    add_quiet(p)
+
+
+def write_outputs(args, result: dict, report: str, figures) -> None:
+    """The report on stdout (stderr when ``--json -``), the JSON written atomically, the
+    figures (``figures(directory, result, fmt)``) into ``--plots``; status on stderr."""
+    from onewheel_mj.outputs import write_json
+
+    print(report, file=report_stream(args))
+    if args.json:
+        write_json(args.json, result, "--json")
+        status(args, f"results written to {shown(args.json)}")
+    if args.plots:
+        written = figures(make_dir(args.plots, "--plots"), result, args.format or "png")
+        status(args, f"{len(written)} figures written to {args.plots}")

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from onewheel_mj.cli.args import add_jobs, check_outputs, spec_from_args
-from onewheel_mj.cli.fitting import add_run_length
-from onewheel_mj.jsonio import write_json
+from onewheel_mj.cli.args import add_jobs, check_study_args, spec_from_args
+from onewheel_mj.cli.fitting import add_outputs, add_run_length, write_outputs
 from onewheel_mj.params import ParameterError
 
 DEFAULT_SAMPLES, DEFAULT_SEEDS = 32, 4  # as in onewheel_mj.experiments.montecarlo
@@ -32,9 +31,7 @@ def add_subcommand(sub) -> None:
     p.add_argument("--option", action="append", metavar="KEY=VALUE",
                    help="controller option of the method (repeatable)")
     add_jobs(p)
-    p.add_argument("--json", metavar="OUT.json", help="write the result as JSON")
-    p.add_argument("--plots", metavar="DIR", help="write the histogram of J and of the ratio")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    add_outputs(p, "the histogram of J and of the ratio")
     p.set_defaults(func=cmd_montecarlo)
 
 
@@ -46,19 +43,13 @@ def cmd_montecarlo(args) -> int:
 
     if args.no_calibration is False and args.road_rms is not None:
         raise ParameterError("--road-rms is calibrated over; give --no-calibration with it")
-    check_outputs(args)
+    args.seeds = check_study_args(args, args.seeds)
     options = key_values(args.option, "--option")
     spec = spec_from_args(args, method=args.method, options=options)
     result = montecarlo(spec, args.method, args.vary, args.samples, args.seeds,
                         args.sample_seed, not args.no_calibration, Progress(not args.quiet),
                         args.jobs, options)
-    print(format_montecarlo(result))
-    if args.json:
-        write_json(args.json, result)
-        print(f"\nresults written to {args.json}")
-    if args.plots:
-        from onewheel_mj.report import fit_plots
+    from onewheel_mj.report import fit_plots
 
-        written = fit_plots.montecarlo_figures(args.plots, result)
-        print(f"{len(written)} figures written to {args.plots}")
+    write_outputs(args, result, format_montecarlo(result), fit_plots.montecarlo_figures)
     return 0

@@ -5,8 +5,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from onewheel_mj.cli.args import add_jobs, check_outputs, spec_from_args
-from onewheel_mj.cli.fitting import add_run_length, add_state, state_path
+from onewheel_mj.cli.args import add_jobs, check_study_args, spec_from_args
+from onewheel_mj.cli.fitting import (
+    add_outputs,
+    add_run_length,
+    add_state,
+    state_path,
+    write_outputs,
+)
 from onewheel_mj.jsonio import write_json
 from onewheel_mj.params import ParameterError
 
@@ -43,10 +49,7 @@ def add_subcommand(sub) -> None:
     add_run_length(p, bandwidth=True)
     add_jobs(p)
     add_state(p, "the tuning's")
-    p.add_argument("--json", metavar="OUT.json",
-                   help="write the result as JSON (rewritten after every evaluation)")
-    p.add_argument("--plots", metavar="DIR", help="write the tuning history plot")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    add_outputs(p, "the tuning history plot (the JSON is rewritten after every evaluation)")
     p.set_defaults(func=cmd_tune)
 
 
@@ -82,7 +85,7 @@ def cmd_tune(args) -> int:
         raise ParameterError(f"--rig {' '.join(args.rig)}: give 'paper' or 'fitted FIT.json'")
     if args.no_calibration is False and args.road_rms is not None:
         raise ParameterError("--road-rms is calibrated over; give --no-calibration with it")
-    check_outputs(args)
+    args.seeds = check_study_args(args, args.seeds)
     state = state_path(args)
     spec = spec_from_args(args, method="A", options={})
     calibrate = not args.no_calibration
@@ -93,18 +96,14 @@ def cmd_tune(args) -> int:
         spec = spec.replace(**changes)
         if any(resolve(name) == "excitation.road_rms" for name in changes):
             calibrate = False  # the fit's amplitude belongs to the fitted rig
-    on_update = (lambda partial: write_json(args.json, partial)) if args.json else None
+    # Written after every evaluation (atomically): an interrupted tuning keeps its file.
+    on_update = ((lambda partial: write_json(args.json, partial))
+                 if args.json and args.json != "-" else None)
     result = tune(spec, args.method, args.params, spec.excitation.bandwidth, args.seeds,
                   args.budget, args.optimizer, state, calibrate,
                   args.robustness_bandwidth, Progress(not args.quiet), args.jobs, on_update)
     result["rig"] = args.rig
-    print(format_tune(result))
-    if args.json:
-        write_json(args.json, result)
-        print(f"\nresults written to {args.json}")
-    if args.plots:
-        from onewheel_mj.report import fit_plots
+    from onewheel_mj.report import fit_plots
 
-        written = fit_plots.tune_figures(args.plots, result)
-        print(f"{len(written)} figures written to {args.plots}")
+    write_outputs(args, result, format_tune(result), fit_plots.tune_figures)
     return 0

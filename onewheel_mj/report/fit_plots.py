@@ -1,5 +1,5 @@
-"""Figures of ``fit``, ``tune`` and ``montecarlo`` as PNG files (matplotlib, Agg backend),
-drawn from their JSON-ready results.
+"""Figures of ``fit``, ``tune`` and ``montecarlo`` (matplotlib, Agg backend; PNG at 200 dpi,
+PDF or SVG: :mod:`.style`), drawn from their JSON-ready results and written atomically.
 
 =====================  ======================================================
 fit_convergence.png    misfit per evaluation and the best so far
@@ -21,14 +21,19 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from onewheel_mj.jsonio import atomic_file  # noqa: E402
 from onewheel_mj.paper import LABELS  # noqa: E402
+from onewheel_mj.report.style import (  # noqa: E402
+    DEFAULT_FORMAT,
+    PNG_DPI,
+    check_format,
+    figure_path,
+    save_figure,
+)
 
 
 def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def _best_so_far(values: list) -> np.ndarray:
@@ -48,7 +53,7 @@ def _history_plot(ax, values: list, what: str, log: bool) -> None:
     ax.legend()
 
 
-def fit_figures(directory: str | Path, result: dict) -> list[Path]:
+def fit_figures(directory: str | Path, result: dict, fmt: str = DEFAULT_FORMAT) -> list[Path]:
     """The convergence, residual heat map and profile figures of a fit."""
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
@@ -56,13 +61,14 @@ def fit_figures(directory: str | Path, result: dict) -> list[Path]:
     fig, ax = plt.subplots(figsize=(6, 4))
     _history_plot(ax, [h["misfit"] for h in result["history"]], "misfit chi^2", log=True)
     ax.set_title(f"fit on Table(s) {' '.join(result['fit_on'])}")
-    written.append(_save(fig, out / "fit_convergence.png"))
+    written.append(_save(fig, figure_path(out, "fit_convergence", fmt)))
     if result["tables"]:
-        written.append(_residuals(out / "fit_residuals.png", result["tables"]))
+        written.append(_residuals(figure_path(out, "fit_residuals", fmt), result["tables"]))
     profile = result["uncertainty"].get("profile", {}).get("unknowns", {})
     numeric = [n for n in result["unknowns"] if "interval" in profile.get(n, {})]
     if numeric:
-        written.append(_profiles(out / "fit_profiles.png", result, numeric, profile))
+        written.append(_profiles(figure_path(out, "fit_profiles", fmt), result, numeric,
+                                 profile))
     return written
 
 
@@ -84,8 +90,13 @@ def _residuals(path: Path, tables: dict) -> Path:
         ax.set_title(f"Table {name} ({table['bandwidth']:g} Hz, "
                      f"{'fitted' if table['fitted'] else 'predicted'})")
     fig.colorbar(image, ax=axes[0].tolist(), label="log(model / target)")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    # Not save_figure: its tight_layout cannot place a colorbar shared by several axes.
+    fmt = check_format(path.suffix.lstrip("."))
+    try:
+        with atomic_file(path) as tmp:
+            fig.savefig(tmp, format=fmt, dpi=PNG_DPI if fmt == "png" else None)
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -112,7 +123,7 @@ def _profiles(path: Path, result: dict, names: list[str], profile: dict) -> Path
     return _save(fig, path)
 
 
-def tune_figures(directory: str | Path, result: dict) -> list[Path]:
+def tune_figures(directory: str | Path, result: dict, fmt: str = DEFAULT_FORMAT) -> list[Path]:
     """The tuning history."""
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
@@ -122,10 +133,11 @@ def tune_figures(directory: str | Path, result: dict) -> list[Path]:
         ax.axhline(result["paper"]["J"], color="tab:green", ls="--", label="paper's parameters")
         ax.legend()
     ax.set_title(f"tune {result['method']} at {result['bandwidth']:g} Hz")
-    return [_save(fig, out / "tune_history.png")]
+    return [_save(fig, figure_path(out, "tune_history", fmt))]
 
 
-def montecarlo_figures(directory: str | Path, result: dict) -> list[Path]:
+def montecarlo_figures(directory: str | Path, result: dict,
+                       fmt: str = DEFAULT_FORMAT) -> list[Path]:
     """Histograms of J and of its ratio to passive over the sampled rigs."""
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
@@ -146,4 +158,4 @@ def montecarlo_figures(directory: str | Path, result: dict) -> list[Path]:
         ax.set_xlabel(label)
         ax.set_ylabel("samples")
     fig.suptitle(f"method {result['method']}: {len(ok)} sampled rigs (dotted: 5% and 95%)")
-    return [_save(fig, out / "montecarlo_hist.png")]
+    return [_save(fig, figure_path(out, "montecarlo_hist", fmt))]
