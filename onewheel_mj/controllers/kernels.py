@@ -185,3 +185,34 @@ def fuzzy_law(body_acc, body_vel, body_disp, filtered, state, weights, a, b, c, 
     for i in range(s_out.size):
         s_out[i] = s_out[i] / s_max
     fuzzy_output(s_out, breakpoints, grades, sizes, coefficients, voltage_out)
+
+
+@njit(**_JIT)
+def observer_controller_step(body_acc, body_vel, body_disp, wheel_vel, wheel_disp, wheel_acc,
+                             filtered, filter_state, weights, a, b, c, breakpoints, grades,
+                             sizes, coefficients, current, previous, state, history, pending,
+                             shift, update, gain, s_out, road_out, voltage_out, provisional):
+    """Method D's whole :meth:`.methods.FuzzyController.step` after the first sample, in one
+    call: :func:`fuzzy_law`, :func:`observer_step`, then per row ``v = u_f + (g what) / 77``
+    and its saturation for :meth:`.observer.DisturbanceObserver.provisional` (NaN kept, as
+    ``np.minimum(np.maximum(v, -limit), limit)`` keeps it), the same operations in the same
+    order as the wrappers perform them.
+
+    ``weights`` = (alpha, beta, gamma, s_max, d, g, force_per_volt, limit): the fuzzy
+    weights, the compensator's D, the signed observer feedback gain g [N/m], the volts to
+    newtons of the valve and its voltage limit; the rest as for the two kernels.
+    """
+    fuzzy_law(body_acc, body_vel, body_disp, filtered, filter_state, weights[:4], a, b, c,
+              weights[4], breakpoints, grades, sizes, coefficients, s_out, voltage_out)
+    observer_step(body_vel, body_disp, wheel_vel, wheel_disp, body_acc, wheel_acc, current,
+                  previous, state, history, pending, shift, update, gain, road_out)
+    feedback, force_per_volt, limit = weights[5], weights[6], weights[7]
+    for i in range(voltage_out.size):
+        v = voltage_out[i] + (feedback * road_out[i]) / force_per_volt
+        voltage_out[i] = v
+        clipped = v
+        if clipped < -limit:
+            clipped = -limit
+        if clipped > limit:
+            clipped = limit
+        provisional[i] = clipped

@@ -89,6 +89,13 @@ class FuzzyController:
                            else (np.zeros((1, 1)), np.zeros(1), np.zeros(1), 0.0))
         self._law_constants = (weights, *filter_matrices, *self.reasoner.tables)
         self._no_state = np.zeros((1, 1))
+        # observer_controller_step's: the weights with D, the signed feedback gain, the
+        # valve's N/V and its voltage limit, then the compensator and the rules
+        actuator = rig.actuator
+        self._step_constants = (
+            np.array([*weights, filter_matrices[3], self.observer_gain_force,
+                      actuator.force_per_volt, actuator.max_voltage], dtype=float),
+            *filter_matrices[:3], *self.reasoner.tables)
         self.reset()
 
     def reset(self) -> None:
@@ -100,6 +107,10 @@ class FuzzyController:
         self.fuzzy_variable: float | np.ndarray = float("nan")
 
     def step(self, reading: SensorReading) -> float | np.ndarray:
+        observer = self.observer
+        if (observer is not None and kernels().ENABLED and observer.state is not None
+                and observer.state.shape[:-1] == np.shape(reading.body_vel)):
+            return self._step_compiled(reading)
         body = [np.asarray(v, dtype=float)
                 for v in (reading.body_acc, reading.body_vel, reading.body_disp)]
         if kernels().ENABLED:  # s and u_f by the compiled kernel: the same operations
@@ -118,6 +129,57 @@ class FuzzyController:
             self.observer.provisional(np.minimum(np.maximum(voltage, -limit), limit))
             self.road_estimate = output_like(road)
         return output_like(voltage)
+
+    def _step_compiled(self, reading: SensorReading) -> float | np.ndarray:
+        """:meth:`step` with an observer after its first sample, by one call of
+        :func:`~onewheel_mj.controllers.kernels.observer_controller_step` (the same
+        operations; the compensator's and the observer's state updated in place)."""
+        observer = self.observer
+        state = observer.state
+        signals = [np.asarray(v, dtype=float) for v in (
+            reading.body_acc, reading.body_vel, reading.body_disp, reading.wheel_vel,
+            reading.wheel_disp, reading.wheel_acc)]
+        gc = self.compensator
+        pending = observer._pending
+        shift = pending is not None
+        if (state.ndim == 2 and pending is not None and gc is not None
+                and gc.state is not None and gc.state.shape[0] == state.shape[0]):
+            # a batch of rigs in flight (the engine's case): every array already (n, ...)
+            n = state.shape[0]
+            s, road, voltage, saturated = out = np.empty((4, n))
+            current = np.empty((n, 8))
+            kernels().observer_controller_step(
+                *signals, True, gc.state, *self._step_constants, current, observer._previous,
+                state, observer._history, pending, True, observer._update_matrix,
+                observer.gain, s, road, voltage, saturated)
+            observer._previous, observer._pending = current, saturated
+            observer.estimate = self.road_estimate = road
+            self.fuzzy_variable = s
+            return voltage
+        batch, order = state.shape[:-1], state.shape[-1]
+        signals = [v.reshape(-1) for v in signals]
+        n = signals[0].size
+        if gc is None:
+            filter_state = self._no_state
+        else:
+            if gc.state is None or gc.state.shape[:-1] != batch:
+                gc.state = np.zeros((*batch, gc.b.size))
+            filter_state = gc.state.reshape(-1, gc.b.size)
+        out = np.empty((4, n))  # s, what, v, the saturated v
+        current = np.empty((n, 8))
+        kernels().observer_controller_step(
+            *signals, gc is not None, filter_state, *self._step_constants, current,
+            observer._previous.reshape(-1, 8), state.reshape(-1, order),
+            observer._history.reshape(-1, observer.delay_samples + 2),
+            pending.reshape(-1) if shift else out[3], shift, observer._update_matrix,
+            observer.gain, out[0], out[1], out[2], out[3])
+        observer._previous = current.reshape(*batch, 8)
+        observer._pending = out[3].reshape(batch)
+        road = output_like(out[1].reshape(batch))
+        observer.estimate = road
+        self.road_estimate = road
+        self.fuzzy_variable = output_like(out[0].reshape(batch))
+        return output_like(out[2].reshape(batch))
 
     def _fuzzy_law_compiled(self, body_acc: np.ndarray, body_vel: np.ndarray,
                             body_disp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
