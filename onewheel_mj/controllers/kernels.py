@@ -216,3 +216,17 @@ def observer_controller_step(body_acc, body_vel, body_disp, wheel_vel, wheel_dis
         if clipped > limit:
             clipped = limit
         provisional[i] = clipped
+
+
+@njit(**_JIT)
+def observer_controller_batch_step(body_acc, body_vel, body_disp, wheel_vel, wheel_disp,
+                                   wheel_acc, filter_state, weights, a, b, c, breakpoints,
+                                   grades, sizes, coefficients, update, gain, current,
+                                   previous, state, history, pending, out):
+    """:func:`observer_controller_step` with a compensator, after a voltage was applied
+    (``shift``), its four outputs the rows of ``out`` (4, n): s, what, v, saturated v.
+    Fewer arguments: each one costs the call as much as a row of arithmetic."""
+    observer_controller_step(body_acc, body_vel, body_disp, wheel_vel, wheel_disp, wheel_acc,
+                             True, filter_state, weights, a, b, c, breakpoints, grades, sizes,
+                             coefficients, current, previous, state, history, pending, True,
+                             update, gain, out[0], out[1], out[2], out[3])

@@ -96,6 +96,8 @@ class FuzzyController:
             np.array([*weights, filter_matrices[3], self.observer_gain_force,
                       actuator.force_per_volt, actuator.max_voltage], dtype=float),
             *filter_matrices[:3], *self.reasoner.tables)
+        self._batch_constants = self._step_constants + (
+            () if self.observer is None else (self.observer._update_matrix, self.observer.gain))
         self.reset()
 
     def reset(self) -> None:
@@ -146,12 +148,12 @@ class FuzzyController:
                 and gc.state is not None and gc.state.shape[0] == state.shape[0]):
             # a batch of rigs in flight (the engine's case): every array already (n, ...)
             n = state.shape[0]
-            s, road, voltage, saturated = out = np.empty((4, n))
+            out = np.empty((4, n))
             current = np.empty((n, 8))
-            kernels().observer_controller_step(
-                *signals, True, gc.state, *self._step_constants, current, observer._previous,
-                state, observer._history, pending, True, observer._update_matrix,
-                observer.gain, s, road, voltage, saturated)
+            kernels().observer_controller_batch_step(
+                *signals, gc.state, *self._batch_constants, current, observer._previous,
+                state, observer._history, pending, out)
+            s, road, voltage, saturated = out
             observer._previous, observer._pending = current, saturated
             observer.estimate = self.road_estimate = road
             self.fuzzy_variable = s
