@@ -148,7 +148,7 @@ def simulate_batch(
             if j >= 0:  # what the controller estimated, as it says after its step
                 row[2, where] = getattr(controller, "road_estimate", np.nan)
                 row[3, where] = getattr(controller, "fuzzy_variable", np.nan)
-        if not np.isfinite(command).all():
+        if np.count_nonzero(np.isfinite(command)) != n:  # (cheaper than .all())
             for i in np.flatnonzero(~np.isfinite(command) & rig.active):
                 stopped(i, Divergence(time, "valve_voltage", float(command[i]),
                                       "controller output not finite"), k, recorded=False)

@@ -306,8 +306,9 @@ class BatchedRig:
     def _invalid(self, time: float) -> list[tuple[int, Divergence]]:
         """Active rigs whose state is not valid now, as MujocoRig.invalid_state judges one."""
         qpos = self._checked_qpos()
-        if (not self._checked_warnings().any()
-                and np.abs(qpos).max() <= DIVERGENCE_LIMIT):  # NaN fails it too
+        # count_nonzero: the cheapest "any" of a small array; NaN fails the <= too
+        if (not np.count_nonzero(self._checked_warnings())
+                and np.abs(qpos).max() <= DIVERGENCE_LIMIT):
             return []
         warned = (self._warning_counts[:, self._warning_ids] > 0) & self.active[:, None]
         with np.errstate(invalid="ignore"):
