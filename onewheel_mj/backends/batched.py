@@ -306,9 +306,9 @@ class BatchedRig:
     def _invalid(self, time: float) -> list[tuple[int, Divergence]]:
         """Active rigs whose state is not valid now, as MujocoRig.invalid_state judges one."""
         qpos = self._checked_qpos()
-        # count_nonzero: the cheapest "any" of a small array; NaN fails the <= too
+        # count_nonzero: the cheapest "any"/"all" of a small array; NaN fails the <= too
         if (not np.count_nonzero(self._checked_warnings())
-                and np.abs(qpos).max() <= DIVERGENCE_LIMIT):
+                and np.count_nonzero(np.abs(qpos) <= DIVERGENCE_LIMIT) == qpos.size):
             return []
         warned = (self._warning_counts[:, self._warning_ids] > 0) & self.active[:, None]
         with np.errstate(invalid="ignore"):
