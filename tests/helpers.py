@@ -1,5 +1,5 @@
-"""Test controllers shared by several test modules (imported as ``helpers``: pytest puts this
-folder on sys.path)."""
+"""Test controllers and readers shared by several test modules (imported as ``helpers``:
+pytest puts this folder on sys.path)."""
 
 import math
 
@@ -18,3 +18,21 @@ class NanAfter:
 
     def step(self, reading):
         return math.nan if reading.time >= self.t_bad else 0.0
+
+
+def read_back(path):
+    """(entity paths of a Rerun recording, view queries and view names of its blueprint),
+    read with rerun-sdk's RrdReader."""
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(path)
+    entities = {c.entity_path for c in reader.store().stream()}
+    queries, names = [], []
+    for chunk in reader.store(store=reader.blueprints()[0]).stream():
+        batch = chunk.to_record_batch()
+        for column in batch.schema.names:
+            if column.endswith("ViewContents:query"):
+                queries += batch.column(column).to_pylist()
+            if column.endswith("ViewBlueprint:display_name"):
+                names += [n[0] for n in batch.column(column).to_pylist()]
+    return entities, queries, names

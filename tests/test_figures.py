@@ -161,26 +161,17 @@ def test_method_colours_are_fixed_and_levels_use_another_scheme():
 def test_reproduce_records_every_run_with_an_overlay_blueprint(tmp_path):
     """Each method and seed its own subtree; the blueprint's overlay view holds the four
     methods' seed-0 body acceleration (read back with rerun-sdk's RrdReader)."""
-    from rerun.chunk import RrdReader
+    from helpers import read_back
 
     path = tmp_path / "runs.rrd"
     assert main(["reproduce", "--seeds", "2", "--bandwidth", "5", "--duration", "2",
                  "--settle", "0.5", "--quiet", "--rerun-save", str(path)]) == 0
-    reader = RrdReader(path)
-    entities = {c.entity_path for c in reader.store().stream()}
+    entities, queries, names = read_back(path)
     for m in "ABCD":
         for seed in (0, 1):
             assert f"/runs/5.0Hz/{m}/seed{seed}/signals/body_acc" in entities
     assert "/runs/5.0Hz/D/seed0/signals/road_hat" in entities  # the observer's estimate
     assert "/runs/5.0Hz/A/seed0/signals/road_hat" not in entities  # A has none
-    queries, names = [], []
-    for chunk in reader.store(store=reader.blueprints()[0]).stream():
-        batch = chunk.to_record_batch()
-        for column in batch.schema.names:
-            if column.endswith("ViewContents:query"):
-                queries += batch.column(column).to_pylist()
-            if column.endswith("ViewBlueprint:display_name"):
-                names += [n[0] for n in batch.column(column).to_pylist()]
     overlay = [f"+ /runs/5.0Hz/{m}/seed0/signals/body_acc" for m in "ABCD"]
     assert overlay in queries
     assert any("A, B, C, D" in n for n in names)

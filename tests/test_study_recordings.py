@@ -3,27 +3,12 @@ recording, read back with rerun-sdk 0.41's RrdReader (entity tree and blueprint)
 studies (0.5 s records, 2 seeds) so that each test takes a few seconds."""
 
 import pytest
-from rerun.chunk import RrdReader
+from helpers import read_back
 
 from onewheel_mj.cli import main
 from onewheel_mj.rerun_log import StudyRecorder, entity_part
 
 TINY = ["--seeds", "2", "--duration", "0.5", "--settle", "0.1", "--quiet", "--jobs", "1"]
-
-
-def read_back(path):
-    """(entity paths of the recording, view queries and view names of its blueprint)."""
-    reader = RrdReader(path)
-    entities = {c.entity_path for c in reader.store().stream()}
-    queries, names = [], []
-    for chunk in reader.store(store=reader.blueprints()[0]).stream():
-        batch = chunk.to_record_batch()
-        for column in batch.schema.names:
-            if column.endswith("ViewContents:query"):
-                queries += batch.column(column).to_pylist()
-            if column.endswith("ViewBlueprint:display_name"):
-                names += [n[0] for n in batch.column(column).to_pylist()]
-    return entities, queries, names
 
 
 def test_sweep_records_each_value_method_and_seed_with_an_overlay_per_value(tmp_path):
