@@ -73,6 +73,16 @@ class Excitation:
         return np.asarray(self.force(t0 + (np.arange(n) + 0.5) * step))
 
 
+def _filtered(white: np.ndarray, gain: np.ndarray) -> np.ndarray:
+    """``irfft(rfft(white) * gain)`` of the record's length, by ``scipy.fft``: the same
+    pocketfft transforms as ``numpy.fft`` (the same bits, checked by the regression tests),
+    about twice as fast for the prime lengths the runs use (12011 samples for the default
+    12.01 s), because scipy keeps the transform's plan between calls."""
+    import scipy.fft  # loaded with scipy.signal anyway: no start-up cost
+
+    return scipy.fft.irfft(scipy.fft.rfft(white) * gain, n=len(white))
+
+
 def _grid(duration: float, sample_dt: float) -> int:
     if not (math.isfinite(duration) and duration > 0):
         raise ParameterError(f"duration must be a finite number > 0 s, got {duration!r}")
@@ -132,7 +142,7 @@ def band_limited_noise(
             raise ParameterError(f"Butterworth order must be an integer >= 1, got {order!r}")
         gain = 1.0 / np.sqrt(1.0 + (freqs / bandwidth) ** (2 * order))
     gain[0] = 0.0  # zero-mean force
-    shaped = np.fft.irfft(np.fft.rfft(white) * gain, n=n)
+    shaped = _filtered(white, gain)
     # Expected variance of the shaped unit-variance white noise: sum of |gain|^2 over the
     # full (two-sided) spectrum divided by n. Scaling by it fixes the *process* RMS.
     weights = np.full(len(freqs), 2.0)
@@ -325,7 +335,7 @@ def iso8608_road(
         weights[-1] = 1.0
     gain = np.sqrt(n * power / weights)
     white = np.random.default_rng(int(seed)).standard_normal(n)
-    road = np.fft.irfft(np.fft.rfft(white) * gain, n=n)
+    road = _filtered(white, gain)
     return Excitation(road * support_stiffness, sample_dt, support_stiffness,
                       f"ISO 8608 class {road_class} at {speed:g} m/s "
                       f"({f1:.3g}-{f2:.3g} Hz), seed {seed}")

@@ -99,3 +99,17 @@ def test_the_fade_in_never_reaches_into_the_record():
     from onewheel_mj.excitation import fade_for
 
     assert fade_for(2.0) == 0.5 and fade_for(0.2) == 0.2 and fade_for(0.0) == 0.0
+
+
+@pytest.mark.parametrize("n", [12011, 6011, 2011, 1024, 1000])
+def test_the_noise_filter_gives_numpy_fft_bits(n):
+    """The random roads are shaped by scipy.fft (faster: it keeps its plans); the records
+    must still be numpy.fft's, bit for bit, or every pinned number would move."""
+    from onewheel_mj.excitation import _filtered
+
+    for seed in range(3):
+        white = np.random.default_rng(seed).standard_normal(n)
+        gain = (np.fft.rfftfreq(n, d=1e-3) <= 5.0).astype(float)
+        gain[0] = 0.0
+        assert np.array_equal(_filtered(white, gain),
+                              np.fft.irfft(np.fft.rfft(white) * gain, n=n))
