@@ -151,14 +151,21 @@ class FrictionConfig(metaclass=_ByMode):
         """A run's metadata: mode, sliding force and ``mu`` (None where there are no contacts)."""
         return {"mode": self.mode, "sliding_force": self.sliding_force, "mu": None}
 
-    def configure_spec(self, spec, params) -> None:
-        """Edit the rig's MjSpec (``mujoco.MjSpec``) for this mode, masses included.
+    @classmethod
+    def edit_structure(cls, spec) -> None:
+        """Add or delete elements of the rig's MjSpec (``mujoco.MjSpec``) for this mode: what
+        depends on the mode alone, never on its numbers (the model keeps the result as a
+        template per mode, copied for each build).
 
         The MJCF holds the bushing bodies and the bushing-pole contact pairs; a mode
         without contacts deletes them.
         """
-        _set_masses(spec, params, 0.0)
         _delete_bushings(spec)
+
+    def configure_spec(self, spec, params) -> None:
+        """Set this mode's numbers, masses included, on a spec that
+        :meth:`edit_structure` has edited."""
+        _set_masses(spec, params, 0.0)
 
 
 def from_options(mode: str, level: float | None = None, mu: float | None = None,
@@ -294,6 +301,10 @@ class ContactFriction(FrictionConfig):
                 f"friction mode 'contact' needs body_mass and wheel_mass above the bushings' "
                 f"{bushing_total} kg, got {params.body_mass:g} and {params.wheel_mass:g} kg"
             )
+
+    @classmethod
+    def edit_structure(cls, spec) -> None:
+        """The bushings and their contact pairs stay."""
 
     def configure_spec(self, spec, params) -> None:
         self.check_params(params)

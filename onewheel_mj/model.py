@@ -4,7 +4,9 @@
 rig's structure; :func:`build_spec` rewrites every physical number from
 :class:`~onewheel_mj.params.RigParams` through MjSpec, so the MJCF used at run
 time always carries the dataclass's numbers; the friction mode edits the spec itself
-(:meth:`onewheel_mj.friction.FrictionConfig.configure_spec`).
+(its elements once per process, :meth:`~onewheel_mj.friction.FrictionConfig.edit_structure`,
+on a template every build copies; its numbers per build,
+:meth:`~onewheel_mj.friction.FrictionConfig.configure_spec`).
 
 Variants (keyword arguments of :func:`build_model`):
 
@@ -19,6 +21,8 @@ Variants (keyword arguments of :func:`build_model`):
 
 from __future__ import annotations
 
+import os
+import threading
 from dataclasses import dataclass
 from importlib import resources
 
@@ -109,7 +113,7 @@ def build_spec(options: ModelOptions) -> mujoco.MjSpec:
     """The rig's MjSpec with every number taken from ``options``."""
     p = options.params
     act = p.actuator
-    spec = mujoco.MjSpec.from_file(model_path())
+    spec = _template(type(options.friction))
     spec.option.timestep = options.timestep
     spec.option.integrator = INTEGRATORS[options.integrator]
     for key, value in options.solver:
@@ -164,6 +168,25 @@ def build_spec(options: ModelOptions) -> mujoco.MjSpec:
 
     options.friction.configure_spec(spec, p)
     return spec
+
+
+_templates: dict[tuple, mujoco.MjSpec] = {}
+_templates_lock = threading.Lock()
+
+
+def _template(mode: type) -> mujoco.MjSpec:
+    """The MJCF as parsed, with friction mode ``mode``'s elements added or deleted
+    (``edit_structure``): kept per mode and per version of the file, so that a build copies
+    it (~0.04 ms) instead of parsing the file and deleting elements again (~1.3 ms)."""
+    path = model_path()
+    key = (mode, path, os.stat(path).st_mtime_ns)
+    with _templates_lock:
+        template = _templates.get(key)
+        if template is None:
+            template = mujoco.MjSpec.from_file(path)
+            mode.edit_structure(template)
+            _templates[key] = template
+        return template.copy()
 
 
 def _linear(coefficient: float) -> np.ndarray:

@@ -97,3 +97,31 @@ def test_changing_the_integrator_after_building_is_refused_when_stepping():
     rig.model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
     with callbacks.installed("python"), pytest.raises(ParameterError, match="integrator"):
         rig.advance(1.0)
+
+
+def _model_arrays(model: mujoco.MjModel) -> dict:
+    return {name: np.array(getattr(model, name)) for name in dir(model)
+            if not name.startswith("_") and isinstance(getattr(model, name), np.ndarray)}
+
+
+def test_a_build_from_the_kept_template_equals_one_from_the_file():
+    """build_model copies a per-mode template (the MJCF parsed once, the friction mode's
+    elements deleted once): a build must not edit the template for the next one, and a
+    model from the template must equal one from a freshly parsed file, array for array."""
+    import onewheel_mj.model as model_module
+
+    contact = FrictionConfig(mode="contact", mu=0.3, preload=5.0)
+    coulomb = FrictionConfig(mode="coulomb", body_force=2.0, wheel_force=1.0)
+    variants = [ModelOptions(), ModelOptions(friction=contact), ModelOptions(friction=coulomb),
+                ModelOptions(params=RigParams(body_mass=300.0), susp_travel=0.01)]
+    model_module._templates.clear()  # every first build below parses the file
+    fresh = []
+    for options in variants:
+        model_module._templates.clear()
+        fresh.append(_model_arrays(build_model(options)))
+    for options, first in zip(variants * 2, fresh * 2, strict=True):  # templates kept now
+        again = _model_arrays(build_model(options))
+        assert again.keys() == first.keys()
+        for name, values in first.items():
+            assert np.array_equal(values, again[name], equal_nan=True), name
+    assert len(model_module._templates) == 3  # one per friction mode

@@ -62,10 +62,21 @@ def layout_key(model: mujoco.MjModel) -> tuple:
     """What must agree for two models to share one batch: MjData's layout (every size of
     the model), the timestep (the substeps of a sample) and the integrator (how the
     vibrator is driven: :func:`~onewheel_mj.backends.mujoco_rig.vibrator_act`)."""
-    sizes = tuple((name, getattr(model, name)) for name in sorted(dir(model))
-                  if name.startswith("n") and isinstance(getattr(model, name, None), int))
+    sizes = tuple((name, getattr(model, name)) for name in _size_names(model))
     return (float(model.opt.timestep), int(model.opt.integrator), vibrator_act(model),
             mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION), sizes)
+
+
+_SIZE_NAMES: tuple[str, ...] = ()
+
+
+def _size_names(model: mujoco.MjModel) -> tuple[str, ...]:
+    """MjModel's integer size attributes (nq, nv, nu, ...), found once per process."""
+    global _SIZE_NAMES
+    if not _SIZE_NAMES:
+        _SIZE_NAMES = tuple(name for name in sorted(dir(model)) if name.startswith("n")
+                            and isinstance(getattr(model, name, None), int))
+    return _SIZE_NAMES
 
 
 class BatchedRig:
