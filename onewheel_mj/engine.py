@@ -139,7 +139,7 @@ def simulate_batch(
     for k in range(total):
         time = sample_times[k]
         measured = rig.sensors()
-        reading = SensorReading(time, *measured)
+        reading = SensorReading.from_rows(time, measured)
         j = k - n_settle
         row = loop[j] if j >= 0 else settle_row  # row[1] the command, row[0] the voltage
         command = row[1]
@@ -167,7 +167,7 @@ def simulate_batch(
                 on_record(j, first)
         if progress is not None:
             progress(k + 1, total)
-        failed = rig.advance(voltage)
+        failed = rig.advance(voltage, saturated=True)
         if failed:
             for i, record in failed:
                 stopped(i, record, k, recorded=True)

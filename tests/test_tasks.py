@@ -398,8 +398,8 @@ def test_the_task_physics_steps_through_one_rig_core_and_the_runner_through_the_
     monkeypatch.setattr(MujocoRig, "step", lambda self, n=None: (stepped.append(self),
                                                                  step(self, n))[1])
     batched, advance = [], BatchedRig.advance
-    monkeypatch.setattr(BatchedRig, "advance", lambda self, v: (batched.append(self),
-                                                                advance(self, v))[1])
+    monkeypatch.setattr(BatchedRig, "advance", lambda self, *v, **kw: (
+        batched.append(self), advance(self, *v, **kw))[1])
     env.reset()
     env.step(np.zeros(1))
     assert stepped == [rig]

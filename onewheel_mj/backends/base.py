@@ -48,6 +48,27 @@ class SensorReading:
     def as_dict(self) -> dict[str, float | np.ndarray]:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
+    @classmethod
+    def from_rows(cls, time: float, rows: np.ndarray) -> SensorReading:
+        """The reading whose fields are the rows of ``rows`` (7, n), in field order: the
+        batched engine's, once per sample. The same object ``SensorReading(time, *rows)``
+        makes, built without the frozen ``__init__`` (a third of its cost), and holding
+        ``rows`` itself as ``matrix`` for compiled controllers that take the sensors as
+        one array (``None`` on a reading made the usual way)."""
+        reading = _new(cls)
+        values = reading.__dict__
+        values["time"] = time
+        values.update(zip(SENSOR_FIELDS, rows, strict=True))
+        values["matrix"] = rows
+        return reading
+
+    @property
+    def matrix(self) -> np.ndarray | None:
+        return self.__dict__.get("matrix")
+
+
+_new = object.__new__
+
 
 @dataclass(frozen=True)
 class Divergence:

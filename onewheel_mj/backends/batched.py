@@ -56,6 +56,7 @@ from onewheel_mj.params import ParameterError
 QPOS_NAMES = ("body_disp", "wheel_disp", "table_disp")
 _CTRL_SPEC = int(mujoco.mjtState.mjSTATE_CTRL)
 _ACC_STAGE = int(mujoco.mjtStage.mjSTAGE_ACC)
+_LIMIT_SQUARED = DIVERGENCE_LIMIT**2
 
 
 def layout_key(model: mujoco.MjModel) -> tuple:
@@ -258,9 +259,12 @@ class BatchedRig:
 
     # -- stepping ----------------------------------------------------------------------------
 
-    def advance(self, voltages: np.ndarray) -> list[tuple[int, Divergence]]:
-        """Hold each active rig's (saturated) voltage for one sample; returns the rigs that
-        became invalid (index, record), which are not stepped again."""
+    def advance(self, voltages: np.ndarray,
+                saturated: bool = False) -> list[tuple[int, Divergence]]:
+        """Hold each active rig's voltage, saturated to its valve range, for one sample;
+        returns the rigs that became invalid (index, record), which are not stepped again.
+        ``saturated``: the voltages are already within the range (the engine's, which it
+        records): not clipped again."""
         if self.needs_callbacks:  # without them the valve and the extra spring vanish
             require_installed()
         k, s = self.sample, self.substeps
@@ -271,7 +275,9 @@ class BatchedRig:
             rows, control = ids, np.empty((len(ids), s, self._ctrl.shape[1]))
         if self._held.size:  # the inputs held as they are
             control[:, :, self._held] = self._ctrl[rows][:, None, self._held]
-        if ids is None:
+        if saturated:
+            volts = voltages if ids is None else voltages[ids]
+        elif ids is None:
             volts = np.minimum(np.maximum(voltages, self._min_voltage), self.max_voltage)
         else:
             volts = np.minimum(np.maximum(voltages[ids], -self.max_voltage[ids]),
@@ -317,9 +323,10 @@ class BatchedRig:
     def _invalid(self, time: float) -> list[tuple[int, Divergence]]:
         """Active rigs whose state is not valid now, as MujocoRig.invalid_state judges one."""
         qpos = self._checked_qpos()
-        # count_nonzero: the cheapest "any"/"all" of a small array; NaN fails the <= too
-        if (not np.count_nonzero(self._checked_warnings())
-                and np.count_nonzero(np.abs(qpos) <= DIVERGENCE_LIMIT) == qpos.size):
+        # every |q| <= limit if the sum of squares is (NaN and inf fail the <= too), in one
+        # call; the exact test below decides when it is not
+        if (np.vdot(qpos, qpos) <= _LIMIT_SQUARED
+                and not np.count_nonzero(self._checked_warnings())):
             return []
         warned = (self._warning_counts[:, self._warning_ids] > 0) & self.active[:, None]
         with np.errstate(invalid="ignore"):

@@ -50,6 +50,9 @@ OBSERVER_FEEDBACK_GAIN = 3500.0
 DEFAULT_OBSERVER_SIGN = +1
 
 
+_FLOAT = np.dtype(float)
+
+
 class FuzzyController:
     """Methods B, C, D: function-type fuzzy control, optional compensator and observer.
 
@@ -98,6 +101,8 @@ class FuzzyController:
             *filter_matrices[:3], *self.reasoner.tables)
         self._batch_constants = self._step_constants + (
             () if self.observer is None else (self.observer._update_matrix, self.observer.gain))
+        # _step_rows applies: an observer and a compensator (Method D's structure)
+        self._rows_ready = self.observer is not None and self.compensator is not None
         self.reset()
 
     def reset(self) -> None:
@@ -109,6 +114,10 @@ class FuzzyController:
         self.fuzzy_variable: float | np.ndarray = float("nan")
 
     def step(self, reading: SensorReading) -> float | np.ndarray:
+        if self._rows_ready and reading.matrix is not None:
+            voltage = self._step_rows(reading.matrix)
+            if voltage is not None:
+                return voltage
         observer = self.observer
         if (observer is not None and kernels().ENABLED and observer.state is not None
                 and observer.state.shape[:-1] == np.shape(reading.body_vel)):
@@ -131,6 +140,29 @@ class FuzzyController:
             self.observer.provisional(np.minimum(np.maximum(voltage, -limit), limit))
             self.road_estimate = output_like(road)
         return output_like(voltage)
+
+    def _step_rows(self, sensors: np.ndarray) -> np.ndarray | None:
+        """:meth:`_step_compiled`'s batch case for a reading the engine made
+        (:meth:`SensorReading.from_rows`): the sensors passed as the one (7, n) array they
+        are, with the fewest Python operations (this is most of a run's Python time).
+        None when the case does not apply (the first sample, another batch shape, the
+        kernels disabled): the caller takes the general path."""
+        observer, gc = self.observer, self.compensator
+        state, pending, n = observer.state, observer._pending, sensors.shape[1]
+        if (pending is None or state is None or state.shape != (n, state.shape[-1])
+                or gc.state is None or gc.state.shape[0] != n or sensors.dtype != _FLOAT
+                or not kernels().ENABLED):
+            return None
+        out = np.empty((4, n))
+        current = np.empty((n, 8))
+        kernels().observer_controller_rows_step(
+            sensors, gc.state, *self._batch_constants, current, observer._previous, state,
+            observer._history, pending, out)
+        s, road, voltage, saturated = out
+        observer._previous, observer._pending = current, saturated
+        observer.estimate = self.road_estimate = road
+        self.fuzzy_variable = s
+        return voltage
 
     def _step_compiled(self, reading: SensorReading) -> float | np.ndarray:
         """:meth:`step` with an observer after its first sample, by one call of
