@@ -125,12 +125,14 @@ def simulate_batch(
     # samples each rig recorded: all of them, unless it stops (set when it does)
     n_done = np.full(n, n_record, dtype=np.int64)
     divergence: list[Divergence | None] = [None] * n
-    settle_row = np.full((len(_LOOP), n), np.nan)  # what a settling sample computes
     max_voltage = rig.max_voltage
     min_voltage = -max_voltage
     total = n_settle + n_record
     sample_times = [rig.time_of(k) for k in range(total)]
-    drivers = [(c, rows, slice(None) if rows is None else rows) for c, rows in controllers]
+    drivers = [(c.step, c, rows, slice(None) if rows is None else rows)
+               for c, rows in controllers]
+    read, advance, cylinder_force = rig.sensors, rig.advance, rig.cylinder_force
+    from_rows = SensorReading.from_rows
 
     def stopped(i: int, record: Divergence, k: int, recorded: bool) -> None:
         divergence[i] = record
@@ -138,36 +140,41 @@ def simulate_batch(
 
     for k in range(total):
         time = sample_times[k]
-        measured = rig.sensors()
-        reading = SensorReading.from_rows(time, measured)
         j = k - n_settle
-        row = loop[j] if j >= 0 else settle_row  # row[1] the command, row[0] the voltage
+        # read into the record (a new array while settling: a controller may keep a reading)
+        measured = read(sensors[j] if j >= 0 else None)
+        reading = from_rows(time, measured)
+        # row[1] the command, row[0] the voltage (new arrays while settling, as the record's
+        # rows are: a controller may keep what it is told)
+        row = loop[j] if j >= 0 else np.empty((len(_LOOP), n))
         command = row[1]
-        for controller, rows, where in drivers:
-            command[where] = controller.step(reading if rows is None else _rows(reading, rows))
+        for step, controller, rows, where in drivers:
+            command[where] = step(reading if rows is None else _rows(reading, rows))
             if j >= 0:  # what the controller estimated, as it says after its step
                 row[2, where] = getattr(controller, "road_estimate", np.nan)
                 row[3, where] = getattr(controller, "fuzzy_variable", np.nan)
-        if np.count_nonzero(np.isfinite(command)) != n:  # (cheaper than .all())
+        # every command finite if its sum of squares is (an overflow to inf only sends it
+        # to the exact test, which then finds nothing)
+        if not np.vdot(command, command) < np.inf and np.count_nonzero(
+                np.isfinite(command)) != n:
             for i in np.flatnonzero(~np.isfinite(command) & rig.active):
                 stopped(i, Divergence(time, "valve_voltage", float(command[i]),
                                       "controller output not finite"), k, recorded=False)
                 rig.stop(i)
             if not rig.active.any():
                 break
-        voltage = np.minimum(np.maximum(command, min_voltage), max_voltage)
+        voltage = row[0]  # the command saturated, in place
+        np.minimum(np.maximum(command, min_voltage, out=voltage), max_voltage, out=voltage)
         for tell, rows in tells:
             tell(voltage if rows is None else voltage[rows])
         if j >= 0:
-            sensors[j] = measured
-            row[0] = voltage
-            row[4] = rig.cylinder_force()
+            row[4] = cylinder_force()
             if live_view:
                 _fill(first, j, time, sensors[j, :, 0], row[:, 0], rig.road()[0])
                 on_record(j, first)
         if progress is not None:
             progress(k + 1, total)
-        failed = rig.advance(voltage, saturated=True)
+        failed = advance(voltage, saturated=True)
         if failed:
             for i, record in failed:
                 stopped(i, record, k, recorded=True)

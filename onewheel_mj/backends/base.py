@@ -57,9 +57,9 @@ class SensorReading:
         one array (``None`` on a reading made the usual way)."""
         reading = _new(cls)
         values = reading.__dict__
-        values["time"] = time
-        values.update(zip(SENSOR_FIELDS, rows, strict=True))
-        values["matrix"] = rows
+        values["time"], values["matrix"] = time, rows
+        (values["body_acc"], values["wheel_acc"], values["body_vel"], values["wheel_vel"],
+         values["body_disp"], values["wheel_disp"], values["table_disp"]) = rows
         return reading
 
     @property
@@ -68,6 +68,8 @@ class SensorReading:
 
 
 _new = object.__new__
+# from_rows unpacks the rows by name: the fields must be these, in this order
+assert tuple(f.name for f in fields(SensorReading)) == ("time", *SENSOR_FIELDS)
 
 
 @dataclass(frozen=True)

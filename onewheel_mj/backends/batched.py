@@ -143,17 +143,24 @@ class BatchedRig:
                                        for mass in ("body", "wheel", "table")])
         self._ctrl = self.batch.bind("ctrl")
         self._act = self.batch.bind("act")
+        if self._vib_act is not None:
+            self._vibrator_act = self._act[:, self._vib_act]  # a live view
         self._qpos = self.batch.bind("qpos")
         self._sensordata = self.batch.bind("sensordata")
+        self._sensordata_by_column = self._sensordata.T  # a live view
         self._actuator_force = self.batch.bind("actuator_force")
         self._warning_ids = np.array([int(w) for w in STATE_WARNINGS])
         self._warning_counts = self.batch.warning[:, :, 1]  # a live view
         # what the per-sample check reads: live views where the indices are a range
         self._checked_warnings = _columns(self._warning_counts, np.sort(self._warning_ids))
-        self._checked_qpos = _columns(self._qpos, self._qpos_columns)
+        # the per-sample test takes the displacements in any order: sorted, they are a
+        # range (a live view) in the rig's MJCF
+        self._checked_qpos = _columns(self._qpos, np.sort(self._qpos_columns))
         # the inputs other than the valve and the vibrator: held as they are over a sample
         self._held = np.setdiff1d(np.arange(self._ctrl.shape[1]), [self._cyl, self._vib])
         self._control = np.empty((self.n, self.substeps, self._ctrl.shape[1]))
+        self._valve_inputs = self._control[:, :, self._cyl].T  # (substeps, n)
+        self._vibrator_inputs = self._control[:, :, self._vib]  # (n, substeps)
         if self._vib_act is None:
             self.forces, self.start_forces = self._midpoint_forces(), None
         else:
@@ -237,10 +244,11 @@ class BatchedRig:
         self.active[rig] = False
         self._everyone = False
 
-    def sensors(self) -> np.ndarray:
+    def sensors(self, out: np.ndarray | None = None) -> np.ndarray:
         """(7, n): sensors S1-S7 of every rig in SensorReading's field order (a rig no
-        longer active reads zeros)."""
-        s = self._sensordata.T[self._sensor_columns]
+        longer active reads zeros), in a new array or written into ``out`` (7, n)."""
+        # the method, not np.take (whose wrapper costs three times the copy)
+        s = self._sensordata_by_column.take(self._sensor_columns, 0, out, "clip")
         if not self._everyone:
             s[:, ~self.active] = 0.0
         return s
@@ -282,10 +290,17 @@ class BatchedRig:
         else:
             volts = np.minimum(np.maximum(voltages[ids], -self.max_voltage[ids]),
                                self.max_voltage[ids])
-        control[:, :, self._cyl] = volts[:, None]
-        control[:, :, self._vib] = self.forces[rows, k]
+        if ids is None:  # views of the control array: the cheapest assignments
+            self._valve_inputs[...] = volts
+            self._vibrator_inputs[...] = self.forces[:, k]
+        else:
+            control[:, :, self._cyl] = volts[:, None]
+            control[:, :, self._vib] = self.forces[rows, k]
         if self._vib_act is not None:  # fe itself at the sample's start, as MujocoRig.step
-            self._act[rows, self._vib_act] = self.start_forces[rows, k]
+            if ids is None:
+                self._vibrator_act[...] = self.start_forces[:, k]
+            else:
+                self._act[rows, self._vib_act] = self.start_forces[rows, k]
         failed: list[tuple[int, Divergence]] = []
         end_time = self.time_of(k + 1)
         try:
@@ -322,12 +337,13 @@ class BatchedRig:
 
     def _invalid(self, time: float) -> list[tuple[int, Divergence]]:
         """Active rigs whose state is not valid now, as MujocoRig.invalid_state judges one."""
-        qpos = self._checked_qpos()
+        checked = self._checked_qpos()
         # every |q| <= limit if the sum of squares is (NaN and inf fail the <= too), in one
         # call; the exact test below decides when it is not
-        if (np.vdot(qpos, qpos) <= _LIMIT_SQUARED
+        if (np.vdot(checked, checked) <= _LIMIT_SQUARED
                 and not np.count_nonzero(self._checked_warnings())):
             return []
+        qpos = self._qpos[:, self._qpos_columns]  # in QPOS_NAMES' order
         warned = (self._warning_counts[:, self._warning_ids] > 0) & self.active[:, None]
         with np.errstate(invalid="ignore"):
             bad = ~np.isfinite(qpos) | (np.abs(qpos) > DIVERGENCE_LIMIT)

@@ -33,6 +33,7 @@ DEFAULT_IMPLEMENTATION = "compiled"
 
 _lock = mjcb.lock
 _current = mjcb.current
+_get_passive, _get_act_dyn = mjcb.mujoco.get_mjcb_passive, mjcb.mujoco.get_mjcb_act_dyn
 _set = mjcb.install
 suspended = mjcb.suspended
 
@@ -106,9 +107,15 @@ class _Registry:
             return Hold(self, top)
 
     def installed_pair(self) -> tuple | None:
-        """The (passive, act_dyn) pair the stack says is installed, or None."""
-        with _lock:
-            return self._frames[-1].installed if self._frames else None
+        """The (passive, act_dyn) pair the stack says is installed, or None.
+
+        Read without the lock (it is read every 10 ms sample of a run): taking a list's
+        last item is atomic, and a frame pushed or popped just after the read can make the
+        answer stale, as it could the moment the lock was let go."""
+        try:
+            return self._frames[-1].installed
+        except IndexError:
+            return None
 
     def _release(self, frame: _Frame) -> None:
         with _lock:
@@ -145,8 +152,8 @@ def require_installed() -> None:
     """Raise unless the rig's callbacks are the ones in MuJoCo's slots (a rig would silently
     lose its valve dynamics and extra spring stiffness without them)."""
     expected = shared_installation.installed_pair()
-    current = _current()
-    if expected is None or current[0] is not expected[0] or current[1] is not expected[1]:
+    if (expected is None or _get_passive() is not expected[0]
+            or _get_act_dyn() is not expected[1]):
         why = ("are not installed" if expected is None
                else "were replaced by other code (mujoco.set_mjcb_passive/act_dyn)")
         raise RuntimeError(

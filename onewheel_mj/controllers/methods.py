@@ -236,7 +236,7 @@ class FuzzyController:
     def applied(self, voltage: float | np.ndarray) -> None:
         """The (saturated) valve voltage [V] applied after the last step (feeds the observer)."""
         if self.observer is not None:
-            self.observer.applied(voltage)
+            self.observer.provisional(voltage)  # (what observer.applied does, one call less)
 
 
 @dataclass(frozen=True)

@@ -239,6 +239,9 @@ def actuator_model(actuator: ActuatorParams) -> tuple[np.ndarray, np.ndarray]:
     return np.array([[0.0, 1.0], [-wn**2, -2.0 * zeta * wn]]), np.array([0.0, wn**2])
 
 
+_FLOAT = np.dtype(float)
+
+
 def _as_array(value: float | np.ndarray) -> np.ndarray:
     return np.asarray(value, dtype=float)
 
@@ -379,7 +382,9 @@ class DisturbanceObserver:
 
     def provisional(self, voltage: float | np.ndarray) -> None:
         """The voltage to assume for the next interval unless :meth:`applied` says otherwise."""
-        voltage, batch = _as_array(voltage), self.state.shape[:-1]
+        if not (type(voltage) is np.ndarray and voltage.dtype == _FLOAT):  # (the engine's is)
+            voltage = _as_array(voltage)
+        batch = self.state.shape[:-1]
         self._pending = (voltage.copy() if voltage.shape == batch
                          else np.broadcast_to(voltage, batch).copy())
 
