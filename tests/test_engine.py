@@ -110,6 +110,35 @@ def test_a_rig_that_diverges_inside_a_batch_is_stopped_and_named_and_the_others_
     assert info.value.seed == 1 and info.value.divergence.to_dict() == bad.to_dict()
 
 
+def test_a_rig_mujoco_raises_for_inside_a_batch_is_stopped_and_named(monkeypatch):
+    """mujoco.batch raises SimulationError naming the simulations whose call failed (they
+    keep their state; the others ran): those rigs stop with a "MuJoCo error" record at the
+    end of that sample, the others finish with their one-at-a-time numbers. MuJoCo itself
+    cannot be made to fail on this rig, so the rollout of sample 40 says rig 1 failed."""
+    import mujoco.batch
+
+    from onewheel_mj.backends.batched import BatchedRig
+
+    rollout = BatchedRig._rollout_all
+
+    def failing(self, control):
+        rollout(self, control)
+        if self.sample == 40:
+            raise mujoco.batch.SimulationError(np.array([1]), "made up", self.n)
+
+    monkeypatch.setattr(BatchedRig, "_rollout_all", failing)
+    specs = [runner.spec_from_kwargs(method="D", seed=s, **SHORT) for s in range(3)]
+    results = runner.run_batch(specs)
+    bad = results[1].divergence
+    assert bad.quantity == "MuJoCo" and bad.reason.startswith("MuJoCo error")
+    assert bad.time == pytest.approx(0.41)  # the end of sample 40
+    # the record (from 0.3 s) keeps samples 30-40, read before the failing rollout
+    np.testing.assert_allclose(results[1].series["t"], np.arange(30, 41) * 0.01)
+    for i in (0, 2):
+        assert results[i].divergence is None
+        _same(results[i], runner._run_single(specs[i]))
+
+
 def test_a_controller_output_that_is_not_finite_stops_only_its_rig(monkeypatch):
     """A registered controller NaN where |z1''| > 20 m/s^2: only the rig on the strong road
     (35x the RMS: 56 m/s^2 at its peak, the others 2.9 at most) gets there; the others run

@@ -157,7 +157,8 @@ class BatchedRig:
         # range (a live view) in the rig's MJCF
         self._checked_qpos = _columns(self._qpos, np.sort(self._qpos_columns))
         # the inputs other than the valve and the vibrator: held as they are over a sample
-        self._held = np.setdiff1d(np.arange(self._ctrl.shape[1]), [self._cyl, self._vib])
+        self._held = np.array([i for i in range(self._ctrl.shape[1])
+                               if i not in (self._cyl, self._vib)], dtype=np.int64)
         self._control = np.empty((self.n, self.substeps, self._ctrl.shape[1]))
         self._valve_inputs = self._control[:, :, self._cyl].T  # (substeps, n)
         self._vibrator_inputs = self._control[:, :, self._vib]  # (n, substeps)
@@ -275,6 +276,9 @@ class BatchedRig:
         records): not clipped again."""
         if self.needs_callbacks:  # without them the valve and the extra spring vanish
             require_installed()
+        if self._everyone and self._vib_act is not None and not self._held.size:
+            return self._advance_everyone(voltages if saturated else np.minimum(
+                np.maximum(voltages, self._min_voltage), self.max_voltage))
         k, s = self.sample, self.substeps
         if self._everyone:
             ids, rows, control = None, slice(None), self._control
@@ -309,17 +313,46 @@ class BatchedRig:
             else:
                 self.batch.rollout(s, control, record=(), ids=ids)
         except mujoco.batch.SimulationError as exc:
-            for i in exc.ids:
-                failed.append((int(i), Divergence(end_time, "MuJoCo", float("nan"),
-                                                  f"MuJoCo error: {self.batch.error(int(i))}")))
-                self.stop(int(i))
+            failed = self._failed(exc, end_time)
             ids = np.flatnonzero(self.active)
         if ids is None:
             self._forward_all()
         elif len(ids):
             self.batch.forward(ids)
         self.sample = k + 1
-        failed.extend(self._invalid(end_time))
+        failed.extend(self._invalid(k + 1))
+        return failed
+
+    def _advance_everyone(self, volts: np.ndarray) -> list[tuple[int, Divergence]]:
+        """:meth:`advance` of saturated voltages when every rig is active, the vibrator
+        integrates its ctrl (the default RK4 model) and there are no other inputs: the same
+        steps in the fewest operations (the run's most frequent call)."""
+        k = self.sample
+        self._valve_inputs[...] = volts
+        self._vibrator_inputs[...] = self.forces[:, k]
+        self._vibrator_act[...] = self.start_forces[:, k]
+        try:
+            self._rollout_all(self._control)
+        except mujoco.batch.SimulationError as exc:
+            failed = self._failed(exc, self.time_of(k + 1))
+            if self.active.any():
+                self.batch.forward(np.flatnonzero(self.active))
+        else:
+            failed = []
+            self._forward_all()
+        self.sample = k + 1
+        invalid = self._invalid(k + 1)
+        return failed + invalid if failed else invalid
+
+    def _failed(self, exc: mujoco.batch.SimulationError,
+                time: float) -> list[tuple[int, Divergence]]:
+        """The rigs MuJoCo stopped in a rollout (``exc``), each stopped here with its
+        record at ``time``."""
+        failed = []
+        for i in exc.ids:
+            failed.append((int(i), Divergence(time, "MuJoCo", float("nan"),
+                                              f"MuJoCo error: {self.batch.error(int(i))}")))
+            self.stop(int(i))
         return failed
 
     def _rollout_all(self, control: np.ndarray) -> None:
@@ -335,8 +368,9 @@ class BatchedRig:
         batch = self.batch
         batch._check(None, batch._b.forward(None, _ACC_STAGE))
 
-    def _invalid(self, time: float) -> list[tuple[int, Divergence]]:
-        """Active rigs whose state is not valid now, as MujocoRig.invalid_state judges one."""
+    def _invalid(self, sample: int) -> list[tuple[int, Divergence]]:
+        """Active rigs whose state is not valid now (at sample ``sample``), as
+        MujocoRig.invalid_state judges one."""
         checked = self._checked_qpos()
         # every |q| <= limit if the sum of squares is (NaN and inf fail the <= too), in one
         # call; the exact test below decides when it is not
@@ -344,6 +378,7 @@ class BatchedRig:
                 and not np.count_nonzero(self._checked_warnings())):
             return []
         qpos = self._qpos[:, self._qpos_columns]  # in QPOS_NAMES' order
+        time = self.time_of(sample)
         warned = (self._warning_counts[:, self._warning_ids] > 0) & self.active[:, None]
         with np.errstate(invalid="ignore"):
             bad = ~np.isfinite(qpos) | (np.abs(qpos) > DIVERGENCE_LIMIT)
