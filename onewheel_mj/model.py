@@ -21,6 +21,7 @@ Variants (keyword arguments of :func:`build_model`):
 
 from __future__ import annotations
 
+import functools
 import os
 import threading
 from dataclasses import dataclass
@@ -71,6 +72,7 @@ SOLVER_ENUMS = {"cone": ("mjtCone", "mjCONE_", ("elliptic", "pyramidal")),
 STOP_TIMECONST = 0.005
 
 
+@functools.cache  # the package's files do not move while it runs
 def model_path() -> str:
     """Filesystem path of the rig's MJCF (works from a checkout and from an installed wheel)."""
     return str(resources.files("onewheel_mj.models").joinpath("onewheel_rig.xml"))

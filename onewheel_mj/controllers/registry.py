@@ -65,6 +65,7 @@ the options class (``None`` when the method has none). A plain factory
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib
 import inspect
 import os
@@ -326,8 +327,10 @@ def _groups(cls: type) -> dict[str, type]:
             if isinstance(hints[f.name], type) and dataclasses.is_dataclass(hints[f.name])}
 
 
+@functools.cache  # a class's annotations are resolved once (read by every controller built)
 def _field_types(cls: type) -> dict[str, Any]:
-    """Field name -> resolved type where it resolves (annotations may be strings)."""
+    """Field name -> resolved type where it resolves (annotations may be strings); not to be
+    edited (shared between calls)."""
     try:
         import typing
 
