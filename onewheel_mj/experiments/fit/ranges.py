@@ -12,7 +12,7 @@ Numbers may carry one unit, parsed only where unambiguous: ``20..50ms``, ``20ms.
 ``1.2..1.6mm``, ``+-5ms``; ``ms`` and ``mm`` mean 1e-3, ``s``, ``m``, ``Hz``, ``N`` mean 1
 (SI inside; nothing checks that the unit fits the field's dimension, so the unit is only a
 scale). Anything else is an error naming the text. The MuJoCo dead time moves on the
-timestep's grid (0.5 ms by default): its delay buffer holds whole steps.
+timestep's grid (1 ms by default): its delay buffer holds whole steps.
 """
 
 from __future__ import annotations
