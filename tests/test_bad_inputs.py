@@ -81,6 +81,13 @@ CLI_CASES = [
     (["run", "--backend", "ode", "--timestep", "0.0005"], "--timestep"),
     (["run", "--backend", "ode", "--callbacks", "python"], "--callbacks"),
     (["run", "--backend", "ode", "--integrator", "implicitfast"], "--integrator"),
+    # an option typed at its default value is still an option the mode does not use
+    (["run", "--backend", "ode", "--timestep", "0.001"], "--timestep"),
+    (["run", "--backend", "ode", "--integrator", "RK4"], "--integrator"),
+    (["run", "--backend", "ode2", "--callbacks", "compiled"], "--callbacks"),
+    (["run", "--backend", "ode", "--susp-travel", "0.01"], "--susp-travel"),
+    (["run", "--road", "bump", "--shape", "ideal"], "--shape"),
+    (["run", "--road", "step", "--bandwidth", "5"], "--bandwidth"),
     (["run", "--backend", "ode2", "--friction", "coulomb"], "coulomb"),
     (["run", "--voltage", "3"], "--voltage"),
     (["run", "--save", ""], "--save"),

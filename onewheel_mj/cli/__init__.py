@@ -85,8 +85,10 @@ def _import_mujoco_uninterrupted() -> None:
 
 
 def _main(argv: list[str] | None) -> int:
+    from onewheel_mj.cli.given import parse
+
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parse(parser, argv)  # with args.given: the options the command line named
     args.argv = list(sys.argv[1:] if argv is None else argv)  # what was typed, for --spec
     if getattr(args, "offscreen_gl", False):  # before MuJoCo is first imported (below)
         import os

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from onewheel_mj import friction
+from onewheel_mj.cli.given import named
 from onewheel_mj.errors import check_count
 from onewheel_mj.excitation import SHAPES
 from onewheel_mj.params import FRICTION_MODES, FrictionConfig, ParameterError, RigParams
@@ -336,10 +337,13 @@ def spec_from_args(args, method: str | None = None, options: dict | None = None)
         options = key_values(getattr(args, "option", None), "--option")
     backend = getattr(args, "backend", _RUN.backend)
     if backend != "mujoco":  # before the values are checked: the option itself is the error
-        for field in ("timestep", "integrator", "callbacks"):
-            if getattr(args, field, getattr(_MODEL, field)) != getattr(_MODEL, field):
-                raise ParameterError(f"--{field} applies to --backend mujoco only, not to "
-                                     f"{backend!r}")
+        for field in ("timestep", "integrator", "callbacks", "solver", "susp_travel"):
+            value = getattr(args, field, None)
+            default = getattr(_MODEL, field) if field in ("timestep", "integrator",
+                                                          "callbacks") else None
+            if named(args, field, value is not None and value != default):
+                raise ParameterError(f"--{field.replace('_', '-')} applies to --backend "
+                                     f"mujoco only, not to {backend!r}")
     shape = getattr(args, "shape", _EXCITATION.shape)
     order = getattr(args, "order", None)
     if order is not None and shape != "butterworth":
@@ -361,12 +365,6 @@ def spec_from_args(args, method: str | None = None, options: dict | None = None)
         shape=shape,
         order=_EXCITATION.order if order is None else order,
     )
-    if backend != "mujoco":
-        for field in ("timestep", "integrator", "callbacks", "solver", "susp_travel"):
-            if getattr(model, field) != getattr(_MODEL, field):
-                raise ParameterError(f"--{field.replace('_', '-')} applies to --backend mujoco "
-                                     f"only, not to "
-                                     f"{backend!r}")
     return RunSpec(
         backend=backend, rig=params_from(args), model=model, excitation=excitation,
         controller=ControllerSpec(method, options), settle=getattr(args, "settle", _RUN.settle),
@@ -478,7 +476,7 @@ def road_from_args(args):
         if isinstance(value, list):
             value = value[0] if len(value) == 1 else value
         default = None if dest == "road_rms" else getattr(_EXCITATION, dest)
-        if value is not None and value != default:
+        if named(args, dest, value is not None and value != default):
             raise ParameterError(f"{flag} applies to --road random, not to {road}")
     from onewheel_mj.spec import EXCITATIONS
 
