@@ -16,6 +16,8 @@ ENV_IDS = {
     "onewheel/Random2p5Hz-v0": "random_2p5hz",
     "onewheel/Bump-v0": "bump",
     "onewheel/SineSweep-v0": "sine_sweep",
+    "onewheel/Iso8608-v0": "iso8608",
+    "onewheel/Road-v0": "road",
 }
 ENTRY_POINT = "onewheel_mj.tasks.gym_env:OneWheelEnv"
 

@@ -15,6 +15,8 @@ id                         task         episode   excitation
 ``onewheel/Random2p5Hz-v0`` random_2p5hz 12 s     band-limited 2.5 Hz random road
 ``onewheel/Bump-v0``       bump         5 s       one 5 mm raised-cosine bump
 ``onewheel/SineSweep-v0``  sine_sweep   20 s      0.5-25 Hz road chirp
+``onewheel/Iso8608-v0``    iso8608      12 s      ISO 8608 road (class, speed)
+``onewheel/Road-v0``       road         12 s      any run-spec road (excitation=)
 ========================== ============ ========= ==============================
 
 Action Space

@@ -41,6 +41,28 @@ def test_check_env_passes_without_warnings():
     env.close()
 
 
+@pytest.mark.parametrize(("env_id", "task", "kwargs"), [
+    ("onewheel/Iso8608-v0", "iso8608", {"road_class": "C", "speed": 15.0}),
+    ("onewheel/Road-v0", "road", {}),  # any run-spec road; default ISO 8608 class A
+])
+def test_the_road_ids_pass_check_env_and_are_their_dm_control_tasks(env_id, task, kwargs):
+    short = {"time_limit": 0.3, "settle": 0.0, **kwargs}
+    env = gymnasium.make(env_id, **short)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped, skip_render_check=True)
+    assert [str(w.message) for w in caught] == []
+    obs, info = env.reset(seed=2)
+    dm = tasks.load(task, {**short, "seed": info["seed"]})
+    time_step = dm.reset()
+    for _ in range(10):
+        obs, *_ = env.step(np.array([0.2], dtype=np.float32))
+        time_step = dm.step([float(np.float32(0.2)) * 10.0])
+        assert np.array_equal(obs, [time_step.observation[k][0] for k in tasks.OBSERVATION_KEYS])
+    env.close()
+    dm.close()
+
+
 def test_a_normalised_action_is_the_valve_voltage_times_the_range_bit_for_bit():
     """The Gym episode and the dm-control task with 3 V give the same observations (exact)."""
     env = _make()
