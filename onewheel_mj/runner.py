@@ -26,7 +26,7 @@ from onewheel_mj.backends.base import Backend, Divergence, SimulationDiverged
 from onewheel_mj.controllers.base import Controller
 from onewheel_mj.engine import EXTRA_SERIES, SERIES  # noqa: F401 (re-exported)
 from onewheel_mj.excitation import Excitation
-from onewheel_mj.jsonio import atomic_file, write_json
+from onewheel_mj.jsonio import write_json
 from onewheel_mj.metrics import RESULT_KEYS, stop_hits, summarize
 from onewheel_mj.model import ModelOptions
 from onewheel_mj.params import FrictionConfig, ParameterError, RigParams
@@ -113,15 +113,21 @@ class RunResult:
         """The divergence message if the run stopped early, or None."""
         return None if self.divergence is None else self.divergence.message
 
+    def save(self, path: str | Path) -> Path:
+        """Write the series by the extension of ``path`` (``.npz``, ``.csv``, ``.mat``), with
+        the units, RMS values, run facts and spec in their metadata: what ``onewheel run
+        --save`` writes, atomically. Returns the path."""
+        from onewheel_mj.outputs import write_series
+
+        write_series(path, self.series, self.summary(), "save")
+        return Path(path)
+
     def save_npz(self, path: str | Path) -> Path:
-        """Write the series as named arrays (numpy .npz); returns the path written
-        (numpy adds ``.npz`` when the name lacks it)."""
+        """:meth:`save` as ``.npz`` (added to a name that lacks it); returns the path written."""
         path = Path(path)
         if path.suffix != ".npz":
             path = path.with_name(path.name + ".npz")
-        with atomic_file(path) as tmp, open(tmp, "wb") as f:
-            np.savez(f, **self.series)
-        return path
+        return self.save(path)
 
     def summary(self) -> dict:
         """JSON-ready dict: the RMS keys and J, run facts (``diverged``, the message, and

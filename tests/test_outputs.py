@@ -10,6 +10,7 @@ import pytest
 
 from onewheel_mj.cli import main
 from onewheel_mj.outputs import SERIES_UNITS
+from onewheel_mj.params import ParameterError
 from onewheel_mj.progress import Progress, interactive
 from onewheel_mj.runner import SERIES
 
@@ -114,3 +115,26 @@ def test_progress_bar_on_a_terminal_and_plain_under_ci(monkeypatch):
     quiet = io.StringIO()
     Progress(enabled=False, stream=quiet).update(1, 1, "x: y")
     assert quiet.getvalue() == ""
+
+
+def test_run_result_save_writes_what_run_save_writes(tmp_path):
+    """The Python API's RunResult.save (and save_npz) carry the CLI's metadata: units, RMS
+    values, run facts and the spec, and the same series bit for bit, in every format."""
+    import json
+
+    import onewheel_mj
+
+    result = onewheel_mj.run(method="D", duration=0.3, settle=0.1)
+    path = result.save_npz(tmp_path / "api")  # .npz added
+    assert path == tmp_path / "api.npz"
+    with np.load(path) as data:
+        meta = json.loads(str(data["metadata"]))
+        for name, values in result.series.items():
+            assert np.array_equal(data[name], values), name
+    assert meta["spec"] == json.loads(json.dumps(result.spec.to_dict()))
+    assert meta["body_acc"] == pytest.approx(result.rms["body_acc"])
+    assert meta["units"]["body_acc"] == "m/s^2"
+    csv = result.save(tmp_path / "api.csv")
+    assert csv.read_text().startswith("#")
+    with pytest.raises(ParameterError, match="unknown extension"):
+        result.save(tmp_path / "api.txt")
