@@ -144,6 +144,31 @@ def test_tune_on_a_tiny_budget_improves_j_over_the_papers_start():
     assert result["best"]["J"] < result["paper"]["J"]
 
 
+def test_tune_reports_what_j_does_not_weigh_and_a_best_on_a_bound():
+    """The paper's and the best entry carry the mean RMS travel, tyre deflection and force
+    and the saturated share of their runs (recomputed here from the same runs); a best on a
+    bound of its range is named."""
+    import numpy as np
+
+    from onewheel_mj.experiments.batch import run_specs
+    from onewheel_mj.experiments.tune import at_bounds
+    from onewheel_mj.report.fit_tables import format_tune
+
+    result = tune(SHORT, "skyhook", params=["sky_damping=0..250"], seeds=[0, 1], budget=4,
+                  calibrate_amplitude=False, robustness_bandwidth=None)
+    runs = run_specs([SHORT.replace(method="skyhook", seed=s) for s in (0, 1)])
+    assert result["paper"]["rms"]["susp_defl"] == pytest.approx(
+        np.mean([r.rms["susp_defl"] for r in runs]), rel=1e-12)
+    assert result["paper"]["rms"]["force"] > 0 and 0 <= result["best"]["saturated_fraction"] <= 1
+    assert result["best"]["at_bounds"] == at_bounds(result["best"]["params"], [
+        parse_unknown("sky_damping=0..250", SHORT)])
+    assert at_bounds({"sky_damping": 250.0}, [parse_unknown("sky_damping=0..250", SHORT)]) == [
+        "sky_damping"]
+    assert at_bounds({"sky_damping": 100.0}, [parse_unknown("sky_damping=0..250", SHORT)]) == []
+    text = format_tune(result)
+    assert "z1-z2" in text and "saturated" in text
+
+
 def test_an_interrupted_tuning_resumes_instead_of_restarting(tmp_path):
     state = tmp_path / "tune.state"
     first = tune(SHORT, "skyhook", seeds=[0, 1], budget=3, state=state,

@@ -134,13 +134,14 @@ def tune(
                 out.append({"J": None, "error": str(exc)})
                 continue
             values = [r.rms["J"] for r in runs]
-            out.append({"J": sum(values) / len(values), "per_seed_J": values})
+            out.append({"J": sum(values) / len(values), "per_seed_J": values,
+                        **_costs(runs)})
         return out
 
     def report(message):
         say(f"[tune {method}] {message}")
         if on_update:
-            on_update(_result(search, result_base(), paper))
+            on_update(_result(search, result_base(), paper, unknowns))
 
     def result_base():
         return {"schema": SCHEMA, "version": VERSION, "method": method,
@@ -152,7 +153,7 @@ def tune(
                     kind="onewheel-mj/tune-state")
     search([paper])  # the paper's parameters: the first evaluation and the start
     minimise(search, unknowns, optimizer, start=paper)
-    result = _result(search, result_base(), paper)
+    result = _result(search, result_base(), paper, unknowns)
     if robustness_bandwidth is not None and result["best"]:
         result["robustness"] = _robustness(spec_of, base, result, seeds, robustness_bandwidth,
                                            progress, jobs)
@@ -163,12 +164,46 @@ def _j(record: dict) -> float:
     return math.inf if record.get("J") is None else record["J"]
 
 
-def _result(search: Search, base: dict, paper: dict) -> dict:
+# What J does not weigh, beside it: the mean over seeds of these RMS values, and the share of
+# samples the valve saturates on (a tuning that buys comfort with travel or force shows it).
+COSTS = ("body_acc", "susp_defl", "tyre_defl", "force")
+
+
+def _costs(runs) -> dict:
+    samples = sum(len(r.series["t"]) for r in runs)
+    return {"rms": {key: sum(r.rms[key] for r in runs) / len(runs) for key in COSTS},
+            "saturated_fraction": sum(r.saturated for r in runs) / samples if samples else 0.0}
+
+
+def _entry(record: dict | None, params: dict) -> dict:
+    """A result's paper or best entry: the parameters, J and (for evaluations made since
+    they were recorded) the costs J does not weigh."""
+    entry = {"params": params, "J": record["J"] if record else None}
+    for key in ("rms", "saturated_fraction"):
+        if record and key in record:
+            entry[key] = record[key]
+    return entry
+
+
+def at_bounds(params: dict, unknowns: list[Unknown]) -> list[str]:
+    """The numeric parameters of ``params`` that sit on a bound of their search range: the
+    optimum may lie beyond it."""
+    out = []
+    for u in unknowns:
+        if u.numeric and u.name in params:
+            tol = 1e-9 * (u.high - u.low)
+            if abs(params[u.name] - u.low) <= tol or abs(params[u.name] - u.high) <= tol:
+                out.append(u.name)
+    return out
+
+
+def _result(search: Search, base: dict, paper: dict, unknowns: list[Unknown]) -> dict:
     first = search.history[0] if search.history else None
     best = search.best
     return {**base,
-            "paper": {"params": paper, "J": first["J"] if first else None},
-            "best": {"params": best["params"], "J": best["J"]} if best else None,
+            "paper": _entry(first, paper),
+            "best": ({**_entry(best, best["params"]),
+                      "at_bounds": at_bounds(best["params"], unknowns)} if best else None),
             "history": [{"params": r["params"], "J": r["J"],
                          **({"error": r["error"]} if "error" in r else {})}
                         for r in search.history],

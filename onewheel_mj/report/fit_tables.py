@@ -102,6 +102,19 @@ def format_tune(result: dict) -> str:
         lines.append(f"  best:  J {best['J']:.4g}{change}   {_params(best['params'])}")
     if "passive" in result:
         lines.append(f"  passive (A): J {result['passive']['J']:.4g}")
+    if best and "rms" in best and "rms" in paper:
+        lines.append("  what J does not weigh (mean RMS over the seeds), paper -> best:")
+        for key, label, unit, scale in (("susp_defl", "z1-z2", "mm", 1e3),
+                                        ("tyre_defl", "z2-w", "mm", 1e3),
+                                        ("force", "u", "N", 1.0)):
+            before, after = paper["rms"][key] * scale, best["rms"][key] * scale
+            change = f" ({after / before - 1:+.0%})" if before else ""
+            lines.append(f"    {label:6s} {before:.3g} -> {after:.3g} {unit}{change}")
+        lines.append(f"    valve saturated on {paper['saturated_fraction']:.1%} -> "
+                     f"{best['saturated_fraction']:.1%} of samples")
+    if best and best.get("at_bounds"):
+        lines.append(f"  at a bound of the search: {', '.join(best['at_bounds'])} (the optimum "
+                     f"may lie beyond: widen --params)")
     robust = result.get("robustness")
     if robust:
         lines.append(f"unchanged at {robust['bandwidth']:g} Hz (amplitude kept):")
