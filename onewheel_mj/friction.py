@@ -17,7 +17,9 @@ Every mode is a frozen dataclass derived from :class:`FrictionConfig` with
 * ``mode`` (its name), ``sliding_force`` (the nominal sliding friction on each of body
   and wheel [N]) and ``backends`` (the backends that can simulate it; ``supports``);
 * ``from_level(level, mu=...)``: the mode giving sliding friction ``level`` [N];
-* ``configure_spec(spec, params)``: its edit of the rig's MjSpec (called by
+* ``edit_structure(spec)`` (a classmethod: elements added or deleted, applied once per
+  process to a template every build copies) and ``configure_spec(spec, params)`` (its
+  numbers, per build): its edit of the rig's MjSpec (called by
   :func:`onewheel_mj.model.build_spec`; the spec is passed in, so this module needs
   neither mujoco nor scipy);
 * ``to_dict()`` / :meth:`FrictionConfig.from_dict`, ``describe()`` (the numbers a study
@@ -155,17 +157,21 @@ class FrictionConfig(metaclass=_ByMode):
     def edit_structure(cls, spec) -> None:
         """Add or delete elements of the rig's MjSpec (``mujoco.MjSpec``) for this mode: what
         depends on the mode alone, never on its numbers (the model keeps the result as a
-        template per mode, copied for each build).
+        template per mode, copied for each build). Here: nothing, the MJCF as it is.
 
-        The MJCF holds the bushing bodies and the bushing-pole contact pairs; a mode
-        without contacts deletes them.
+        The MJCF holds the bushing bodies and the bushing-pole contact pairs; the built-in
+        modes without contacts delete them here, once.
         """
-        _delete_bushings(spec)
 
     def configure_spec(self, spec, params) -> None:
         """Set this mode's numbers, masses included, on a spec that
-        :meth:`edit_structure` has edited."""
+        :meth:`edit_structure` has edited; the bushings, if its ``edit_structure`` kept
+        them, are deleted here (what every mode without its own edit got before
+        ``edit_structure`` existed: a mode of one's own that overrides this method without
+        calling it keeps them, as it did)."""
         _set_masses(spec, params, 0.0)
+        if spec.body(BUSHINGS["body"][0]) is not None:
+            _delete_bushings(spec)
 
 
 def from_options(mode: str, level: float | None = None, mu: float | None = None,
@@ -236,6 +242,11 @@ class NoFriction(FrictionConfig):
     def sliding_force(self) -> float:
         return 0.0
 
+    @classmethod
+    def edit_structure(cls, spec) -> None:
+        """No contacts: the bushings and their pairs go, once per process."""
+        _delete_bushings(spec)
+
 
 @register_mode
 @dataclass(frozen=True)
@@ -257,6 +268,11 @@ class CoulombFriction(FrictionConfig):
     @property
     def sliding_force(self) -> float:
         return max(self.body_force, self.wheel_force)
+
+    @classmethod
+    def edit_structure(cls, spec) -> None:
+        """No contacts (the friction is the joints' own): the bushings go, once."""
+        _delete_bushings(spec)
 
     def configure_spec(self, spec, params) -> None:
         super().configure_spec(spec, params)
@@ -301,10 +317,6 @@ class ContactFriction(FrictionConfig):
                 f"friction mode 'contact' needs body_mass and wheel_mass above the bushings' "
                 f"{bushing_total} kg, got {params.body_mass:g} and {params.wheel_mass:g} kg"
             )
-
-    @classmethod
-    def edit_structure(cls, spec) -> None:
-        """The bushings and their contact pairs stay."""
 
     def configure_spec(self, spec, params) -> None:
         self.check_params(params)

@@ -116,10 +116,15 @@ class RunResult:
     def save(self, path: str | Path) -> Path:
         """Write the series by the extension of ``path`` (``.npz``, ``.csv``, ``.mat``), with
         the units, RMS values, run facts and spec in their metadata: what ``onewheel run
-        --save`` writes, atomically. Returns the path."""
+        --save`` writes, atomically. Returns the path. A file that cannot be written raises
+        ``OSError`` (with the reason), an unknown extension ``ParameterError``."""
+        from onewheel_mj.errors import OutputError
         from onewheel_mj.outputs import write_series
 
-        write_series(path, self.series, self.summary(), "save")
+        try:
+            write_series(path, self.series, self.summary(), "RunResult.save")
+        except OutputError as exc:  # the CLI's error type; Python callers catch OSError
+            raise OSError(str(exc)) from exc
         return Path(path)
 
     def save_npz(self, path: str | Path) -> Path:

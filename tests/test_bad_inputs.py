@@ -414,3 +414,19 @@ def test_never_more_workers_than_runs(monkeypatch):
     spec = onewheel_mj.RunSpec(backend="ode", duration=0.5, settle=0.0)
     (result,) = batch.run_specs([spec], jobs=8)
     assert len(result.series["t"]) == 50
+
+
+def test_a_namespace_built_in_code_falls_back_to_comparing_values():
+    """Without args.given (argparse called directly, not through the CLI's parse), an
+    option counts as named when its value differs from the default: an empty --solver list
+    and the default timestep are not errors for the ODE backend, a changed timestep is."""
+    from onewheel_mj.cli import build_parser
+    from onewheel_mj.cli.args import spec_from_args
+
+    args = build_parser().parse_args(["run", "--backend", "ode"])
+    assert not hasattr(args, "given")
+    args.solver = []
+    assert spec_from_args(args).backend == "ode"
+    args.timestep = 0.0005
+    with pytest.raises(ParameterError, match="--timestep"):
+        spec_from_args(args)

@@ -125,3 +125,40 @@ def test_a_build_from_the_kept_template_equals_one_from_the_file():
         for name, values in first.items():
             assert np.array_equal(values, again[name], equal_nan=True), name
     assert len(model_module._templates) == 3  # one per friction mode
+
+
+def test_a_friction_mode_of_ones_own_keeps_what_it_kept_before_edit_structure(monkeypatch):
+    """A registered mode that overrides configure_spec without calling it (and has no
+    edit_structure of its own) keeps the bushings and their contact pairs, as before the
+    split; one that calls the base's configure_spec loses them, as before."""
+    from dataclasses import dataclass
+    from typing import ClassVar
+
+    from onewheel_mj import friction
+
+    @dataclass(frozen=True)
+    class PairsOnly(friction.FrictionConfig):
+        mode: ClassVar[str] = "pairs_only"
+
+        @property
+        def sliding_force(self) -> float:
+            return 0.0
+
+        def configure_spec(self, spec, params) -> None:
+            friction._set_masses(spec, params, 2 * friction.BUSHING_MASS)
+            for name in (n for names in friction.BUSHINGS.values() for n in names):
+                spec.body(name).mass = friction.BUSHING_MASS
+
+    @dataclass(frozen=True)
+    class Plain(friction.FrictionConfig):
+        mode: ClassVar[str] = "plain"
+
+        @property
+        def sliding_force(self) -> float:
+            return 0.0
+
+    contact = build_model(ModelOptions(friction=FrictionConfig(mode="contact", preload=1.0)))
+    kept = build_model(ModelOptions(friction=PairsOnly()))
+    assert (kept.npair, kept.nbody) == (contact.npair, contact.nbody) and kept.npair == 4
+    plain, none = build_model(ModelOptions(friction=Plain())), build_model(ModelOptions())
+    assert (plain.npair, plain.nbody) == (none.npair, none.nbody) == (0, none.nbody)

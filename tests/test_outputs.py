@@ -138,3 +138,6 @@ def test_run_result_save_writes_what_run_save_writes(tmp_path):
     assert csv.read_text().startswith("#")
     with pytest.raises(ParameterError, match="unknown extension"):
         result.save(tmp_path / "api.txt")
+    with pytest.raises(OSError, match="api.npz"):  # as numpy's own writer raised
+        result.save_npz(tmp_path / "missing" / "api.npz")
+    assert not (tmp_path / "missing").exists()

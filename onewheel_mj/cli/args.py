@@ -339,9 +339,11 @@ def spec_from_args(args, method: str | None = None, options: dict | None = None)
     if backend != "mujoco":  # before the values are checked: the option itself is the error
         for field in ("timestep", "integrator", "callbacks", "solver", "susp_travel"):
             value = getattr(args, field, None)
-            default = getattr(_MODEL, field) if field in ("timestep", "integrator",
-                                                          "callbacks") else None
-            if named(args, field, value is not None and value != default):
+            if field in ("timestep", "integrator", "callbacks"):
+                differs = value is not None and value != getattr(_MODEL, field)
+            else:  # --solver KEY=VALUE ... (an empty list sets nothing), --susp-travel M
+                differs = bool(value) if field == "solver" else value is not None
+            if named(args, field, differs):
                 raise ParameterError(f"--{field.replace('_', '-')} applies to --backend "
                                      f"mujoco only, not to {backend!r}")
     shape = getattr(args, "shape", _EXCITATION.shape)
