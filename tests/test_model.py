@@ -137,25 +137,21 @@ def test_a_friction_mode_of_ones_own_keeps_what_it_kept_before_edit_structure(mo
     from onewheel_mj import friction
 
     @dataclass(frozen=True)
-    class PairsOnly(friction.FrictionConfig):
-        mode: ClassVar[str] = "pairs_only"
-
-        @property
-        def sliding_force(self) -> float:
-            return 0.0
-
-        def configure_spec(self, spec, params) -> None:
-            friction._set_masses(spec, params, 2 * friction.BUSHING_MASS)
-            for name in (n for names in friction.BUSHINGS.values() for n in names):
-                spec.body(name).mass = friction.BUSHING_MASS
-
-    @dataclass(frozen=True)
     class Plain(friction.FrictionConfig):
         mode: ClassVar[str] = "plain"
 
         @property
         def sliding_force(self) -> float:
             return 0.0
+
+    @dataclass(frozen=True)
+    class PairsOnly(Plain):
+        mode: ClassVar[str] = "pairs_only"
+
+        def configure_spec(self, spec, params) -> None:
+            friction._set_masses(spec, params, 2 * friction.BUSHING_MASS)
+            for name in (n for names in friction.BUSHINGS.values() for n in names):
+                spec.body(name).mass = friction.BUSHING_MASS
 
     contact = build_model(ModelOptions(friction=FrictionConfig(mode="contact", preload=1.0)))
     kept = build_model(ModelOptions(friction=PairsOnly()))
