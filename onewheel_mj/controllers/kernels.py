@@ -219,26 +219,14 @@ def observer_controller_step(body_acc, body_vel, body_disp, wheel_vel, wheel_dis
 
 
 @njit(**_JIT)
-def observer_controller_batch_step(body_acc, body_vel, body_disp, wheel_vel, wheel_disp,
-                                   wheel_acc, filter_state, weights, a, b, c, breakpoints,
-                                   grades, sizes, coefficients, update, gain, current,
-                                   previous, state, history, pending, out):
-    """:func:`observer_controller_step` with a compensator, after a voltage was applied
-    (``shift``), its four outputs the rows of ``out`` (4, n): s, what, v, saturated v.
-    Fewer arguments: each one costs the call as much as a row of arithmetic."""
-    observer_controller_step(body_acc, body_vel, body_disp, wheel_vel, wheel_disp, wheel_acc,
-                             True, filter_state, weights, a, b, c, breakpoints, grades, sizes,
-                             coefficients, current, previous, state, history, pending, True,
-                             update, gain, out[0], out[1], out[2], out[3])
-
-
-@njit(**_JIT)
 def observer_controller_rows_step(sensors, filter_state, weights, a, b, c, breakpoints, grades,
                                   sizes, coefficients, update, gain, current, previous, state,
                                   history, pending, out):
-    """:func:`observer_controller_batch_step` with the sensors as the engine reads them: one
-    (7, n) array whose rows are SensorReading's fields in order (body_acc, wheel_acc,
-    body_vel, wheel_vel, body_disp, wheel_disp, table_disp)."""
+    """:func:`observer_controller_step` with a compensator, after a voltage was applied
+    (``shift``), for the sensors as the engine reads them: one (7, n) array whose rows are
+    SensorReading's fields in order (body_acc, wheel_acc, body_vel, wheel_vel, body_disp,
+    wheel_disp, table_disp); its four outputs the rows of ``out`` (4, n): s, what, v, the
+    saturated v. Few arguments: each one costs the call as much as a row of arithmetic."""
     observer_controller_step(sensors[0], sensors[2], sensors[4], sensors[3], sensors[5],
                              sensors[1], True, filter_state, weights, a, b, c, breakpoints,
                              grades, sizes, coefficients, current, previous, state, history,

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from onewheel_mj.backends.base import SensorReading
+from onewheel_mj.backends.base import SENSOR_FIELDS, SensorReading
 from onewheel_mj.controllers.base import ConstantVoltage, Passive
 from onewheel_mj.controllers.baselines import Lqr, LqrParams, Skyhook, SkyhookParams
 from onewheel_mj.controllers.compensator import CompensatorParams, discretize_compensator
@@ -142,9 +142,10 @@ class FuzzyController:
         return output_like(voltage)
 
     def _step_rows(self, sensors: np.ndarray) -> np.ndarray | None:
-        """:meth:`_step_compiled`'s batch case for a reading the engine made
-        (:meth:`SensorReading.from_rows`): the sensors passed as the one (7, n) array they
-        are, with the fewest Python operations (this is most of a run's Python time).
+        """A batch of rigs in flight stepped by one call of
+        :func:`~onewheel_mj.controllers.kernels.observer_controller_rows_step`, the sensors
+        the one (7, n) array the engine reads (:meth:`SensorReading.from_rows`), with the
+        fewest Python operations (this is most of a run's Python time).
         None when the case does not apply (the first sample, another batch shape, the
         kernels disabled): the caller takes the general path."""
         observer, gc = self.observer, self.compensator
@@ -170,35 +171,20 @@ class FuzzyController:
         operations; the compensator's and the observer's state updated in place)."""
         observer = self.observer
         state = observer.state
-        signals = [np.asarray(v, dtype=float) for v in (
-            reading.body_acc, reading.body_vel, reading.body_disp, reading.wheel_vel,
-            reading.wheel_disp, reading.wheel_acc)]
+        if self._rows_ready and state.ndim == 2:  # a batch, its fields given one by one
+            voltage = self._step_rows(np.array([getattr(reading, f) for f in SENSOR_FIELDS],
+                                               dtype=float))
+            if voltage is not None:
+                return voltage
         gc = self.compensator
         pending = observer._pending
         shift = pending is not None
-        if (state.ndim == 2 and pending is not None and gc is not None
-                and gc.state is not None and gc.state.shape[0] == state.shape[0]):
-            # a batch of rigs in flight (the engine's case): every array already (n, ...)
-            n = state.shape[0]
-            out = np.empty((4, n))
-            current = np.empty((n, 8))
-            kernels().observer_controller_batch_step(
-                *signals, gc.state, *self._batch_constants, current, observer._previous,
-                state, observer._history, pending, out)
-            s, road, voltage, saturated = out
-            observer._previous, observer._pending = current, saturated
-            observer.estimate = self.road_estimate = road
-            self.fuzzy_variable = s
-            return voltage
         batch, order = state.shape[:-1], state.shape[-1]
-        signals = [v.reshape(-1) for v in signals]
+        signals = [np.asarray(v, dtype=float).reshape(-1) for v in (
+            reading.body_acc, reading.body_vel, reading.body_disp, reading.wheel_vel,
+            reading.wheel_disp, reading.wheel_acc)]
         n = signals[0].size
-        if gc is None:
-            filter_state = self._no_state
-        else:
-            if gc.state is None or gc.state.shape[:-1] != batch:
-                gc.state = np.zeros((*batch, gc.b.size))
-            filter_state = gc.state.reshape(-1, gc.b.size)
+        filter_state = self._filter_rows(batch)
         out = np.empty((4, n))  # s, what, v, the saturated v
         current = np.empty((n, 8))
         kernels().observer_controller_step(
@@ -221,17 +207,21 @@ class FuzzyController:
         (the compensator's state updated in place)."""
         shape = body_acc.shape
         s, voltage = np.empty(shape), np.empty(shape)
-        filtered = self.compensator
-        if filtered is None:
-            state = self._no_state
-        else:
-            if filtered.state is None or filtered.state.shape[:-1] != shape:
-                filtered.state = np.zeros((*shape, filtered.b.size))
-            state = filtered.state.reshape(-1, filtered.b.size)
         kernels().fuzzy_law(body_acc.reshape(-1), body_vel.reshape(-1), body_disp.reshape(-1),
-                            filtered is not None, state, *self._law_constants, s.reshape(-1),
-                            voltage.reshape(-1))
+                            self.compensator is not None, self._filter_rows(shape),
+                            *self._law_constants, s.reshape(-1), voltage.reshape(-1))
         return s[()], voltage[()]
+
+    def _filter_rows(self, batch: tuple) -> np.ndarray:
+        """The compensator's state as (rigs, order) rows for readings of shape ``batch``
+        (zeros when it has none yet or had another shape); without a compensator, the
+        kernels' placeholder."""
+        gc = self.compensator
+        if gc is None:
+            return self._no_state
+        if gc.state is None or gc.state.shape[:-1] != batch:
+            gc.state = np.zeros((*batch, gc.b.size))
+        return gc.state.reshape(-1, gc.b.size)
 
     def applied(self, voltage: float | np.ndarray) -> None:
         """The (saturated) valve voltage [V] applied after the last step (feeds the observer)."""
