@@ -51,7 +51,7 @@ class RigOutcome:
 def _rows(reading: SensorReading, rows: np.ndarray | None) -> SensorReading:
     if rows is None:
         return reading
-    return SensorReading(reading.time, *(getattr(reading, f)[rows] for f in SENSOR_FIELDS))
+    return SensorReading.from_rows(reading.time, reading.matrix[:, rows])
 
 
 def _series(times: np.ndarray, sensors: np.ndarray, loop: np.ndarray,

@@ -256,7 +256,7 @@ class BatchedRig:
 
     def read(self) -> SensorReading:
         """Sensors S1-S7 of every rig, (n,) arrays (a rig no longer active reads zeros)."""
-        return SensorReading(self.time, *self.sensors())
+        return SensorReading.from_rows(self.time, self.sensors())
 
     def road(self) -> np.ndarray:
         """True road input w of every rig at the sample instant [m]."""
@@ -276,73 +276,55 @@ class BatchedRig:
         records): not clipped again."""
         if self.needs_callbacks:  # without them the valve and the extra spring vanish
             require_installed()
-        if self._everyone and self._vib_act is not None and not self._held.size:
-            return self._advance_everyone(voltages if saturated else np.minimum(
-                np.maximum(voltages, self._min_voltage), self.max_voltage))
-        k, s = self.sample, self.substeps
-        if self._everyone:
-            ids, rows, control = None, slice(None), self._control
-        else:
-            ids = np.flatnonzero(self.active)
-            rows, control = ids, np.empty((len(ids), s, self._ctrl.shape[1]))
-        if self._held.size:  # the inputs held as they are
-            control[:, :, self._held] = self._ctrl[rows][:, None, self._held]
-        if saturated:
-            volts = voltages if ids is None else voltages[ids]
-        elif ids is None:
-            volts = np.minimum(np.maximum(voltages, self._min_voltage), self.max_voltage)
-        else:
-            volts = np.minimum(np.maximum(voltages[ids], -self.max_voltage[ids]),
-                               self.max_voltage[ids])
-        if ids is None:  # views of the control array: the cheapest assignments
-            self._valve_inputs[...] = volts
-            self._vibrator_inputs[...] = self.forces[:, k]
-        else:
-            control[:, :, self._cyl] = volts[:, None]
-            control[:, :, self._vib] = self.forces[rows, k]
-        if self._vib_act is not None:  # fe itself at the sample's start, as MujocoRig.step
-            if ids is None:
-                self._vibrator_act[...] = self.start_forces[:, k]
-            else:
-                self._act[rows, self._vib_act] = self.start_forces[rows, k]
-        failed: list[tuple[int, Divergence]] = []
-        end_time = self.time_of(k + 1)
-        try:
-            if ids is None:
-                self._rollout_all(control)
-            else:
-                self.batch.rollout(s, control, record=(), ids=ids)
-        except mujoco.batch.SimulationError as exc:
-            failed = self._failed(exc, end_time)
-            ids = np.flatnonzero(self.active)
-        if ids is None:
-            self._forward_all()
-        elif len(ids):
-            self.batch.forward(ids)
-        self.sample = k + 1
-        failed.extend(self._invalid(k + 1))
-        return failed
-
-    def _advance_everyone(self, volts: np.ndarray) -> list[tuple[int, Divergence]]:
-        """:meth:`advance` of saturated voltages when every rig is active, the vibrator
-        integrates its ctrl (the default RK4 model) and there are no other inputs: the same
-        steps in the fewest operations (the run's most frequent call)."""
+        if not saturated:
+            voltages = np.minimum(np.maximum(voltages, self._min_voltage), self.max_voltage)
         k = self.sample
+        failed = (self._advance_everyone(voltages, k) if self._everyone
+                  else self._advance_active(voltages, k))
+        self.sample = k + 1
+        invalid = self._invalid(k + 1)
+        return failed + invalid if failed else invalid
+
+    def _advance_everyone(self, volts: np.ndarray, k: int) -> list[tuple[int, Divergence]]:
+        """Sample ``k`` for every rig: the inputs written through views of the control
+        array and the batch stepped whole (the run's most frequent call, in the fewest
+        operations); returns the rigs MuJoCo stopped."""
+        if self._held.size:  # the inputs held as they are
+            self._control[:, :, self._held] = self._ctrl[:, None, self._held]
         self._valve_inputs[...] = volts
         self._vibrator_inputs[...] = self.forces[:, k]
-        self._vibrator_act[...] = self.start_forces[:, k]
+        if self._vib_act is not None:  # fe itself at the sample's start, as MujocoRig.step
+            self._vibrator_act[...] = self.start_forces[:, k]
         try:
             self._rollout_all(self._control)
         except mujoco.batch.SimulationError as exc:
             failed = self._failed(exc, self.time_of(k + 1))
             if self.active.any():
                 self.batch.forward(np.flatnonzero(self.active))
-        else:
-            failed = []
-            self._forward_all()
-        self.sample = k + 1
-        invalid = self._invalid(k + 1)
-        return failed + invalid if failed else invalid
+            return failed
+        self._forward_all()
+        return []
+
+    def _advance_active(self, volts: np.ndarray, k: int) -> list[tuple[int, Divergence]]:
+        """Sample ``k`` for the rigs still active (through the public API, their ids);
+        returns the rigs MuJoCo stopped."""
+        ids = np.flatnonzero(self.active)
+        control = np.empty((len(ids), self.substeps, self._ctrl.shape[1]))
+        if self._held.size:
+            control[:, :, self._held] = self._ctrl[ids][:, None, self._held]
+        control[:, :, self._cyl] = volts[ids][:, None]
+        control[:, :, self._vib] = self.forces[ids, k]
+        if self._vib_act is not None:
+            self._act[ids, self._vib_act] = self.start_forces[ids, k]
+        failed: list[tuple[int, Divergence]] = []
+        try:
+            self.batch.rollout(self.substeps, control, record=(), ids=ids)
+        except mujoco.batch.SimulationError as exc:
+            failed = self._failed(exc, self.time_of(k + 1))
+            ids = np.flatnonzero(self.active)
+        if len(ids):
+            self.batch.forward(ids)
+        return failed
 
     def _failed(self, exc: mujoco.batch.SimulationError,
                 time: float) -> list[tuple[int, Divergence]]:
