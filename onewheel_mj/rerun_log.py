@@ -471,7 +471,58 @@ def _time_column(t: np.ndarray) -> rr.TimeColumn:
     return rr.TimeColumn(TIMELINE, duration=ns.astype("timedelta64[ns]"))
 
 
-class RerunRecorder:
+class _Published:
+    """The teardown a recording written to a temporary file shares (:class:`RerunRecorder`,
+    :class:`StudyRecorder`): ``close`` sends what is left (:meth:`_send_last`), flushes
+    (waiting at most ``timeout`` s, default ``flush_timeout``), disconnects, then verifies
+    the file and renames it into place (:func:`_publish`); a ``with`` block that fails
+    writes nothing. Needs ``rec``, ``_closed``, ``flush_timeout``, ``_tmp_path`` (None:
+    no file) and ``save_path``."""
+
+    # a failed flush warns (a live viewer that went away fails it too: the file decides)
+    _warn_on_flush_failure = True
+
+    def _send_last(self) -> None:
+        """What is still to be sent before the flush."""
+
+    def close(self, timeout: float | None = None) -> None:
+        """Send what is left, flush (bounded), verify the file and rename it into place.
+
+        Raises :class:`RecordingIncomplete` (no file left under the target's name) if the
+        flush failed or timed out or the file does not verify. A live viewer that went away
+        only warns: the file is what must not be lost.
+        """
+        if self._closed:
+            return
+        self._closed = True
+        timeout = self.flush_timeout if timeout is None else float(timeout)
+        flush_error = None
+        try:
+            self._send_last()
+            self.rec.flush(timeout_sec=timeout)
+        except Exception as exc:  # noqa: BLE001 (Rerun raises plain exceptions)
+            flush_error = str(exc)
+            if self._warn_on_flush_failure:
+                warnings.warn(f"Rerun flush failed: {exc}", stacklevel=2)
+        finally:
+            self.rec.disconnect()
+        if self._tmp_path is not None:
+            _publish(self._tmp_path, self.save_path, flush_error, timeout)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, *exc) -> None:
+        if exc_type is not None and not self._closed:  # the block failed: write nothing
+            self._closed = True
+            self.rec.disconnect()
+            if self._tmp_path is not None and self._tmp_path.exists():
+                self._tmp_path.unlink()
+            return
+        self.close()
+
+
+class RerunRecorder(_Published):
     """Write one run of the rig to a ``.rrd`` file and/or stream it to a Rerun viewer.
 
     Parameters
@@ -753,49 +804,15 @@ class RerunRecorder:
             lines.append(f"| {label} | {result.rms[key]:.4g} |")
         return "\n".join(lines) + "\n\n" + self._drawing_note()
 
-    # -- teardown
+    # -- teardown (close and the with-block: _Published)
 
-    def close(self, timeout: float | None = None) -> None:
-        """Send what is buffered, flush (waiting at most ``timeout`` s, default
-        ``flush_timeout``), close the sinks, then verify the file and rename it into place.
-
-        Raises :class:`RecordingIncomplete` (no file left under the target's name) if the
-        flush failed or timed out or the file does not verify. A live viewer that went away
-        only warns: the file is what must not be lost.
-        """
-        if self._closed:
-            return
-        self._closed = True
-        timeout = self.flush_timeout if timeout is None else float(timeout)
-        flush_error = None
-        try:
-            self.flush()
-            self.rec.flush(timeout_sec=timeout)
-        except Exception as exc:  # noqa: BLE001 (Rerun raises plain exceptions)
-            # A live viewer that went away fails the flush too: the file decides below.
-            flush_error = str(exc)
-            warnings.warn(f"Rerun flush failed: {exc}", stacklevel=2)
-        finally:
-            self.rec.disconnect()
-        if self._tmp_path is not None:
-            _publish(self._tmp_path, self.save_path, flush_error, timeout)
+    def _send_last(self) -> None:
+        self.flush()
 
     @property
     def samples_sent(self) -> int:
         """Rows of the series sent so far."""
         return self._sent
-
-    def __enter__(self) -> RerunRecorder:
-        return self
-
-    def __exit__(self, exc_type, *exc) -> None:
-        if exc_type is not None and not self._closed:  # the run failed: write nothing
-            self._closed = True
-            self.rec.disconnect()
-            if self._tmp_path is not None and self._tmp_path.exists():
-                self._tmp_path.unlink()
-            return
-        self.close()
 
 
 # --------------------------------------------------------------------------- studies
@@ -828,7 +845,7 @@ def run_entity(group: str, method: str, seed: int) -> str:
     return f"runs/{entity_part(group)}/{entity_part(method)}/seed{seed}"
 
 
-class StudyRecorder:
+class StudyRecorder(_Published):
     """The runs of a study (``reproduce``: each bandwidth, method and seed; ``sweep``: each
     value; ``compare``: each variant) in one recording,
     each run in its own subtree ``runs/<group>/<method>/seed<k>/signals/<signal>``, with a
@@ -904,31 +921,9 @@ class StudyRecorder:
         return rrb.Blueprint(rrb.Horizontal(rrb.Tabs(*tabs), docs, column_shares=[4, 1]),
                              rrb.TimePanel(timeline=TIMELINE))
 
-    def close(self, timeout: float | None = None) -> None:
-        """Send the blueprint, flush (bounded), verify and rename the file into place."""
-        if self._closed:
-            return
-        self._closed = True
-        timeout = self.flush_timeout if timeout is None else float(timeout)
-        flush_error = None
-        try:
-            if self.runs:
-                self.rec.send_blueprint(self.blueprint(), make_active=True, make_default=True)
-            self.rec.flush(timeout_sec=timeout)
-        except Exception as exc:  # noqa: BLE001
-            flush_error = str(exc)
-        finally:
-            self.rec.disconnect()
-        _publish(self._tmp_path, self.save_path, flush_error, timeout)
+    _warn_on_flush_failure = False  # the file's check alone reports a failed flush
 
-    def __enter__(self) -> StudyRecorder:
-        return self
-
-    def __exit__(self, exc_type, *exc) -> None:
-        if exc_type is not None and not self._closed:
-            self._closed = True
-            self.rec.disconnect()
-            if self._tmp_path.exists():
-                self._tmp_path.unlink()
-            return
-        self.close()
+    def _send_last(self) -> None:
+        """The blueprint (the tabs of every run logged)."""
+        if self.runs:
+            self.rec.send_blueprint(self.blueprint(), make_active=True, make_default=True)
