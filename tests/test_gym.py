@@ -32,12 +32,33 @@ def test_every_id_is_registered_and_makes_its_task():
     env.close()
 
 
-def test_check_env_passes_without_warnings():
-    env = _make(render_mode=None)
+def _check_env_quietly(env) -> None:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         check_env(env.unwrapped, skip_render_check=True)  # rendering: tested below
     assert [str(w.message) for w in caught] == []
+
+
+def _stepped_with_its_task(env, task, task_kwargs, seed, action, steps):
+    """Step the Gym episode and its dm-control task alike (``action`` as a fraction of the
+    10 V range), requiring the same observations at every step; the pairs of steps."""
+    _, info = env.reset(seed=seed)
+    dm = tasks.load(task, {**task_kwargs, "seed": info["seed"]})
+    dm.reset()
+    pairs = []
+    for _ in range(steps):
+        gym_step = env.step(np.array([action], dtype=np.float32))
+        time_step = dm.step([float(np.float32(action)) * 10.0])
+        assert np.array_equal(gym_step[0], [time_step.observation[k][0]
+                                            for k in tasks.OBSERVATION_KEYS])
+        pairs.append((gym_step, time_step))
+    dm.close()
+    return pairs
+
+
+def test_check_env_passes_without_warnings():
+    env = _make(render_mode=None)
+    _check_env_quietly(env)
     env.close()
 
 
@@ -48,37 +69,22 @@ def test_check_env_passes_without_warnings():
 def test_the_road_ids_pass_check_env_and_are_their_dm_control_tasks(env_id, task, kwargs):
     short = {"time_limit": 0.3, "settle": 0.0, **kwargs}
     env = gymnasium.make(env_id, **short)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(env.unwrapped, skip_render_check=True)
-    assert [str(w.message) for w in caught] == []
-    obs, info = env.reset(seed=2)
-    dm = tasks.load(task, {**short, "seed": info["seed"]})
-    time_step = dm.reset()
-    for _ in range(10):
-        obs, *_ = env.step(np.array([0.2], dtype=np.float32))
-        time_step = dm.step([float(np.float32(0.2)) * 10.0])
-        assert np.array_equal(obs, [time_step.observation[k][0] for k in tasks.OBSERVATION_KEYS])
+    _check_env_quietly(env)
+    _stepped_with_its_task(env, task, short, seed=2, action=0.2, steps=10)
     env.close()
-    dm.close()
 
 
 def test_a_normalised_action_is_the_valve_voltage_times_the_range_bit_for_bit():
     """The Gym episode and the dm-control task with 3 V give the same observations (exact)."""
     env = _make()
-    obs, info = env.reset(seed=5)
-    dm = tasks.load("bump", {**SHORT_BUMP, "seed": info["seed"]})
-    time_step = dm.reset()
-    for _ in range(49):
-        obs, reward, terminated, truncated, info = env.step(np.array([0.3], dtype=np.float32))
-        time_step = dm.step([float(np.float32(0.3)) * 10.0])
-        assert np.array_equal(obs, [time_step.observation[k][0] for k in tasks.OBSERVATION_KEYS])
+    pairs = _stepped_with_its_task(env, "bump", SHORT_BUMP, seed=5, action=0.3, steps=49)
+    for (_, reward, terminated, truncated, _), time_step in pairs:
         assert reward == time_step.reward and not (terminated or truncated)
+    info = pairs[-1][0][4]
     assert info["valve_voltage"] == pytest.approx(3.0) and 0 < info["j"]
     _, _, terminated, truncated, _ = env.step(np.zeros(1, dtype=np.float32))
     assert truncated and not terminated  # the 0.5 s time limit
     env.close()
-    dm.close()
 
 
 def test_volts_option_and_reset_seed_determinism():
