@@ -374,15 +374,21 @@ def spec_from_args(args, method: str | None = None, options: dict | None = None)
     )
 
 
+def read_json_file(path: str, where: str):
+    """The JSON in file ``path``, or a ParameterError that starts with ``where`` (the
+    option and the file) and says why not: unreadable, or not JSON."""
+    try:
+        return json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise ParameterError(f"{where}: {exc.strerror}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{where} is not JSON: {exc}") from None
+
+
 def load_spec(path: str) -> RunSpec:
     """The spec in a JSON file: a result of ``onewheel run --json`` (its ``"spec"``) or a spec
     of its own (:meth:`RunSpec.to_dict`)."""
-    try:
-        data = json.loads(Path(path).read_text())
-    except OSError as exc:
-        raise ParameterError(f"--spec {path!r}: {exc.strerror}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"--spec {path!r} is not JSON: {exc}") from None
+    data = read_json_file(path, f"--spec {path!r}")
     if isinstance(data, dict) and "spec" in data:
         data = data["spec"]
     try:

@@ -3,10 +3,9 @@ sweep, freqresp), in any format, without running anything."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-from onewheel_mj.cli.args import add_format, writable_dir
+from onewheel_mj.cli.args import add_format, read_json_file, writable_dir
 from onewheel_mj.params import ParameterError
 
 
@@ -45,12 +44,7 @@ def _unwrap(data):
 
 
 def load_result(path: str) -> tuple[str, dict]:
-    try:
-        data = _unwrap(json.loads(Path(path).read_text()))
-    except OSError as exc:
-        raise ParameterError(f"{path!r}: {exc.strerror}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"{path!r} is not JSON: {exc}") from None
+    data = _unwrap(read_json_file(path, repr(path)))
     if not isinstance(data, dict):
         raise ParameterError(f"{path!r} is not a study result")
     try:

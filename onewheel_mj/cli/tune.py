@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
-from onewheel_mj.cli.args import add_jobs, check_study_args, spec_from_args
+from onewheel_mj.cli.args import add_jobs, check_study_args, read_json_file, spec_from_args
 from onewheel_mj.cli.fitting import (
     add_outputs,
     add_run_length,
@@ -56,12 +53,7 @@ def add_subcommand(sub) -> None:
 def fitted_changes(path: str, bandwidth: float) -> dict:
     """The spec changes of a fit's best parameters (``NAME@TABLE`` ones for the table at
     ``bandwidth`` only)."""
-    try:
-        data = json.loads(Path(path).read_text())
-    except OSError as exc:
-        raise ParameterError(f"--rig fitted {path!r}: {exc.strerror}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"--rig fitted {path!r} is not JSON: {exc}") from None
+    data = read_json_file(path, f"--rig fitted {path!r}")
     if not (isinstance(data, dict) and data.get("schema") == "onewheel-mj/fit"
             and isinstance(data.get("best"), dict)):
         raise ParameterError(f"--rig fitted {path!r} is not the JSON of onewheel fit")
