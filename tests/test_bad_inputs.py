@@ -215,7 +215,8 @@ CLI_CASES = [
     (["run", "--set", "actuator.dead_time=-0.01"], "dead_time"),
     (["run", "--set", "soft_zone=-1"], "soft_zone"),
     (["run", "--set", "actuator.damping_ratio=0"], "damping_ratio"),
-    (["run", "--timestep", "0.002"], "timestep"),
+    (["run", "--timestep", "0.002"], "timestep"),  # 35 ms dead time: not whole steps
+    (["run", "--timestep", "0.01"], "timestep"),
     (["run", "--timestep", "0.0004"], "dead_time"),
     (["run", "--integrator", "rk4"], "rk4"),
     (["run", "--backend", "bullet"], "bullet"),

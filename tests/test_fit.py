@@ -399,3 +399,16 @@ def test_a_missing_fit_extra_exits_2_in_one_line_naming_the_extra(module, argv, 
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2
     assert len(err) == 1 and "pip install 'onewheel-mj[fit]'" in err[0]
+
+
+def test_an_integer_range_unknown_is_checked_at_the_integers_it_runs():
+    """``order@2=1..8`` holds an integer: its bounds are checked as the integers 1 and 8
+    (they were checked as 1.0 and 8.0, which the Butterworth shape refuses)."""
+    from onewheel_mj.experiments.fit.study import check_unknowns
+
+    from onewheel_mj.spec.builder import spec_from_kwargs
+
+    spec = spec_from_kwargs(shape="butterworth")
+    unknowns = check_unknowns(["order@2=1..8"], spec, paper_targets())
+    assert unknowns[0].integer and unknowns[0].value(0.0) == 1 and unknowns[0].value(1.0) == 8
+    assert isinstance(unknowns[0].value(0.3), int)

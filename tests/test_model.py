@@ -65,7 +65,7 @@ def test_contact_mode_keeps_the_total_masses_and_adds_only_the_bushings():
 
 @pytest.mark.parametrize("kwargs,needle", [
     (dict(timestep=7e-4), "timestep"),
-    (dict(timestep=2e-3), "timestep"),
+    (dict(timestep=6e-3), "timestep"),
     (dict(spring="magic"), "spring"),
     (dict(integrator="Verlet"), "integrator"),
 ])

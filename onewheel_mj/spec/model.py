@@ -15,7 +15,7 @@ from onewheel_mj.params import ParameterError
 from onewheel_mj.spec.common import CONTROL_DT, build, choice, is_number, json_object
 
 MIN_TIMESTEP = 1e-4  # s; the MJCF's history buffer is sized for it
-MAX_TIMESTEP = 1e-3  # s
+MAX_TIMESTEP = 5e-3  # s; above 1 ms for screening only (docs/verification.md, the frontier)
 # MuJoCo's integrators by name (onewheel_mj.model maps each to its mjtIntegrator).
 INTEGRATORS = ("implicitfast", "RK4", "Euler")
 SPRINGS = ("callback", "native")
@@ -57,7 +57,7 @@ def check_solver(solver) -> tuple:
 
 
 def check_timestep(timestep: float) -> None:
-    """The physics step must lie in [0.1, 1] ms and divide the 10 ms control step."""
+    """The physics step must lie in [0.1, 5] ms and divide the 10 ms control step."""
     if not (is_number(timestep) and MIN_TIMESTEP - 1e-15 <= timestep <= MAX_TIMESTEP + 1e-15):
         raise ParameterError(
             f"timestep must be between {MIN_TIMESTEP} and {MAX_TIMESTEP} s, got {timestep!r}"

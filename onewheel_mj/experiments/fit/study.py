@@ -63,7 +63,7 @@ def check_unknowns(texts, base: RunSpec, targets: dict[str, TargetTable],
                         method, u.path.split(".", 1)[1]):
                     continue
                 applies = True
-                points = u.choices if not u.numeric else (u.low, u.high)
+                points = u.choices if not u.numeric else (u.value(0.0), u.value(1.0))  # as run
                 for value in points:
                     params = {v.name: (value if v is u else v.value(0.5)) for v in unknowns}
                     try:
