@@ -393,7 +393,7 @@ def test_a_missing_fit_extra_exits_2_in_one_line_naming_the_extra(module, argv, 
     for name in [m for m in sys.modules if m == module or m.startswith(module + ".")] + [
             module]:  # 'import module' and 'from module.sub import x' raise ImportError
         monkeypatch.setitem(sys.modules, name, None)
-    monkeypatch.setattr(objective, "run_specs", lambda *a, **k: pytest.fail("a run started"))
+    monkeypatch.setattr(objective, "run_groups", lambda *a, **k: pytest.fail("a run started"))
     code = main([*argv, "--unknowns", "actuator.dead_time=5..40ms", "--seeds", "1",
                  "--duration", "1", "--quiet"])
     err = capsys.readouterr().err.strip().splitlines()
@@ -405,10 +405,42 @@ def test_an_integer_range_unknown_is_checked_at_the_integers_it_runs():
     """``order@2=1..8`` holds an integer: its bounds are checked as the integers 1 and 8
     (they were checked as 1.0 and 8.0, which the Butterworth shape refuses)."""
     from onewheel_mj.experiments.fit.study import check_unknowns
-
     from onewheel_mj.spec.builder import spec_from_kwargs
 
     spec = spec_from_kwargs(shape="butterworth")
     unknowns = check_unknowns(["order@2=1..8"], spec, paper_targets())
     assert unknowns[0].integer and unknowns[0].value(0.0) == 1 and unknowns[0].value(1.0) == 8
     assert isinstance(unknowns[0].value(0.3), int)
+
+
+def test_a_diverging_candidate_costs_only_its_own_runs(monkeypatch):
+    """One call for the whole batch: a candidate whose run diverges gets its error and the
+    others keep their cells, the same as run alone; no run is repeated (the batch was rerun
+    candidate by candidate before)."""
+    from dataclasses import replace as dc_replace
+
+    from onewheel_mj.backends.base import Divergence
+    from onewheel_mj.experiments import batch
+    from onewheel_mj.experiments.fit import objective
+
+    spec = RunSpec(duration=0.5, settle=0.2)
+    targets = {"2": paper_targets()["2"]}
+    unknowns = [parse_unknown("actuator.dead_time=10..40ms", spec)]
+    bad, good = {unknowns[0].name: 0.030}, {unknowns[0].name: 0.020}
+    real, ran = batch.run_batch_of, []
+
+    def marking(specs):
+        ran.extend(specs)
+        out = real(specs)
+        return [dc_replace(r, divergence=Divergence(0.1, "z1", 1e9, "test"))
+                if s.rig.actuator.dead_time == 0.030 and s.method == "C" else r
+                for s, r in zip(specs, out, strict=True)]
+
+    monkeypatch.setattr(batch, "run_batch_of", marking)
+    records = objective.run_candidates(spec, targets, unknowns, [0, 1], [bad, good])
+    assert len(ran) == 2 * 4 * 2  # two candidates, four methods, two seeds: once each
+    assert "error" in records[0] and "method C" in records[0]["error"]
+    alone = objective.run_candidates(spec, targets, unknowns, [0, 1], [good])[0]
+    assert records[1] == alone
+    with pytest.raises(batch.StudyFailed):
+        objective.run_candidates(spec, targets, unknowns, [0, 1], [bad])

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from onewheel_mj.experiments.batch import StudyFailed, for_method, run_specs
+from onewheel_mj.experiments.batch import StudyFailed, for_method, run_groups
 from onewheel_mj.experiments.fit.ranges import Unknown
 from onewheel_mj.experiments.fit.targets import TargetTable
 from onewheel_mj.spec import RunSpec
@@ -84,38 +84,33 @@ def run_candidates(base: RunSpec, targets: dict[str, TargetTable], unknowns: lis
                    seeds: list[int], candidates: list[dict], options: dict | None = None,
                    progress=None, jobs: int = 1) -> list[dict]:
     """For each candidate, ``{"cells": {table: {method: {signal: [per-seed values]}}}}``
-    (``{"error": message}`` where a run diverged), from one :func:`run_specs` call for the
-    whole batch (a batched engine gets every run at once)."""
-    layout, specs = [], []
+    (``{"error": message}`` naming the first of its runs that diverged), from one
+    :func:`run_groups` call for the whole batch (a batched engine gets every run at once; a
+    candidate that diverges costs only its own runs, the others keep theirs). A single
+    candidate that diverges raises :class:`StudyFailed` instead."""
+    layout, groups = [], {}
     for i, params in enumerate(candidates):
+        groups[i] = []
         for name, table in targets.items():
             for method in table.methods:
                 spec = table_spec(base, table, method, params, unknowns, options)
                 layout.append((i, name, method))
-                specs.extend(spec.replace(seed=s) for s in seeds)
-    try:
-        results = run_specs(specs, progress, "", jobs)
-    except StudyFailed:
-        if len(candidates) == 1:
-            raise
-        # find the candidate that failed: one batch per candidate
-        return [_one(base, targets, unknowns, seeds, c, options, progress, jobs)
-                for c in candidates]
-    out = [{"cells": {name: {} for name in targets}} for _ in candidates]
-    n = len(seeds)
-    for k, (i, name, method) in enumerate(layout):
-        runs = results[k * n:(k + 1) * n]
+                groups[i].extend(spec.replace(seed=s) for s in seeds)
+    outcomes = run_groups(groups, progress, "", jobs)
+    if len(candidates) == 1 and isinstance(outcomes[0], StudyFailed):
+        raise outcomes[0]
+    out = [{"error": str(outcomes[i])} if isinstance(outcomes[i], StudyFailed)
+           else {"cells": {name: {} for name in targets}} for i in range(len(candidates))]
+    n, position = len(seeds), dict.fromkeys(groups, 0)
+    for i, name, method in layout:
+        if "error" in out[i]:
+            continue
+        k = position[i]
+        position[i] += 1
+        runs = outcomes[i][k * n:(k + 1) * n]
         out[i]["cells"][name][method] = {key: [r.rms[key] for r in runs]
                                          for key in runs[0].rms}
     return out
-
-
-def _one(base, targets, unknowns, seeds, candidate, options, progress, jobs) -> dict:
-    try:
-        return run_candidates(base, targets, unknowns, seeds, [candidate], options, progress,
-                              jobs)[0]
-    except StudyFailed as exc:
-        return {"error": str(exc)}
 
 
 def cell_stats(values, index=None) -> tuple[float, float]:
