@@ -51,8 +51,8 @@ def format_comparison(
 ) -> str:
     """Our mean and standard deviation over seeds beside the paper, per method (columns),
     then the ratios to Method A (ours | paper)."""
-    col = 12
-    lines = [title, f"{'RMS of':<14}{'unit':<7}" + "".join(f"{m:>{col}}" for m in methods)]
+    col = {m: max(12, 1 + len(m)) for m in methods}  # a plug-in's 'module:Class' name fits
+    lines = [title, f"{'RMS of':<14}{'unit':<7}" + "".join(f"{m:>{col[m]}}" for m in methods)]
     for key in RESULT_KEYS:
         rows = [("ours", mean), ("+-sd", spread)]
         if paper:
@@ -61,7 +61,7 @@ def format_comparison(
             label = f"{LABELS[key]:<7}{what:<7}" if i == 0 else f"{'':<7}{what:<7}"
             unit = UNITS[key] if i == 0 else ""
             cells = "".join(
-                f"{_fmt(table[m][key]) if key in table[m] else '-':>{col}}" for m in methods
+                f"{_fmt(table[m][key]) if key in table[m] else '-':>{col[m]}}" for m in methods
             )
             lines.append(f"{label}{unit:<7}{cells}")
     if "A" in methods and len(methods) > 1:
@@ -75,7 +75,7 @@ def format_comparison(
                 cell = f"{mean[m][key] / mean['A'][key]:.3f}"
                 if paper and m in paper:
                     cell += f"|{paper[m][key] / paper['A'][key]:.3f}"
-                cells += f"{cell:>{col + 2}}"
+                cells += f"{cell:>{col[m] + 2}}"
             lines.append(f"{LABELS[key]:<21}{cells}")
     return "\n".join(lines)
 
