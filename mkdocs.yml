@@ -61,6 +61,7 @@ validation:
 nav:
   - Home: index.md
   - Getting started: getting-started.md
+  - "Tutorial: your first controller study": tutorial.md
   - The rig model:
       - In brief: rig.md
       - The model document: model.md
