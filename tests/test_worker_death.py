@@ -105,3 +105,51 @@ def test_reproduce_survives_a_worker_killed_mid_study_with_the_same_numbers(tmp_
     calm = json.loads((tmp_path / "calm.json").read_text())
     hit = json.loads((tmp_path / "hit.json").read_text())
     assert _without_wall_times(hit) == _without_wall_times(calm)
+
+
+def _record_and_block(item):
+    """Writes this worker's pid, then runs (sleeps) until it is stopped."""
+    folder, index = item
+    (Path(folder) / f"pid-{index}").write_text(str(os.getpid()))
+    while True:
+        time.sleep(0.05)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:  # a zombie (terminated, not yet reaped) is not running
+        return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    except OSError:
+        return False
+
+
+def test_ctrl_c_stops_the_running_batches_instead_of_waiting_for_them(tmp_path):
+    """Ctrl-C while both workers run a batch: the workers are stopped, not waited for (a
+    fit's generation kept the command alive a minute after 'interrupted'), and the next
+    study forks a working pool."""
+    items = [(str(tmp_path), i) for i in range(2)]
+    results = executors.LocalExecutor().map(_record_and_block, items, jobs=2)
+
+    def interrupt(signum, frame):  # Ctrl-C, once both batches run
+        if all((tmp_path / f"pid-{i}").exists() for i in range(2)):
+            raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGALRM, interrupt)
+    try:
+        signal.setitimer(signal.ITIMER_REAL, 0.1, 0.1)
+        with pytest.raises(KeyboardInterrupt):
+            next(results)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+    pids = [int((tmp_path / f"pid-{i}").read_text()) for i in range(2)]
+    for _ in range(200):  # terminated at once; allow a loaded machine 10 s to reap them
+        if not any(_alive(pid) for pid in pids):
+            break
+        time.sleep(0.05)
+    assert not any(_alive(pid) for pid in pids)
+    assert list(executors.LocalExecutor().map(_die_once, [(str(tmp_path), 0, 1, -1)] * 2,
+                                              jobs=2)) == [2, 2]

@@ -100,10 +100,26 @@ def _results(fn: Callable, items: Sequence, jobs: int) -> Iterator:
                         futures[j], owner[j] = pool.submit(fn, items[j]), pool
                         tries[j] += 1
             yield result
-    except BaseException:  # a failed batch or Ctrl-C: the batches not yet started are not wanted
+    except KeyboardInterrupt:  # Ctrl-C: nothing running is wanted either; stop it now
+        for future in futures:
+            future.cancel()
+        _stop_workers(jobs)
+        raise
+    except BaseException:  # a failed batch: the batches not yet started are not wanted
         for future in futures:
             future.cancel()
         raise
+
+
+def _stop_workers(jobs: int) -> None:
+    """Terminate the kept pools' workers of ``jobs`` and forget the pools: after Ctrl-C a
+    running batch's results would be thrown away, and waiting for it (a fit's generation:
+    a minute) kept the command alive after 'interrupted'."""
+    for key in [k for k in _pools if k[0] == jobs]:
+        pool = _pools.pop(key)
+        for process in list(getattr(pool, "_processes", {}).values()):
+            process.terminate()
+        pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _lost(future) -> bool:
