@@ -115,3 +115,29 @@ def test_the_repositorys_fitted_rig_builds_every_method_at_both_tables():
     for bw in (5.0, 2.5):
         for method in "ABCD":
             check(for_method(spec.replace(bandwidth=bw, **changes_at[bw]), method, options))
+
+
+def test_the_fits_shape_and_step_go_with_its_rig(tmp_path):
+    """A fit made on a Butterworth spectrum at a 2.5 ms step: its rig runs there too (its
+    order per table and its dead time on the 2.5 ms grid would be refused elsewhere)."""
+    from argparse import Namespace
+
+    from onewheel_mj.cli.rig import fitted_rig, rig_at_bandwidths
+    from onewheel_mj.runner import check
+    from onewheel_mj.spec import RunSpec
+
+    fit_spec = RunSpec().replace(shape="butterworth", timestep=0.0025).to_dict()
+    path = tmp_path / "rig.json"
+    write_json(path, {"schema": "onewheel-mj/fit", "version": 1, "spec": fit_spec,
+                      "best": {"params": {"actuator.dead_time": 0.0325, "order@3": 2},
+                               "misfit": 1.0},
+                      "tables": {"2": {"bandwidth": 5.0}, "3": {"bandwidth": 2.5}}})
+    rig = fitted_rig(Namespace(rig=["fitted", str(path)]))
+    spec, _, changes_at = rig_at_bandwidths(rig, RunSpec(), {}, [5.0, 2.5])
+    assert spec.excitation.shape == "butterworth" and spec.model.timestep == 0.0025
+    assert changes_at == {5.0: {}, 2.5: {"order": 2}}
+    check(spec.replace(**changes_at[2.5]))  # a valid spec at Table 3
+    plain = tmp_path / "plain.json"  # a fit on the defaults carries no settings
+    write_json(plain, {"schema": "onewheel-mj/fit", "version": 1, "spec": RunSpec().to_dict(),
+                       "best": {"params": {"road_rms": 0.0016}, "misfit": 1.0}, "tables": {}})
+    assert fitted_rig(Namespace(rig=["fitted", str(plain)])).params == {"road_rms": 0.0016}

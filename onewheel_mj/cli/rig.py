@@ -6,6 +6,11 @@ A fit's best parameters are spec fields (``actuator.dead_time``), controller opt
 table only (``order@3``: applied at that table's bandwidth). A study given the fitted rig
 runs it with those values; a fitted amplitude (``road_rms``) belongs to the rig, so the
 studies that calibrate take it as it is where they can (reproduce, tune, montecarlo).
+
+The fit's own settings that its misfit was computed on go with it too, where they differ
+from the defaults (:data:`FIT_SETTINGS`: the spectrum's shape, the physics step and the
+integrator): a Butterworth order fitted per table means nothing on the ideal band limit,
+and a dead time fitted on a 2.5 ms grid is not a whole number of 1 ms steps.
 """
 
 from __future__ import annotations
@@ -17,6 +22,10 @@ from onewheel_mj.cli.args import read_json_file
 from onewheel_mj.errors import ParameterError
 
 CONTROLLER = "controller."
+# The fit's spec settings a fitted rig carries: (section, field) of the spec's JSON, by the
+# spec shorthand name that sets it.
+FIT_SETTINGS = {"shape": ("excitation", "shape"), "timestep": ("model", "timestep"),
+                "integrator": ("model", "integrator")}
 
 
 def add_rig(p: argparse.ArgumentParser) -> None:
@@ -72,7 +81,23 @@ def fitted_rig(args) -> FittedRig | None:
         raise ParameterError(f"--rig fitted {path!r} is not the JSON of onewheel fit")
     bandwidths = {name: float(t["bandwidth"]) for name, t in data.get("tables", {}).items()
                   if isinstance(t, dict) and "bandwidth" in t}
-    return FittedRig(path, dict(data["best"]["params"]), bandwidths)
+    return FittedRig(path, {**fit_settings(data.get("spec")), **data["best"]["params"]},
+                     bandwidths)
+
+
+def fit_settings(spec: dict | None) -> dict:
+    """The :data:`FIT_SETTINGS` of a fit's spec (its JSON) that differ from the defaults."""
+    from onewheel_mj.spec import RunSpec
+
+    if not isinstance(spec, dict):
+        return {}
+    default = RunSpec().to_dict()
+    out = {}
+    for name, (section, field) in FIT_SETTINGS.items():
+        value = spec.get(section, {}).get(field) if isinstance(spec.get(section), dict) else None
+        if value is not None and value != default[section].get(field):
+            out[name] = value
+    return out
 
 
 def apply_rig(rig: FittedRig | None, spec, options: dict, bandwidth: float):
