@@ -265,15 +265,16 @@ def test_tune_runs_on_the_rig_a_fit_wrote(tmp_path, fitted, capsys):
 
 def test_the_command_line_states_the_studies_defaults():
     from onewheel_mj.cli import fit as fit_cli
+    from onewheel_mj.cli import fitting
     from onewheel_mj.cli import montecarlo as mc_cli
     from onewheel_mj.cli import tune as tune_cli
     from onewheel_mj.experiments import montecarlo as mc_study
     from onewheel_mj.experiments import tune as tune_study
     from onewheel_mj.experiments.fit import objective, study
 
-    assert fit_cli.DEFAULT_UNKNOWNS == study.DEFAULT_UNKNOWNS
-    assert fit_cli.DEFAULT_SIGNALS == objective.DEFAULT_SIGNALS
-    assert (fit_cli.DEFAULT_SEEDS, fit_cli.DEFAULT_BUDGET, fit_cli.DEFAULT_FLOOR) == (
+    assert fitting.DEFAULT_UNKNOWNS == study.DEFAULT_UNKNOWNS
+    assert fitting.DEFAULT_SIGNALS == objective.DEFAULT_SIGNALS
+    assert (fit_cli.DEFAULT_SEEDS, fit_cli.DEFAULT_BUDGET, fitting.DEFAULT_FLOOR) == (
         study.DEFAULT_SEEDS, study.DEFAULT_BUDGET, objective.DEFAULT_FLOOR)
     assert (tune_cli.DEFAULT_SEEDS, tune_cli.DEFAULT_BUDGET) == (
         tune_study.DEFAULT_SEEDS, tune_study.DEFAULT_BUDGET)

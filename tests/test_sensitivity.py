@@ -112,6 +112,7 @@ def test_the_command_writes_json_and_heat_maps(tmp_path, capsys):
     (["--trajectories", "1"], "--trajectories"),
     (["--unknowns", "dead=1..2"], "dead"),
     (["--tables", "9"], "no such target table"),
+    (["--option", "no_such_option=1"], "no_such_option"),  # was taken and ignored
 ])
 def test_bad_input_exits_2_before_any_run(monkeypatch, capsys, argv, message):
     from onewheel_mj.experiments import batch

@@ -17,8 +17,9 @@ STUDIES = sorted(studies())
 
 
 def _spec(name: str) -> RunSpec:
-    """A short record (freqresp's Welch segments need 2 s, tune's 2.5 Hz bins 1 s)."""
-    duration = {"freqresp": 2.0, "tune": 1.0}.get(name, 0.5)
+    """A short record (freqresp's Welch segments need 2 s; the 2.5 Hz bins of tune, fit and
+    sensitivity 1 s)."""
+    duration = {"freqresp": 2.0, "tune": 1.0, "fit": 1.0, "sensitivity": 1.0}.get(name, 0.5)
     return RunSpec(duration=duration, settle=0.0)
 
 
@@ -33,8 +34,19 @@ SMALL = {
     "freqresp": {"methods": ["A"], "seeds": [0], "sweep": False},
     "tune": {"method": "B", "seeds": [0], "budget": 1, "robustness_bandwidth": None},
     "montecarlo": {"method": "B", "vary": ["body_mass=+-10%"], "samples": 1, "seeds": [0]},
+    "fit": {"unknowns": ["actuator.dead_time=5..40ms"], "tables": ["2"], "seeds": [0],
+            "budget": 1},
+    "sensitivity": {"unknowns": ["actuator.dead_time=5..40ms"], "tables": ["2"],
+                    "seeds": [0], "trajectories": 2, "sobol_samples": 0},
 }
 BAD = {"tune": {"params": ["no_such_option=0..1"]}}
+# Studies that need an optional extra, and the module that tells it is installed.
+EXTRAS = {"sensitivity": "SALib"}
+
+
+def _needs_extra(name: str) -> None:
+    if name in EXTRAS:
+        pytest.importorskip(EXTRAS[name], reason=f"{name} needs an optional extra")
 
 
 def _subcommands() -> set[str]:
@@ -64,6 +76,7 @@ def test_an_unknown_study_is_an_error_naming_the_known_ones():
 @pytest.mark.parametrize("name", STUDIES)
 def test_plan_refuses_a_bad_option(name):
     """The option check is the plan's (which runs nothing), not the execution's."""
+    _needs_extra(name)
     with pytest.raises(ParameterError, match="no_such_option"):
         get(name).plan(_spec(name), **{**SMALL[name],
                                        **BAD.get(name, {"options": {"no_such_option": 1.0}})})
@@ -72,6 +85,7 @@ def test_plan_refuses_a_bad_option(name):
 @pytest.mark.parametrize("name", STUDIES)
 def test_execute_gives_a_typed_result_whose_document_is_recognised(name, tmp_path):
     """The document is valid JSON, says its study, and ``onewheel plot`` knows it."""
+    _needs_extra(name)
     study = get(name)
     result = study.execute(study.plan(_spec(name), **SMALL[name]), keep_runs=True)
     assert isinstance(result, StudyResult) and result.study is study

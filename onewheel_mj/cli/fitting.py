@@ -1,5 +1,6 @@
-"""Options shared by ``onewheel fit``, ``tune`` and ``montecarlo``: the run length, the
-state file, and the outputs written on Ctrl-C too."""
+"""Options shared by ``onewheel fit``, ``sensitivity``, ``tune`` and ``montecarlo``: the
+unknowns and target tables (fit and sensitivity), the run length, the state file, and the
+outputs written on Ctrl-C too."""
 
 from __future__ import annotations
 
@@ -7,16 +8,18 @@ import argparse
 
 from onewheel_mj.cli.args import (
     add_format,
+    add_jobs,
     add_quiet,
     add_rig_options,
     add_road_rms,
+    key_values,
     output_path,
+    seed_value,
+    spec_from_args,
     writable_file,
 )
 from onewheel_mj.cli.results import (
     print_report,
-    write_document,
-    write_plots,
     write_study_outputs,
 )
 from onewheel_mj.errors import ParameterError
@@ -25,6 +28,63 @@ from onewheel_mj.spec import RandomExcitation, RunSpec
 
 _RUN = RunSpec()  # the defaults the options state
 _EXCITATION = RandomExcitation()
+
+# The defaults of fit and sensitivity (as in onewheel_mj.experiments.fit; not imported, so
+# that the parser does not load MuJoCo).
+DEFAULT_UNKNOWNS = ("actuator.dead_time=5..40ms", "road_rms=1.0..2.0mm")
+DEFAULT_SIGNALS = ("body_acc", "body_vel", "body_disp", "susp_defl", "force")
+DEFAULT_FLOOR = 0.02
+
+
+def add_target_options(p: argparse.ArgumentParser, seeds: int, ratios: str,
+                       rng_seed: str) -> None:
+    """The options of a study of declared unknowns against target tables (``fit``,
+    ``sensitivity``): the unknowns, the tables and their cells, the misfit's floor and
+    ``--ratios`` (``ratios``: its help), the seeds (``seeds``: the default), ``--rng-seed``
+    (``rng_seed``: what it seeds), the run length, ``--option`` and ``--jobs``."""
+    p.add_argument("--unknowns", nargs="+", default=list(DEFAULT_UNKNOWNS),
+                   metavar="NAME=LOW..HIGH",
+                   help="spec fields with bounds (units ms, mm, s, m, Hz, N), NAME@TABLE for one "
+                        "table only, NAME=a,b for choices (default: "
+                        + " ".join(DEFAULT_UNKNOWNS) + ")")
+    p.add_argument("--targets", metavar="FILE",
+                   help="target tables, JSON or CSV (default: the paper's Tables 2 and 3)")
+    p.add_argument("--tables", nargs="+", metavar="T",
+                   help="target tables to run (default: all of them)")
+    p.add_argument("--signals", nargs="+", default=list(DEFAULT_SIGNALS),
+                   help="signals of the cells (default: " + " ".join(DEFAULT_SIGNALS)
+                        + "; z2-w is left out, the paper's column is probably another "
+                          "quantity)")
+    p.add_argument("--methods", nargs="+", help="methods of the cells (default: every "
+                                                "method of a table)")
+    p.add_argument("--floor", type=float, default=DEFAULT_FLOOR,
+                   help=f"relative model-error floor of each cell's sigma in the misfit "
+                        f"(default: {DEFAULT_FLOOR:g})")
+    p.add_argument("--ratios", action="store_true", help=ratios)
+    p.add_argument("--seeds", type=int, default=seeds,
+                   help=f"seeds 0..N-1, the same for every candidate (default: {seeds})")
+    p.add_argument("--rng-seed", type=seed_value, default=0,
+                   help=f"{rng_seed} seed (default: 0)")
+    add_run_length(p, bandwidth=False)
+    p.add_argument("--option", action="append", metavar="KEY=VALUE",
+                   help="controller option for every method that takes it (repeatable)")
+    add_jobs(p)
+
+
+def target_inputs(args):
+    """The run spec, target tables and controller options of :func:`add_target_options`'
+    arguments, before any run: ``--road-rms`` is refused when an unknown sets the amplitude
+    (it would be unused)."""
+    from onewheel_mj.experiments.fit.targets import load_targets, paper_targets
+    from onewheel_mj.spec import resolve
+
+    if args.road_rms is not None and any(
+            resolve(text.split("=", 1)[0].split("@")[0]) == "excitation.road_rms"
+            for text in args.unknowns):
+        raise ParameterError("--road-rms is unused: road_rms is among --unknowns")
+    targets = load_targets(args.targets) if args.targets else paper_targets()
+    spec = spec_from_args(args, method="A", options={})
+    return spec, targets, key_values(args.option, "--option")
 
 
 def add_run_length(p: argparse.ArgumentParser, bandwidth: bool) -> None:
@@ -82,16 +142,6 @@ def add_outputs(p: argparse.ArgumentParser, plots: str) -> None:
     p.add_argument("--plots", metavar="DIR", type=output_path, help=f"write {plots} into DIR")
     add_format(p)
     add_quiet(p)
-
-
-def write_outputs(args, result: dict, report: str, figures) -> None:
-    """The report on stdout (stderr when ``--json -``), the JSON written atomically, the
-    figures (``figures(directory, result, fmt)``) into ``--plots``; status on stderr: for
-    a command whose study is not a registered
-    :class:`~onewheel_mj.experiments.study.Study` yet (fit, sensitivity)."""
-    print_report(args, report)
-    write_document(args, lambda: result)
-    write_plots(args, lambda outdir, fmt: figures(outdir, result, fmt))
 
 
 def write_study(args, result) -> None:

@@ -13,11 +13,11 @@ from onewheel_mj.params import ParameterError
 def add_subcommand(sub) -> None:
     p = sub.add_parser(
         "plot", help="a study's figures from its JSON (reproduce, compare, sweep, freqresp, "
-                     "tune, montecarlo)",
+                     "fit, sensitivity, tune, montecarlo)",
         description="Redraw the figures of a study from the JSON its --json wrote: "
                     "reproduce (Figs. 2-9), compare (PSDs and J against friction; the time "
                     "series and loops need the run's series, so only compare --plots draws "
-                    "them), sweep, freqresp, tune, montecarlo.")
+                    "them), sweep, freqresp, fit, sensitivity, tune, montecarlo.")
     p.add_argument("result", metavar="RESULT.json", help="a study's --json output")
     p.add_argument("--plots", metavar="DIR", default=None,
                    help="directory for the figures (default: beside RESULT.json)")

@@ -3,16 +3,8 @@ Sobol on the survivors) over the cells of target RMS tables, before a fit."""
 
 from __future__ import annotations
 
-from onewheel_mj.cli.args import (
-    add_jobs,
-    check_study_args,
-    key_values,
-    seed_value,
-    spec_from_args,
-)
-from onewheel_mj.cli.fit import DEFAULT_FLOOR, DEFAULT_SIGNALS, DEFAULT_UNKNOWNS
-from onewheel_mj.cli.fitting import add_outputs, add_run_length, write_outputs
-from onewheel_mj.params import ParameterError
+from onewheel_mj.cli.args import check_study_args
+from onewheel_mj.cli.fitting import add_outputs, add_target_options, target_inputs, write_study
 
 # The study's defaults (as in onewheel_mj.experiments.sensitivity; not imported, so that
 # the parser does not load MuJoCo).
@@ -30,25 +22,9 @@ def add_subcommand(sub) -> None:
                     "the unknowns that move no cell by the threshold are inert, and Sobol "
                     "indices are computed on the others. Indices come with 95 % bootstrap "
                     "half-widths. Needs the fit extra (SALib).")
-    p.add_argument("--unknowns", nargs="+", default=list(DEFAULT_UNKNOWNS),
-                   metavar="NAME=LOW..HIGH",
-                   help="spec fields with bounds, as for onewheel fit (default: "
-                        + " ".join(DEFAULT_UNKNOWNS) + ")")
-    p.add_argument("--targets", metavar="FILE",
-                   help="target tables, JSON or CSV (default: the paper's Tables 2 and 3)")
-    p.add_argument("--tables", nargs="+", metavar="T",
-                   help="target tables to run (default: all of them)")
-    p.add_argument("--signals", nargs="+", default=list(DEFAULT_SIGNALS),
-                   help="signals of the cells (default: " + " ".join(DEFAULT_SIGNALS) + ")")
-    p.add_argument("--methods", nargs="+", help="methods of the cells (default: every "
-                                                "method of a table)")
-    p.add_argument("--floor", type=float, default=DEFAULT_FLOOR,
-                   help=f"the misfit output's relative model-error floor (default: "
-                        f"{DEFAULT_FLOOR:g})")
-    p.add_argument("--ratios", action="store_true",
-                   help="the misfit output on the ratios to A, as fit --ratios")
-    p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS,
-                   help=f"seeds 0..N-1, the same for every candidate (default: {DEFAULT_SEEDS})")
+    add_target_options(p, DEFAULT_SEEDS,
+                       ratios="the misfit output on the ratios to A, as fit --ratios",
+                       rng_seed="sampling and bootstrap")
     p.add_argument("--trajectories", type=int, default=DEFAULT_TRAJECTORIES,
                    help=f"Morris trajectories, (unknowns + 1) evaluations each (default: "
                         f"{DEFAULT_TRAJECTORIES})")
@@ -61,37 +37,21 @@ def add_subcommand(sub) -> None:
                    help=f"Morris mu* (log units over the bounds) an unknown must reach on "
                         f"some cell or ratio to survive (default: {DEFAULT_THRESHOLD:g}, the "
                         f"fit's floor)")
-    p.add_argument("--rng-seed", type=seed_value, default=0,
-                   help="sampling and bootstrap seed (default: 0)")
-    add_run_length(p, bandwidth=False)
-    p.add_argument("--option", action="append", metavar="KEY=VALUE",
-                   help="controller option for every method that takes it (repeatable)")
-    add_jobs(p)
     add_outputs(p, "the Morris and Sobol heat maps")
     p.set_defaults(func=cmd_sensitivity)
 
 
 def cmd_sensitivity(args) -> int:
     from onewheel_mj.experiments.batch import Progress
-    from onewheel_mj.experiments.fit.targets import load_targets, paper_targets
-    from onewheel_mj.experiments.sensitivity import sensitivity
-    from onewheel_mj.report.sensitivity_tables import format_sensitivity
-    from onewheel_mj.spec import resolve
+    from onewheel_mj.experiments.study import get
 
     args.seeds = check_study_args(args, args.seeds)
-    if args.road_rms is not None and any(
-            resolve(text.split("=", 1)[0].split("@")[0]) == "excitation.road_rms"
-            for text in args.unknowns):
-        raise ParameterError("--road-rms is unused: road_rms is among --unknowns")
-    targets = load_targets(args.targets) if args.targets else paper_targets()
-    spec = spec_from_args(args, method="A", options={})
-    result = sensitivity(spec, args.unknowns, targets, args.tables, args.seeds, args.signals,
-                         args.methods, args.floor, args.ratios, args.trajectories,
-                         args.levels, args.sobol_samples, args.threshold,
-                         key_values(args.option, "--option"), Progress(not args.quiet),
-                         args.jobs, args.rng_seed)
-    from onewheel_mj.report import sensitivity_plots
-
-    write_outputs(args, result, format_sensitivity(result),
-                  sensitivity_plots.sensitivity_figures)
+    spec, targets, options = target_inputs(args)
+    study = get("sensitivity")
+    plan = study.plan(spec, unknowns=args.unknowns, targets=targets, tables=args.tables,
+                      seeds=args.seeds, signals=args.signals, methods=args.methods,
+                      floor=args.floor, ratios=args.ratios, trajectories=args.trajectories,
+                      levels=args.levels, sobol_samples=args.sobol_samples,
+                      threshold=args.threshold, options=options, rng_seed=args.rng_seed)
+    write_study(args, study.execute(plan, Progress(not args.quiet), args.jobs))
     return 0

@@ -29,6 +29,7 @@ Sobol
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -36,8 +37,9 @@ from onewheel_mj.errors import ParameterError
 from onewheel_mj.experiments.batch import Progress, check_seeds
 from onewheel_mj.experiments.fit import objective
 from onewheel_mj.experiments.fit.ranges import Unknown
-from onewheel_mj.experiments.fit.study import DEFAULT_UNKNOWNS, check_unknowns
+from onewheel_mj.experiments.fit.study import DEFAULT_UNKNOWNS, check_options, check_unknowns
 from onewheel_mj.experiments.fit.targets import TargetTable, paper_targets
+from onewheel_mj.experiments.study import Study, StudyResult, register
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.spec import RunSpec
 
@@ -157,7 +159,8 @@ def sensitivity(
     jobs: int = 1,
     rng_seed: int = 0,
 ) -> dict:
-    """Morris over ``unknowns``, then Sobol on the survivors; the JSON-ready result.
+    """Morris over ``unknowns``, then Sobol on the survivors; the JSON-ready result
+    (:class:`Sensitivity`'s plan and execute).
 
     The arguments are ``fit``'s (:func:`onewheel_mj.experiments.fit.fit`) and the
     screen's (module docstring). Returns ``{"schema", "version", "unknowns", "tables",
@@ -165,54 +168,124 @@ def sensitivity(
     "mu_star_conf", "sigma", "mu"}}}, "survivors", "inert", ...}, "sobol": {"indices":
     {output: {unknown: {"S1", "S1_conf", "ST", "ST_conf"}}}, ...} or None, ...}``.
     """
-    spec = spec or RunSpec()
-    targets = targets or paper_targets()
-    tables = objective.select_tables(tables if tables is not None else list(targets), targets,
-                           "--tables")
-    targets = {name: targets[name] for name in tables}
-    seeds = check_seeds(seeds)
-    for signal in signals:
-        if signal not in RESULT_KEYS:
-            raise ParameterError(f"--signals {signal!r}; known: {', '.join(RESULT_KEYS)}")
-    if not (isinstance(floor, int | float) and floor >= 0):
-        raise ParameterError(f"--floor must be a number >= 0, got {floor!r}")
-    _check(trajectories, levels, sobol_samples, threshold)
-    unknowns = check_unknowns(unknowns, spec, targets, options)
-    chosen = objective.cells(targets, tables, signals, methods)
-    if not chosen:
-        raise ParameterError("no cell with a nonzero target among the chosen signals and "
-                             "methods")
-    morris_sample, morris_analyze, sobol_sample, sobol_analyze = _salib()
-    outputs = output_names(targets, chosen)
-    names = [u.name for u in unknowns]
+    study = Sensitivity()
+    plan = study.plan(spec, unknowns=unknowns, targets=targets, tables=tables, seeds=seeds,
+                      signals=signals, methods=methods, floor=floor, ratios=ratios,
+                      trajectories=trajectories, levels=levels, sobol_samples=sobol_samples,
+                      threshold=threshold, options=options, rng_seed=rng_seed)
+    return study.execute(plan, progress, jobs).data
 
-    def run(units):
-        return _evaluate(spec, targets, unknowns, seeds, units, options, progress, jobs,
-                         outputs, chosen, floor, ratios)
 
-    problem = {"num_vars": len(unknowns), "names": names, "bounds": [[0.0, 1.0]] * len(names)}
-    x = morris_sample.sample(problem, trajectories, num_levels=levels, seed=rng_seed)
-    y, failed = run(x)
-    morris = _indices(lambda col: morris_analyze.analyze(
-        problem, x, col, num_resamples=RESAMPLES, conf_level=CONF_LEVEL, num_levels=levels,
-        seed=rng_seed), y, outputs, names, ("mu_star", "mu_star_conf", "sigma", "mu"))
-    survivors = _survivors(morris, outputs, names, threshold)
-    out = {"schema": SCHEMA, "version": VERSION,
-           "unknowns": {u.name: u.bounds() for u in unknowns}, "tables": tables,
-           "seeds": seeds, "signals": list(signals), "methods": methods, "floor": floor,
-           "ratios": ratios, "outputs": outputs,
-           "morris": {"trajectories": trajectories, "levels": levels,
-                      "evaluations": len(x), "failed": failed, "threshold": threshold,
-                      "conf_level": CONF_LEVEL, "indices": morris, "survivors": survivors,
-                      "inert": [n for n in names if n not in survivors],
-                      "strongest": _strongest(morris, outputs, names),
-                      "reach": reach(y, outputs, targets)},
-           "sobol": None, "spec": spec.to_dict(), "options": options or {},
-           "rng_seed": rng_seed}
-    if sobol_samples and survivors:
-        out["sobol"] = _sobol(run, unknowns, survivors, sobol_samples, outputs, rng_seed,
-                              sobol_sample, sobol_analyze)
-    return out
+@dataclass(frozen=True)
+class SensitivityPlan:
+    """The checked inputs of :class:`Sensitivity` (see :func:`sensitivity`): ``targets``
+    only the tables run, ``chosen`` the cells, ``outputs`` what the indices are of."""
+
+    spec: RunSpec
+    unknowns: list
+    targets: dict
+    tables: list[str]
+    seeds: list[int]
+    signals: tuple
+    methods: list[str] | None
+    floor: float
+    ratios: bool
+    trajectories: int
+    levels: int
+    sobol_samples: int
+    threshold: float
+    options: dict | None
+    rng_seed: int
+    chosen: list
+    outputs: list
+
+
+@register
+class Sensitivity(Study):
+    """The Morris screen and Sobol indices of the unknowns (module docstring); its runs
+    are not kept."""
+
+    name = "sensitivity"
+    report = "onewheel_mj.report.sensitivity_tables:format_sensitivity"
+    document = "onewheel_mj.experiments.study:as_written"
+    figures = "onewheel_mj.report.sensitivity_plots:sensitivity_figures"
+
+    def plan(self, spec: RunSpec | None = None, unknowns=DEFAULT_UNKNOWNS,
+             targets: dict[str, TargetTable] | None = None, tables=None,
+             seeds: int | list[int] = DEFAULT_SEEDS, signals=objective.DEFAULT_SIGNALS,
+             methods=None, floor: float = objective.DEFAULT_FLOOR, ratios: bool = False,
+             trajectories: int = DEFAULT_TRAJECTORIES, levels: int = DEFAULT_LEVELS,
+             sobol_samples: int = DEFAULT_SOBOL_SAMPLES, threshold: float = DEFAULT_THRESHOLD,
+             options: dict | None = None, rng_seed: int = 0) -> SensitivityPlan:
+        spec = spec or RunSpec()
+        targets = targets or paper_targets()
+        tables = objective.select_tables(tables if tables is not None else list(targets),
+                                         targets, "--tables")
+        targets = {name: targets[name] for name in tables}
+        seeds = check_seeds(seeds)
+        for signal in signals:
+            if signal not in RESULT_KEYS:
+                raise ParameterError(f"--signals {signal!r}; known: {', '.join(RESULT_KEYS)}")
+        if not (isinstance(floor, int | float) and floor >= 0):
+            raise ParameterError(f"--floor must be a number >= 0, got {floor!r}")
+        _check(trajectories, levels, sobol_samples, threshold)
+        check_options(targets, methods, options)
+        unknowns = check_unknowns(unknowns, spec, targets, options)
+        chosen = objective.cells(targets, tables, signals, methods)
+        if not chosen:
+            raise ParameterError("no cell with a nonzero target among the chosen signals and "
+                                 "methods")
+        _salib()
+        return SensitivityPlan(spec, unknowns, targets, tables, seeds, signals, methods, floor,
+                               ratios, trajectories, levels, sobol_samples, threshold, options,
+                               rng_seed, chosen, output_names(targets, chosen))
+
+    def execute(self, plan: SensitivityPlan, progress: Progress | None = None, jobs: int = 1,
+                keep_runs: bool = False) -> StudyResult:
+        morris_sample, morris_analyze, sobol_sample, sobol_analyze = _salib()
+        names = [u.name for u in plan.unknowns]
+
+        def run(units):
+            return _evaluate(plan.spec, plan.targets, plan.unknowns, plan.seeds, units,
+                             plan.options, progress, jobs, plan.outputs, plan.chosen,
+                             plan.floor, plan.ratios)
+
+        problem = {"num_vars": len(names), "names": names,
+                   "bounds": [[0.0, 1.0]] * len(names)}
+        x = morris_sample.sample(problem, plan.trajectories, num_levels=plan.levels,
+                                 seed=plan.rng_seed)
+        y, failed = run(x)
+        morris = _indices(lambda col: morris_analyze.analyze(
+            problem, x, col, num_resamples=RESAMPLES, conf_level=CONF_LEVEL,
+            num_levels=plan.levels, seed=plan.rng_seed), y, plan.outputs, names,
+            ("mu_star", "mu_star_conf", "sigma", "mu"))
+        survivors = _survivors(morris, plan.outputs, names, plan.threshold)
+        out = _document(plan, {"evaluations": len(x), "failed": failed, "indices": morris,
+                               "survivors": survivors, "y": y})
+        if plan.sobol_samples and survivors:
+            out["sobol"] = _sobol(run, plan.unknowns, survivors, plan.sobol_samples,
+                                  plan.outputs, plan.rng_seed, sobol_sample, sobol_analyze)
+        return StudyResult(self, out, {}, plan.seeds)
+
+
+def _document(plan: SensitivityPlan, screen: dict) -> dict:
+    """The JSON-ready result with the Morris screen (``screen``: its evaluations, failures,
+    indices, survivors and the outputs ``y``) and no Sobol part yet."""
+    names = [u.name for u in plan.unknowns]
+    morris, survivors = screen["indices"], screen["survivors"]
+    return {"schema": SCHEMA, "version": VERSION,
+            "unknowns": {u.name: u.bounds() for u in plan.unknowns}, "tables": plan.tables,
+            "seeds": plan.seeds, "signals": list(plan.signals), "methods": plan.methods,
+            "floor": plan.floor, "ratios": plan.ratios, "outputs": plan.outputs,
+            "morris": {"trajectories": plan.trajectories, "levels": plan.levels,
+                       "evaluations": screen["evaluations"], "failed": screen["failed"],
+                       "threshold": plan.threshold, "conf_level": CONF_LEVEL,
+                       "indices": morris, "survivors": survivors,
+                       "inert": [n for n in names if n not in survivors],
+                       "strongest": _strongest(morris, plan.outputs, names),
+                       "reach": reach(screen["y"], plan.outputs, plan.targets)},
+            "sobol": None, "spec": plan.spec.to_dict(), "options": plan.options or {},
+            "rng_seed": plan.rng_seed}
 
 
 def reach(y: np.ndarray, outputs: list[dict], targets: dict[str, TargetTable]) -> dict:

@@ -11,6 +11,7 @@ the evaluations (a candidate's runs do not depend on which tables its misfit use
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from onewheel_mj.errors import ParameterError, is_number
 from onewheel_mj.experiments.batch import Progress, check_seeds
@@ -20,6 +21,7 @@ from onewheel_mj.experiments.fit.optimize import OPTIMIZERS, minimise
 from onewheel_mj.experiments.fit.ranges import Unknown, parse_unknown
 from onewheel_mj.experiments.fit.search import Search
 from onewheel_mj.experiments.fit.targets import TargetTable, paper_targets, targets_to_dict
+from onewheel_mj.experiments.study import Study, StudyResult, register
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.runner import check
 from onewheel_mj.spec import RunSpec
@@ -100,7 +102,8 @@ def fit(
     profile_budget: int = 0,
     posterior: bool = False,
 ) -> dict:
-    """Fit ``unknowns`` to the target tables; return the JSON-ready result.
+    """Fit ``unknowns`` to the target tables; return the JSON-ready result (:class:`Fit`'s
+    plan and execute).
 
     Parameters
     ----------
@@ -132,8 +135,111 @@ def fit(
         {name: {"bandwidth", "paper": cells, "model": cells, "stderr": cells,
         "residual": cells}}, "history": [...], "cross_validation": {...}, ...}``.
     """
-    spec = spec or RunSpec()
-    targets = targets or paper_targets()
+    study = Fit()
+    plan = study.plan(spec, unknowns=unknowns, targets=targets, tables=tables, fit_on=fit_on,
+                      seeds=seeds, budget=budget, signals=signals, methods=methods,
+                      floor=floor, optimizer=optimizer, cross_validate=cross_validate,
+                      options=options, state=state, rng_seed=rng_seed, resamples=resamples,
+                      ratios=ratios, profile_budget=profile_budget, posterior=posterior)
+    return study.execute(plan, progress, jobs).data
+
+
+@dataclass(frozen=True)
+class FitPlan:
+    """The checked inputs of :class:`Fit` (see :func:`fit`): ``targets`` only the tables
+    run, ``unknowns`` parsed and checked, ``chosen`` each table's cells the misfit may use."""
+
+    spec: RunSpec
+    unknowns: list
+    targets: dict
+    tables: list[str]
+    fit_on: list[str]
+    seeds: list[int]
+    budget: int
+    signals: tuple
+    methods: list[str] | None
+    floor: float
+    optimizer: str
+    cross_validate: bool
+    options: dict | None
+    state: object
+    rng_seed: int
+    resamples: int
+    ratios: bool
+    profile_budget: int
+    posterior: bool
+    chosen: dict
+
+    def config(self) -> dict:
+        """What a state file must match to be resumed from."""
+        return {"unknowns": {u.name: u.bounds() for u in self.unknowns},
+                "tables": self.tables, "targets": targets_to_dict(self.targets),
+                "seeds": self.seeds, "spec": self.spec.to_dict(),
+                "options": self.options or {}, "optimizer": self.optimizer,
+                "rng_seed": self.rng_seed}
+
+    def fits(self) -> list[list[str]]:
+        """The table sets fitted on: ``fit_on`` first, then (cross-validation) each table
+        alone and all of them."""
+        runs = [self.fit_on]
+        if self.cross_validate:
+            runs += [[name] for name in self.tables if [name] != self.fit_on]
+            if sorted(self.fit_on) != sorted(self.tables):
+                runs.append(self.tables)
+        return runs
+
+
+@register
+class Fit(Study):
+    """The unknowns fitted to target tables (module docstring); its runs are not kept."""
+
+    name = "fit"
+    report = "onewheel_mj.report.fit_tables:format_fit"
+    document = "onewheel_mj.experiments.study:as_written"
+    figures = "onewheel_mj.report.fit_plots:fit_figures"
+
+    def plan(self, spec: RunSpec | None = None, unknowns=DEFAULT_UNKNOWNS,
+             targets: dict[str, TargetTable] | None = None, tables=None, fit_on=None,
+             seeds: int | list[int] = DEFAULT_SEEDS, budget: int = DEFAULT_BUDGET,
+             signals=objective.DEFAULT_SIGNALS, methods=None,
+             floor: float = objective.DEFAULT_FLOOR, optimizer: str = "de",
+             cross_validate: bool = False, options: dict | None = None, state=None,
+             rng_seed: int = 0, resamples: int = 200, ratios: bool = False,
+             profile_budget: int = 0, posterior: bool = False) -> FitPlan:
+        spec = spec or RunSpec()
+        tables, fit_on, targets = _check_tables(targets or paper_targets(), tables, fit_on)
+        seeds = check_seeds(seeds)
+        check_cells(targets, signals, methods, floor)
+        check_options(targets, methods, options)
+        _check_search(optimizer, budget, posterior)
+        unknowns = check_unknowns(unknowns, spec, targets, options)
+        prof.check_per_bin(profile_budget, unknowns)
+        chosen = {name: objective.cells(targets, [name], signals, methods) for name in tables}
+        for name in fit_on:
+            if not chosen[name]:
+                raise ParameterError(f"table {name} has no cell with a nonzero target among "
+                                     f"the chosen signals and methods")
+        return FitPlan(spec, unknowns, targets, tables, fit_on, seeds, budget, signals,
+                       methods, floor, optimizer, cross_validate, options, state, rng_seed,
+                       resamples, ratios, profile_budget, posterior, chosen)
+
+    def execute(self, plan: FitPlan, progress: Progress | None = None, jobs: int = 1,
+                keep_runs: bool = False) -> StudyResult:
+        config = plan.config()
+
+        def evaluate(candidates):
+            return objective.run_candidates(plan.spec, plan.targets, plan.unknowns,
+                                            plan.seeds, candidates, plan.options, None, jobs)
+
+        memo: dict = {}
+        fits = {" ".join(on): _fit_on(plan, on, i == 0, evaluate, config, memo, progress)
+                for i, on in enumerate(plan.fits())}
+        return StudyResult(self, _document(plan, fits), {}, plan.seeds)
+
+
+def _check_tables(targets: dict[str, TargetTable], tables, fit_on):
+    """The tables run and fitted on (each a target table; those fitted on among those run),
+    and the targets of the tables run."""
     tables = objective.select_tables(tables if tables is not None else list(targets), targets,
                                      "--tables")
     fit_on = objective.select_tables(fit_on if fit_on is not None else tables, targets,
@@ -141,8 +247,11 @@ def fit(
     if not set(fit_on) <= set(tables):
         raise ParameterError(f"--fit-on {' '.join(fit_on)}: every fitted table must be among "
                              f"--tables {' '.join(tables)}")
-    targets = {name: targets[name] for name in tables}
-    seeds = check_seeds(seeds)
+    return tables, fit_on, {name: targets[name] for name in tables}
+
+
+def check_cells(targets: dict[str, TargetTable], signals, methods, floor) -> None:
+    """The signals and methods of the misfit's cells, and its error floor."""
     for signal in signals:
         if signal not in RESULT_KEYS:
             raise ParameterError(f"--signals {signal!r}; known: {', '.join(RESULT_KEYS)}")
@@ -152,67 +261,64 @@ def fit(
                 raise ParameterError(f"--methods {method!r}: in no target table")
     if not (is_number(floor) and floor >= 0):  # inf would make every misfit 0
         raise ParameterError(f"--floor must be a finite number >= 0, got {floor!r}")
-    if options:  # an option no fitted method takes would be taken and ignored
+
+
+def check_options(targets: dict[str, TargetTable], methods, options: dict | None) -> None:
+    """``options`` against what the methods of the cells take: an option none of them
+    takes would be taken and ignored."""
+    if options:
         from onewheel_mj.controllers import check_study_options
 
         check_study_options(list(methods) if methods is not None else
                             sorted({m for t in targets.values() for m in t.cells}), options)
+
+
+def _check_search(optimizer: str, budget, posterior: bool) -> None:
     if optimizer not in OPTIMIZERS:
         raise ParameterError(f"--optimizer {optimizer!r}; choose from {', '.join(OPTIMIZERS)}")
     if not (isinstance(budget, int) and budget >= 1):
         raise ParameterError(f"--budget must be an integer >= 1, got {budget!r}")
     if posterior:
         uncertainty.check_posterior_packages()
-    unknowns = check_unknowns(unknowns, spec, targets, options)
-    prof.check_per_bin(profile_budget, unknowns)
-    chosen = {name: objective.cells(targets, [name], signals, methods) for name in tables}
-    for name in fit_on:
-        if not chosen[name]:
-            raise ParameterError(f"table {name} has no cell with a nonzero target among the "
-                                 f"chosen signals and methods")
-    config = {"unknowns": {u.name: u.bounds() for u in unknowns}, "tables": tables,
-              "targets": targets_to_dict(targets), "seeds": seeds, "spec": spec.to_dict(),
-              "options": options or {}, "optimizer": optimizer, "rng_seed": rng_seed}
 
-    def evaluate(candidates):
-        return objective.run_candidates(spec, targets, unknowns, seeds, candidates, options,
-                                        None, jobs)
 
-    memo: dict = {}
-    runs = [fit_on]
-    if cross_validate:
-        runs += [[name] for name in tables if [name] != fit_on]
-        if sorted(fit_on) != sorted(tables):
-            runs.append(tables)
-    fits = {}
-    for i, on in enumerate(runs):
-        use = [c for name in on for c in chosen[name]]
+def _fit_on(plan: FitPlan, on: list[str], main: bool, evaluate, config: dict, memo: dict,
+            progress: Progress | None) -> dict:
+    """One search fitted on the tables ``on`` (the ``main`` one resumes from the state file
+    and has the profile and posterior), sharing ``memo``'s evaluations; its summary."""
+    use = [c for name in on for c in plan.chosen[name]]
 
-        def score(record, use=use):
-            return objective.misfit(record, targets, use, floor, ratios=ratios)
+    def score(record):
+        return objective.misfit(record, plan.targets, use, plan.floor, ratios=plan.ratios)
 
-        label = f"[fit on {' '.join(on)}] "
-        search = Search(evaluate, score, budget, config, state if i == 0 else None,
-                        (lambda m, label=label: progress(label + m)) if progress else None,
-                        kind="onewheel-mj/fit-state", memo=memo)
-        minimise(search, unknowns, optimizer, seed=rng_seed)
-        extra = ([], {})
-        if i == 0 and profile_budget and search.best is not None:
-            extra = prof.profile_search(
-                lambda b, score=score: Search(evaluate, score, b, config, None, None,
-                                              kind="onewheel-mj/fit-state", memo=memo),
-                unknowns, search.best["params"], profile_budget, rng_seed, save=search.save)
-        fits[" ".join(on)] = _summary(search, unknowns, targets, chosen, use, on, floor,
-                                      len(seeds), resamples, rng_seed, ratios, extra,
-                                      posterior and i == 0)
-    main = fits[" ".join(fit_on)]
+    label = f"[fit on {' '.join(on)}] "
+    search = Search(evaluate, score, plan.budget, config, plan.state if main else None,
+                    (lambda m: progress(label + m)) if progress else None,
+                    kind="onewheel-mj/fit-state", memo=memo)
+    minimise(search, plan.unknowns, plan.optimizer, seed=plan.rng_seed)
+    extra = ([], {})
+    if main and plan.profile_budget and search.best is not None:
+        extra = prof.profile_search(
+            lambda b: Search(evaluate, score, b, config, None, None,
+                             kind="onewheel-mj/fit-state", memo=memo),
+            plan.unknowns, search.best["params"], plan.profile_budget, plan.rng_seed,
+            save=search.save)
+    return _summary(search, plan.unknowns, plan.targets, plan.chosen, use, on, plan.floor,
+                    len(plan.seeds), plan.resamples, plan.rng_seed, plan.ratios, extra,
+                    plan.posterior and main)
+
+
+def _document(plan: FitPlan, fits: dict) -> dict:
+    """The JSON-ready result: the main fit's summary with the inputs, and the
+    cross-validation's fits."""
+    main = fits[" ".join(plan.fit_on)]
     out = {"schema": SCHEMA, "version": VERSION,
-           "unknowns": {u.name: u.bounds() for u in unknowns}, "fit_on": fit_on,
-           **main, "signals": list(signals), "methods": methods, "floor": floor,
-           "ratios": ratios,
-           "seeds": seeds, "budget": budget, "optimizer": optimizer,
-           "spec": spec.to_dict(), "options": options or {}}
-    if cross_validate:
+           "unknowns": {u.name: u.bounds() for u in plan.unknowns}, "fit_on": plan.fit_on,
+           **main, "signals": list(plan.signals), "methods": plan.methods, "floor": plan.floor,
+           "ratios": plan.ratios,
+           "seeds": plan.seeds, "budget": plan.budget, "optimizer": plan.optimizer,
+           "spec": plan.spec.to_dict(), "options": plan.options or {}}
+    if plan.cross_validate:
         out["cross_validation"] = {k: {key: v[key] for key in ("best", "uncertainty")}
                                    for k, v in fits.items()}
     return out
