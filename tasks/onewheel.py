@@ -177,7 +177,8 @@ spring            "callback"          extra spring stiffness: "callback" or "nat
 actuator          "callback"          valve dynamics: "callback" or "bare" (no filter)
 spec              None                a ``RunSpec`` whose ``rig`` and ``model`` the task
                                       simulates, instead of the keywords from
-                                      ``friction`` to ``actuator``
+                                      ``friction`` to ``actuator``; its other fields
+                                      must be the task's or ``RunSpec()``'s (see below)
 environment_kwargs None               for ``control.Environment`` (``flat_observation``,
                                       ``legacy_step``); ``control_timestep`` may only be
                                       0.01
@@ -186,6 +187,14 @@ environment_kwargs None               for ``control.Environment`` (``flat_observ
 The rig's keywords are those of :func:`onewheel_mj.run` (one builder,
 :func:`onewheel_mj.spec.spec_from_kwargs`, makes both specs), so a task simulates the rig
 that ``onewheel_mj.run`` would with the same keywords.
+
+A task takes only the rig and the model of ``spec``: its road, settle, length
+(``time_limit``), seed and controller (its agent; :func:`onewheel_mj.tasks.run_policy`'s
+``controller``) are the task's own. Each of those fields of ``spec`` must therefore be
+either ``RunSpec()``'s default (read as not given) or what the task runs (its road, its
+``settle``, ``time_limit - settle``, its fixed ``seed``); any other value is refused
+with a ``ParameterError`` naming the field and the task argument that sets it, rather
+than ignored. A controller other than the default is always refused.
 
 Random tasks also take ``road_rms`` [m], ``shape`` ("ideal" or "butterworth")
 and ``order``; ``bump`` takes ``height`` [m], ``length`` [s], ``start`` [s]
@@ -452,6 +461,7 @@ def _environment(
         )
     spec = _rig_spec(spec, rig_options)
     _refuse_loop_families(spec.rig)
+    _refuse_run_fields(spec, excitation, task)
     probe = excitation.make(task.time_limit + CONTROL_DT, spec.rig.support_stiffness, 0)
     if not np.all(np.isfinite(probe.force_samples)):
         # e.g. an ideal band limit below the record's frequency resolution 1 / duration.
@@ -510,6 +520,48 @@ def _rig_spec(spec: RunSpec | None, rig_options: dict) -> RunSpec:
         raise ParameterError(f"a task simulates the MuJoCo rig; spec.backend is "
                              f"{spec.backend!r}")
     return spec
+
+
+def _refuse_run_fields(spec: RunSpec, excitation, task: OneWheel) -> None:
+    """A task takes the rig and model of ``spec`` only (see the manual's Arguments): each
+    of ``spec``'s road, settle, duration, seed and controller must be ``RunSpec()``'s
+    (not given) or the task's own, else one ParameterError naming the field."""
+    default = RunSpec()
+    road = excitation.excitation if isinstance(excitation, SpecRoad) else None
+    n_settle = samples(task.settle, "settle")
+    own = {  # field: (the spec's value is the task's, the task argument that sets it)
+        "excitation": (spec.excitation == road, f"the task's road is {_road_text(excitation)}; "
+                                                f"give the road to the task (the road task: "
+                                                f"excitation=...)"),
+        "settle": (spec.n_settle == n_settle, f"the task's settle is {task.settle:g} s; give "
+                                              f"settle={spec.settle:g} to the task"),
+        "duration": (spec.n_record == task.n_steps - n_settle,
+                     f"the task records {task.time_limit - task.settle:g} s; give "
+                     f"time_limit={spec.settle + spec.duration:g} (and its settle) to the "
+                     f"task"),
+        "seed": (spec.seed == task.seed, "the task's seed is "
+                 + ("drawn per episode" if task.seed is None else str(task.seed))
+                 + f"; give seed={spec.seed} to the task"),
+        "controller": (False, "a task has no controller: its agent acts (give the "
+                              "controller to run_policy)"),
+    }
+    for name, (same, how) in own.items():
+        value = getattr(spec, name)
+        if not same and value != getattr(default, name):
+            raise ParameterError(f"spec.{name} = {_field_text(value)}: a task takes only "
+                                 f"the rig and model of spec; {how}, or leave spec.{name} "
+                                 f"at RunSpec()'s")
+
+
+def _road_text(excitation) -> str:
+    road = excitation.excitation if isinstance(excitation, SpecRoad) else excitation
+    describe = getattr(road, "describe", None)
+    return repr(describe()) if callable(describe) else type(road).__name__
+
+
+def _field_text(value) -> str:
+    describe = getattr(value, "describe", None)
+    return repr(describe()) if callable(describe) else repr(value)
 
 
 # ---------------------------------------------------------------------------------- tasks

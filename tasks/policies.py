@@ -32,11 +32,7 @@ from onewheel_mj.controllers.base import Controller
 from onewheel_mj.metrics import summarize
 from onewheel_mj.model import CONTROL_DT
 from onewheel_mj.runner import RunResult, run_meta, samples, simulate
-from onewheel_mj.spec import (
-    CustomExcitation,
-    RunSpec,
-    as_controller,
-)
+from onewheel_mj.spec import CustomExcitation, RunSpec, rig_keywords, spec_from_kwargs
 
 
 def reading_from_observation(observation, time: float) -> SensorReading:
@@ -197,7 +193,9 @@ def run_policy(
 def episode_spec(env: control.Environment, controller: Controller | str, settle: float,
                  method_options: dict | None = None) -> RunSpec:
     """The :class:`~onewheel_mj.spec.RunSpec` of the current episode recorded after
-    ``settle``: ``onewheel_mj.run(spec)`` gives the same numbers as ``run_policy``.
+    ``settle``: ``onewheel_mj.run(spec)`` gives the same numbers as ``run_policy``. Built
+    by the one builder, :func:`onewheel_mj.spec.spec_from_kwargs`, from the Physics' rig
+    and model (:func:`onewheel_mj.spec.rig_keywords`).
 
     A random road is written as the runner's random excitation (the same force for the
     same seed); the bump and the sine sweep as the episode's excitation object, which runs
@@ -210,8 +208,7 @@ def episode_spec(env: control.Environment, controller: Controller | str, settle:
     excitation = road.replayed_after(settle) if isinstance(road, SpecRoad) else None
     if excitation is None:
         excitation = CustomExcitation(physics.excitation)
-    ctrl = as_controller(controller, method_options)
-    return RunSpec(backend="mujoco", rig=physics.params, model=physics.settings,
-                   excitation=excitation,
-                   controller=ctrl, settle=settle, duration=task.time_limit - settle,
-                   seed=task.episode_seed)
+    return spec_from_kwargs(controller, "mujoco", excitation=excitation, settle=settle,
+                            duration=task.time_limit - settle, seed=task.episode_seed,
+                            method_options=method_options,
+                            **rig_keywords(physics.params, physics.settings))

@@ -1,5 +1,6 @@
 """RunSpec: validation, dotted replace, the versioned dict form, and reruns from a file."""
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -128,6 +129,22 @@ def test_run_keywords_and_the_command_line_share_one_builder():
     with pytest.raises(ParameterError, match="a FrictionConfig carries its own forces"):
         spec.spec_from_kwargs(friction=FrictionConfig.from_level("coulomb", 1.0),
                               friction_level=2.0)
+
+
+def test_rig_keywords_give_the_builder_back_a_spec_s_rig_and_model():
+    """``rig_keywords`` is the builder's inverse for the rig and model: every model field
+    off its default comes back equal (a dropped field would come back at its default)."""
+    from onewheel_mj.spec import ModelSettings, rig_keywords, spec_from_kwargs
+
+    model = ModelSettings(friction=FrictionConfig.from_level("contact", 3.0), timestep=5e-4,
+                          integrator="implicitfast", solver={"solver": "cg", "iterations": 40},
+                          spring="native", actuator="bare", susp_travel=0.03,
+                          callbacks="python")
+    assert all(getattr(model, f.name) != getattr(ModelSettings(), f.name)
+               for f in dataclasses.fields(ModelSettings))  # a new field: set it above
+    rig = RigParams(body_mass=50.0)
+    built = spec_from_kwargs(**rig_keywords(rig, model))
+    assert (built.rig, built.model) == (rig, model)
 
 
 def test_dict_form_round_trips_through_json_with_schema_and_version():

@@ -5,6 +5,7 @@ runs the default 2 s settle + 10 s record for the passive rig and a feedback
 controller, and shorter splits for the paper's controllers.
 """
 
+import dataclasses
 import gc
 import math
 import os
@@ -552,6 +553,66 @@ def test_a_task_simulates_the_rig_and_model_of_a_run_spec_it_is_given(closing):
             tasks.load("random_5hz", {"time_limit": SHORT, **bad})
 
 
+# A spec's fields that a task takes from its own arguments: a value other than RunSpec()'s
+# and the task's, the name the error must give, and the task argument it must point to.
+RUN_FIELD_CASES = {
+    "excitation": ({"bandwidth": 2.5}, "spec.excitation", "road"),
+    "settle": ({"settle": 0.2}, "spec.settle", "settle=0.2"),
+    "duration": ({"duration": 0.3}, "spec.duration", "time_limit="),
+    "seed": ({"seed": 7}, "spec.seed", "seed=7"),
+    "controller": ({"method": "D"}, "spec.controller", "run_policy"),
+}
+
+
+@pytest.mark.parametrize("case", list(RUN_FIELD_CASES))
+def test_a_spec_whose_run_fields_are_not_the_task_s_is_refused_naming_the_field(case):
+    """A task takes only the rig and model of spec=: a road, settle, duration, seed or
+    controller that is neither RunSpec()'s nor the task's is refused, not ignored."""
+    changes, field, hint = RUN_FIELD_CASES[case]
+    spec = onewheel_mj.RunSpec().replace(**changes)
+    with pytest.raises(ParameterError) as refused:
+        tasks.load("random_5hz", {"time_limit": SHORT, "settle": 0.0, "spec": spec})
+    message = str(refused.value)
+    assert message.startswith(field) and hint in message and "\n" not in message
+
+
+def test_a_spec_whose_run_fields_are_the_task_s_or_the_defaults_is_taken(closing):
+    """The same fields equal to the task's (its road, settle, length, fixed seed), or left
+    at RunSpec()'s on a task with other ones (the bump), are accepted."""
+    from onewheel_mj.spec import RandomExcitation
+
+    own = onewheel_mj.RunSpec(rig=RigParams(body_mass=50.0),
+                              excitation=RandomExcitation(2.5), settle=0.2, duration=0.3,
+                              seed=7)
+    env = closing("random_2p5hz", time_limit=0.5, settle=0.2, seed=7, spec=own)
+    assert env.physics.params == own.rig
+    env = closing("bump", spec=onewheel_mj.RunSpec(rig=RigParams(body_mass=50.0)))
+    assert env.physics.params.body_mass == 50.0
+
+
+def test_episode_spec_is_built_by_the_one_builder(monkeypatch, closing):
+    """run_policy's spec comes from spec_from_kwargs (with the rig keywords of the
+    Physics), like every other spec: the builder sees the call, and the spec it builds is
+    the episode's."""
+    from onewheel_mj.tasks import policies
+
+    from onewheel_mj.spec import builder
+
+    calls = []
+    real = builder.spec_from_kwargs
+
+    def spy(*args, **kwargs):
+        calls.append(kwargs)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(policies, "spec_from_kwargs", spy)
+    env = closing("random_5hz", time_limit=SHORT, seed=3, settle=0.0)
+    result = tasks.run_policy(env, "B", settle=0.0)
+    assert len(calls) == 1 and calls[0]["seed"] == 3
+    assert result.spec == real("B", excitation=result.spec.excitation, settle=0.0,
+                               duration=SHORT, seed=3)
+
+
 def _tendon(model, name):
     """The id of tendon ``name``, or -1 if the model has none (``model``: a Physics')."""
     return mujoco.mj_name2id(model.ptr, mujoco.mjtObj.mjOBJ_TENDON, name)
@@ -626,7 +687,11 @@ def test_the_cli_run_and_a_task_given_one_spec_give_the_same_bits(tmp_path, caps
     assert main(["run", "--spec", str(path), "--save", str(saved), "--quiet"]) == 0
     with np.load(saved) as cli:
         cli_series = {key: cli[key] for key in ref.series}
-    env = tasks.load("random_5hz", {"spec": spec, "seed": 4, "time_limit": 1.0})
+    # The task takes the spec's rig and model; its road, settle, length and seed are the
+    # task's own (equal to the spec's here) and the controller is run_policy's.
+    rig_and_model = dataclasses.replace(spec, controller=ControllerSpec())
+    env = tasks.load("random_5hz", {"spec": rig_and_model, "seed": 4, "time_limit": 1.0,
+                                    "settle": 0.5})
     try:
         task = tasks.run_policy(env, "D", settle=0.5)
     finally:

@@ -30,7 +30,13 @@ by :mod:`onewheel_mj.runner` (``build_controller``, ``check``) and
 :func:`onewheel_mj.model.build_model` (``build_model(spec)``).
 """
 
-from onewheel_mj.spec.builder import MODEL_FIELDS, RIG_KEYWORDS, friction_config, spec_from_kwargs
+from onewheel_mj.spec.builder import (
+    MODEL_FIELDS,
+    RIG_KEYWORDS,
+    friction_config,
+    rig_keywords,
+    spec_from_kwargs,
+)
 from onewheel_mj.spec.common import (
     BACKENDS,
     CONTROL_DT,
@@ -95,7 +101,7 @@ __all__ = [
     "ObjectController", "RandomExcitation", "RunSpec", "as_controller", "check_run_length",
     "check_seed", "check_solver", "check_timestep",
     "controller_from_dict", "excitation_from_dict", "friction_from_dict", "model_from_dict",
-    "friction_config", "resolve", "rig_from_dict", "samples", "spec_from_kwargs",
+    "friction_config", "resolve", "rig_from_dict", "rig_keywords", "samples", "spec_from_kwargs",
     "validate_timestep",
     "BumpExcitation", "ChirpExcitation", "FileExcitation", "Iso8608Excitation",
     "SineExcitation", "StepExcitation",

@@ -42,6 +42,14 @@ def friction_config(friction: str | FrictionConfig = "none", friction_level: flo
     return friction_modes.from_options(friction, friction_level, mu)
 
 
+def rig_keywords(rig: RigParams, model: ModelSettings) -> dict[str, Any]:
+    """The keywords (:data:`RIG_KEYWORDS`) that give :func:`spec_from_kwargs` this rig and
+    model: ``spec_from_kwargs(**rig_keywords(spec.rig, spec.model))`` has ``spec``'s rig
+    and model (a dm-control episode's spec is built so, from its Physics)."""
+    return {"params": rig, "friction": model.friction, "callbacks_impl": model.callbacks,
+            **{name: getattr(model, name) for name in MODEL_FIELDS}}
+
+
 def spec_from_kwargs(
     method: Any = "A",
     backend: str = "mujoco",
