@@ -1,7 +1,8 @@
 """CPU and wall time of fit candidates over both of the paper's tables (issue 19's budget:
 1,000 candidates at 8 seeds in 30 minutes on 2 cores).
 
-    python scripts/bench_fit.py [--candidates N] [--seeds S] [--jobs J]
+    python scripts/bench_fit.py [--candidates N] [--seeds S] [--jobs J] [--timestep H]
+                                [--friction-level N]
 
 Runs N candidates (the paper's rig, dead times spread over 20-40 ms) through the fit's own
 objective (every method of Tables 2 and 3 on S seeds: 8 S runs per candidate) and prints
@@ -23,13 +24,19 @@ def main() -> None:
     p.add_argument("--candidates", type=int, default=2)
     p.add_argument("--seeds", type=int, default=8)
     p.add_argument("--jobs", type=int, default=1)
+    p.add_argument("--timestep", type=float, default=1e-3,
+                   help="physics step [s] (a screening step: 0.0025 or 0.005)")
+    p.add_argument("--friction-level", type=float, default=0.0,
+                   help="Coulomb guide friction [N] (0: none; friction costs solver time)")
     args = p.parse_args()
     from onewheel_mj.experiments.fit import objective
     from onewheel_mj.experiments.fit.ranges import parse_unknown
     from onewheel_mj.experiments.fit.targets import paper_targets
     from onewheel_mj.spec import RunSpec
 
-    spec, targets = RunSpec(), paper_targets()
+    spec, targets = RunSpec().replace(timestep=args.timestep), paper_targets()
+    if args.friction_level:
+        spec = spec.replace(friction_level=args.friction_level)
     unknowns = [parse_unknown("actuator.dead_time=20..40ms", spec)]
     u = unknowns[0]
     candidates = [{u.name: u.value(i / max(args.candidates - 1, 1))}
@@ -40,7 +47,8 @@ def main() -> None:
                              None, None, args.jobs)
     wall, cpu = time.perf_counter() - wall0, _cpu() - cpu0
     n = args.candidates
-    print(f"{n} candidates x {args.seeds} seeds x 8 runs, jobs {args.jobs}: wall "
+    print(f"{n} candidates x {args.seeds} seeds x 8 runs at {args.timestep * 1e3:g} ms, "
+          f"friction {args.friction_level:g} N, jobs {args.jobs}: wall "
           f"{wall / n:.1f} s, CPU {cpu / n:.1f} s per candidate; load {load0[0]:.1f} -> "
           f"{os.getloadavg()[0]:.1f}")
     print(f"1,000 candidates at this CPU cost on 2 free cores: {1000 * cpu / n / 2 / 60:.0f} "
