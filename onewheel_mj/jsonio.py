@@ -87,6 +87,12 @@ SCHEMA_PREFIX = "onewheel-mj/"
 # The shared envelope of every command's JSON (docs/study.schema.json is this, written out;
 # tests/test_schema.py keeps the two equal). A command adds its own keys beside these.
 _NUMBERS = {"type": "object", "additionalProperties": {"type": ["number", "null"]}}
+_VALUES = ("the run's RMS values and J (body_acc, body_vel, body_disp, susp_defl, tyre_defl, "
+           "force, J), then its ride comfort and road holding (a_w, vdv, crest_factor, mtvv "
+           "in m/s^2 and m/s^1.75, ISO 2631-1 Wk; tyre_load_static, tyre_load_dyn_rms in N, "
+           "tyre_load_ratio, tyre_liftoff_fraction, susp_travel_used in m, "
+           "susp_travel_ratio: docs/comfort.md); null where a value does not exist (the "
+           "travel ratio without bump stops)")
 STUDY_SCHEMA: dict = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
     "$id": "https://github.com/onewheel-mj/onewheel-mj/docs/study.schema.json",
@@ -118,7 +124,7 @@ STUDY_SCHEMA: dict = {
                                              "{\"bandwidth\": 5.0} or {\"variant\": \"ode3\"}"},
                     "method": {"type": "string"},
                     "seed": {"type": ["integer", "null"]},
-                    "values": _NUMBERS,
+                    "values": {**_NUMBERS, "description": _VALUES},
                     "saturated": {"type": ["integer", "null"]},
                 },
             },
@@ -134,8 +140,8 @@ STUDY_SCHEMA: dict = {
                     "group": {"type": "object"},
                     "method": {"type": "string"},
                     "n": {"type": "integer"},
-                    "mean": _NUMBERS,
-                    "sd": _NUMBERS,
+                    "mean": {**_NUMBERS, "description": "per key of the runs' values"},
+                    "sd": {**_NUMBERS, "description": "per key of the runs' values"},
                     "error": {"type": "string"},
                 },
             },

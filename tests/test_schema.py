@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from onewheel_mj.cli import main
+from onewheel_mj.comfort import COMFORT_KEYS
 from onewheel_mj.jsonio import STUDY_SCHEMA, check_study_document, study_document
 from onewheel_mj.metrics import RESULT_KEYS
 
@@ -50,14 +51,20 @@ def test_each_commands_json_follows_the_study_schema(documents, command):
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))
 def test_the_summary_is_recomputed_from_the_per_seed_runs(documents, command):
-    """Exact to 1e-12 relative: the summary is the mean and sample SD of the runs' values."""
+    """Exact to 1e-12 relative: the summary is the mean and sample SD of the runs' values,
+    the RMS keys and J and the ride comfort and road holding keys (None where a run has
+    None: the travel ratio without bump stops)."""
     doc = documents[command]
     assert doc["runs"] and doc["summary"]
     for row in doc["summary"]:
         runs = [r for r in doc["runs"] if r["group"] == row["group"]
                 and r["method"] == row["method"]]
         assert len(runs) == row["n"] and sorted(r["seed"] for r in runs) == doc["seeds"]
-        for key in RESULT_KEYS:
+        assert set(row["mean"]) == set(runs[0]["values"]) == {*RESULT_KEYS, *COMFORT_KEYS}
+        for key in row["mean"]:
+            if any(r["values"][key] is None for r in runs):
+                assert row["mean"][key] is None and row["sd"][key] is None, key
+                continue
             values = np.array([r["values"][key] for r in runs])
             assert row["mean"][key] == pytest.approx(values.mean(), rel=1e-12)
             sd = values.std(ddof=1) if len(values) > 1 else 0.0

@@ -1,7 +1,9 @@
 """``montecarlo``: how robust a method is to the rig it meets. Rigs are sampled from declared
 variations (``body_mass=+-10%``, ``actuator.dead_time=20..50ms``, ``friction_level=0..5``:
 uniform, independent), and the method and the passive rig run on each, on the same seeds
-(common random numbers), giving the distribution of J and of its ratio to passive.
+(common random numbers), giving the distribution of J and of its ratio to passive, and of
+the ISO 2631-1 Wk-weighted a_w and its ratio (the other comfort and road holding means of
+:data:`.ride.TABLE_KEYS` are kept per sample).
 
 The amplitude is calibrated once on A at the nominal spec (a property of the vibrator, as in
 ``sweep``) unless the spec's is to be used as it is; it is then the same for every sample. A
@@ -17,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from onewheel_mj.errors import ParameterError, check_count
+from onewheel_mj.experiments import ride
 from onewheel_mj.experiments.batch import (
     Progress,
     StudyFailed,
@@ -36,6 +39,7 @@ QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
 DEFAULT_SAMPLES = 32
 MAX_SAMPLES = 100_000  # rigs; the study keeps a row per rig
 DEFAULT_SEEDS = 4
+SUMMARY_KEYS = ("J", "ratio_to_passive", "a_w", "a_w_ratio_to_passive")
 
 
 def check_variations(texts, spec: RunSpec, methods: list[str],
@@ -179,7 +183,8 @@ class MonteCarlo(Study):
 
 def _evaluate(base, variations, draws, methods, seeds, options, progress,
               jobs) -> list[dict]:
-    """Mean J (and body_acc) over seeds of each method on each drawn rig (None: nominal),
+    """Mean J (and body_acc, and the ride comfort and road holding values of
+    :data:`.ride.TABLE_KEYS`) over seeds of each method on each drawn rig (None: nominal),
     all in one :func:`run_specs` call; a sample whose runs diverge is run again alone and
     marked with its error."""
     specs, labels = [], []
@@ -203,11 +208,14 @@ def _evaluate(base, variations, draws, methods, seeds, options, progress,
             chunk = runs[(k * len(methods) + j) * n:(k * len(methods) + j + 1) * n]
             key = "method" if j == 0 else "passive"
             row[key] = {"J": float(np.mean([r.rms["J"] for r in chunk])),
-                        "body_acc": float(np.mean([r.rms["body_acc"] for r in chunk]))}
+                        "body_acc": float(np.mean([r.rms["body_acc"] for r in chunk])),
+                        **ride.means(chunk, ride.TABLE_KEYS)}
         if "passive" not in row:
             row["passive"] = row["method"]
         row["J"] = row["method"]["J"]
         row["ratio_to_passive"] = row["J"] / row["passive"]["J"]
+        row["a_w"] = row["method"]["a_w"]
+        row["a_w_ratio_to_passive"] = row["a_w"] / row["passive"]["a_w"]
         out.append(row)
     return out
 
@@ -219,13 +227,14 @@ def _distribution(values: list[float]) -> dict:
 
 
 def summary(rows: list[dict], nominal: dict) -> dict:
-    """Quantiles, mean and worst case (the largest) of J and of the ratio to passive over the
-    samples that ran; the worst sample's parameters."""
+    """Quantiles, mean and worst case (the largest) of J and of the ratio to passive, and of
+    the Wk-weighted a_w and its ratio to passive, over the samples that ran; the worst
+    sample's parameters."""
     ok = [r for r in rows if "error" not in r]
     out: dict = {"samples": len(rows), "failed": len(rows) - len(ok)}
     if not ok:
         return out
-    for key in ("J", "ratio_to_passive"):
+    for key in SUMMARY_KEYS:
         out[key] = _distribution([r[key] for r in ok])
         worst = max(ok, key=lambda r: r[key])
         out[key]["worst_params"] = worst["params"]

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from onewheel_mj.experiments import spectra, stats
+from onewheel_mj.experiments import ride, spectra, stats
 from onewheel_mj.experiments.batch import (
     Progress,
     StudyFailed,
@@ -77,7 +77,8 @@ def reproduce(
     dict
         ``{"<bandwidth>": {"<method>": {"body_acc": mean, ..., "J": mean, "spread": {...},
         "stderr": {...}, "ratio_to_A": {...}, "paired_body_acc_ratio": {...},
-        "saturated": n, "per_seed": {"seed": [...], "body_acc": [...], ...}}},
+        "saturated": n, "per_seed": {"seed": [...], "body_acc": [...], ...,
+        "comfort": {"a_w": [...], ...}}, "comfort": {"mean", "sd", "ratio_to_A"}}},
         "calibration": {"<bandwidth>": {...}}, "meta": {...}}``;
         bandwidth keys like "5.0" and "2.5". A method whose runs diverged has
         ``{"error": message}`` instead (and ``"errors"`` lists the messages); the other
@@ -248,7 +249,8 @@ def _calibration_at(at_bw: RunSpec, bw: float, kept, seeds: list[int], options: 
 
 
 def _method_entry(results: list, passive: list) -> dict:
-    """Mean, spread, standard error, ratios to A and the paired body_acc ratio of one method."""
+    """Mean, spread, standard error, ratios to A and the paired body_acc ratio of one
+    method; its per-seed values, ride comfort and road holding, and limit counts."""
     mean, spread = statistics(results)
     entry = dict(mean)
     entry["spread"] = spread
@@ -258,6 +260,8 @@ def _method_entry(results: list, passive: list) -> dict:
     entry["paired_body_acc_ratio"] = stats.paired_ratio(per_seed(results)["body_acc"],
                                                         per_seed(passive)["body_acc"])
     entry["per_seed"] = seed_values(results)
+    # Ride comfort and road holding: mean, sd and the paired ratio to A (see .ride).
+    entry["comfort"] = ride.summary(entry["per_seed"]["comfort"], ride.seed_comfort(passive))
     entry.update(limit_counts(results))  # saturated (kept), saturated_fraction, stop_hits, ...
     return entry
 

@@ -24,7 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from onewheel_mj.controllers import options_for
-from onewheel_mj.experiments import stats
+from onewheel_mj.experiments import ride, stats
 from onewheel_mj.experiments.batch import (
     Progress,
     StudyFailed,
@@ -224,8 +224,9 @@ def _recalibrated(plan: SweepPlan, i: int, per_method: dict, label: str, progres
 
 
 def _row(plan: SweepPlan, value, per_method: dict, road_rms, done: dict, i: int) -> dict:
-    """One value's row: mean, spread, ratios to A, per-seed values and the limit counts;
-    StudyFailed if a method's runs diverged."""
+    """One value's row: mean, spread, ratios to A, per-seed values, ride comfort and road
+    holding (mean, sd, paired ratio to A) and the limit counts; StudyFailed if a method's
+    runs diverged."""
     summary, values, limits = {}, {}, {}
     for m in plan.methods:
         outcome = done[(i, m)]
@@ -243,6 +244,8 @@ def _row(plan: SweepPlan, value, per_method: dict, road_rms, done: dict, i: int)
         "ratio_to_A": {m: stats.ratio_of_means(mean[m], mean["A"], ("body_acc", "J"))
                        for m in plan.methods},
         "per_seed": values,
+        "comfort": {m: ride.summary(values[m]["comfort"], values["A"]["comfort"])
+                    for m in plan.methods},
         **{key: {m: limits[m][key] for m in plan.methods}
            for key in ("saturated_fraction", "stop_hits", "stop_fraction")},
     }

@@ -11,6 +11,7 @@ from onewheel_mj.paper import (
     paper_table,
     table_number,
 )
+from onewheel_mj.report.comfort_tables import comfort_rows
 
 
 def _fmt(value, digits: int = 4) -> str:
@@ -48,6 +49,10 @@ def format_compare(result: dict) -> str:
         lines += ["", *_paper_lines(by, names, meta, w)]
     if any(e["calibrated"] for e in entries):
         lines += ["", *_calibrated_lines(by, names, methods, meta, w)]
+    comfort = [(n, m, by[(n, m)]["comfort"]) for m in methods for n in names
+               if "comfort" in by[(n, m)]]
+    if comfort:
+        lines += ["", comfort_rows(comfort, "variant")]
     if result.get("limits"):
         lines += ["", format_limits(result["limits"])]
     lines += ["", f"total wall time {meta['wall_time_total']:.1f} s"]

@@ -4,38 +4,44 @@ command's own keys beside it, at the document's top level (version 1)."""
 
 from __future__ import annotations
 
-import numpy as np
-
+from onewheel_mj.experiments import ride
 from onewheel_mj.jsonio import study_document
 from onewheel_mj.metrics import RESULT_KEYS
+
+
+def _columns(per_seed: dict) -> dict[str, list]:
+    """A ``per_seed`` record's values by key: the RMS keys and J, then the ride comfort and
+    road holding keys (a record written before them has none)."""
+    return {**{k: per_seed[k] for k in RESULT_KEYS}, **per_seed.get("comfort", {})}
 
 
 def _runs(group: dict, method: str, per_seed: dict) -> list[dict]:
     """One ``runs`` entry per seed of a study's ``per_seed`` record."""
     out = []
+    columns = _columns(per_seed)
     for i, seed in enumerate(per_seed["seed"]):
         out.append({"group": group, "method": method, "seed": seed,
-                    "values": {k: per_seed[k][i] for k in RESULT_KEYS},
+                    "values": {k: v[i] for k, v in columns.items()},
                     "saturated": per_seed["saturated"][i]})
     return out
 
 
 def _summary(group: dict, method: str, per_seed: dict | None, error: str | None = None) -> dict:
-    """Mean and sample standard deviation (ddof 1; 0 for one run) of each key over the seeds."""
+    """Mean and sample standard deviation (ddof 1; 0 for one run) of each key over the seeds
+    (None for a key that is None on a run: the travel ratio without bump stops)."""
     if per_seed is None:
         return {"group": group, "method": method, "n": 0, "error": error or "no runs"}
-    n = len(per_seed["seed"])
-    values = {k: np.asarray(per_seed[k], dtype=float) for k in RESULT_KEYS}
-    return {"group": group, "method": method, "n": n,
-            "mean": {k: float(np.mean(v)) for k, v in values.items()},
-            "sd": {k: float(np.std(v, ddof=1)) if n > 1 else 0.0 for k, v in values.items()}}
+    mean, sd = ride.mean_sd(_columns(per_seed))
+    return {"group": group, "method": method, "n": len(per_seed["seed"]), "mean": mean,
+            "sd": sd}
 
 
 def run_document(summary: dict) -> dict:
     """``onewheel run --json``: one run; its summary's keys (RMS values, spec, meta) kept."""
     seed = (summary.get("spec") or {}).get("seed", summary.get("meta", {}).get("seed"))
     per_seed = {"seed": [seed], "saturated": [summary.get("saturated")],
-                **{k: [summary[k]] for k in RESULT_KEYS}}
+                **{k: [summary[k]] for k in RESULT_KEYS},
+                "comfort": {k: [v] for k, v in (summary.get("comfort") or {}).items()}}
     method = str(summary.get("meta", {}).get("method", ""))
     extra = {k: v for k, v in summary.items() if k != "spec"}
     return study_document("run", summary.get("spec"), [seed] if seed is not None else [],

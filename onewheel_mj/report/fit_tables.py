@@ -145,7 +145,8 @@ def format_tune(result: dict) -> str:
 
 
 def format_montecarlo(result: dict) -> str:
-    """Nominal J and ratio, then quantiles, mean and worst case over the samples."""
+    """Nominal J and ratio (and the ISO 2631-1 a_w and its ratio), then quantiles, mean and
+    worst case of each over the samples."""
     s = result["summary"]
     lines = [f"montecarlo method {result['method']}: {s['samples']} sampled rigs "
              f"({s['failed']} failed), {len(result['seeds'])} seeds each, varying "
@@ -153,8 +154,11 @@ def format_montecarlo(result: dict) -> str:
     nominal = result["nominal"]
     if "error" not in nominal:
         lines.append(f"  nominal: J {nominal['J']:.4g}, ratio to passive "
-                     f"{nominal['ratio_to_passive']:.3f}")
-    for key, label in (("J", "J"), ("ratio_to_passive", "J / J_passive")):
+                     f"{nominal['ratio_to_passive']:.3f}" + (
+                         f"; a_w {nominal['a_w']:.4g} m/s^2, ratio to passive "
+                         f"{nominal['a_w_ratio_to_passive']:.3f}" if "a_w" in nominal else ""))
+    for key, label in (("J", "J"), ("ratio_to_passive", "J / J_passive"),
+                       ("a_w", "a_w [m/s^2]"), ("a_w_ratio_to_passive", "a_w / passive")):
         if key not in s:
             continue
         d = s[key]

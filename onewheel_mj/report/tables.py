@@ -5,6 +5,7 @@ from __future__ import annotations
 from onewheel_mj.experiments import stats
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.paper import LABELS, UNITS, paper_table, table_number
+from onewheel_mj.report.comfort_tables import comfort_block, comfort_rows
 
 
 def format_rms(rms: dict[str, float]) -> str:
@@ -163,6 +164,8 @@ def reproduce_report(result: dict) -> str:
             report += "\n\n" + format_findings(done, mean, paper, paired,
                                                 calibrated="kept_from" not in cal)
         report += "\n\n" + format_limits(done, {m: table[m] for m in done})
+        if done and all("comfort" in table[m] for m in done):
+            report += "\n\n" + comfort_block(done, {m: table[m]["comfort"] for m in done})
         for m in methods:
             if m not in done:
                 report += f"\n  method {m}: {table[m]['error']}"
@@ -182,7 +185,8 @@ def format_limits(methods: list[str], entries: dict[str, dict]) -> str:
 
 
 def format_sweep(result: dict) -> str:
-    """The text table of :func:`onewheel_mj.experiments.sweep.sweep`'s result."""
+    """The text table of :func:`onewheel_mj.experiments.sweep.sweep`'s result, then its
+    ride comfort and road holding block (a line per value and method)."""
     param, methods, rows = result["param"], result["methods"], result["rows"]
     head = f"{param:>22} {'A body_acc':>11}" + "".join(
         f"{m + '/A acc':>10}" for m in methods if m != "A") + "".join(
@@ -205,6 +209,10 @@ def format_sweep(result: dict) -> str:
         if stops:
             line += f"{max(row['stop_hits'].values()):>11}"
         lines.append(line)
+    comfort = [(_value(row["value"]), m, row["comfort"][m]) for row in rows
+               if "comfort" in row for m in methods]
+    if comfort:
+        lines += ["", comfort_rows(comfort, param)]
     return "\n".join(lines)
 
 

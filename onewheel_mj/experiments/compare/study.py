@@ -7,7 +7,7 @@ from __future__ import annotations
 import time as wallclock
 from dataclasses import dataclass
 
-from onewheel_mj.experiments import stats
+from onewheel_mj.experiments import ride, stats
 from onewheel_mj.experiments.batch import (
     Progress,
     check_seeds,
@@ -248,9 +248,17 @@ def _entries(results: dict, methods: list[str], rows: list[Variant], spec: RunSp
                 if twin else None)
             entry["ratio_to_A"] = (_ratio_to_a(results[m][v.name], results["A"][v.name])
                                    if "A" in methods else None)
+            entry["comfort"] = _comfort(entry["per_seed"], results, v.name, methods)
             entry["calibrated"] = None
             entries.append(entry)
     return entries
+
+
+def _comfort(per_seed: dict, results: dict, name: str, methods: list[str]) -> dict:
+    """Ride comfort and road holding of one method on one variant: mean, sd and the paired
+    ratio to Method A on the same variant (None without A)."""
+    reference = ride.seed_comfort(results["A"][name]) if "A" in methods else None
+    return ride.summary(per_seed["comfort"], reference)
 
 
 def definitions(stick_threshold: float) -> dict[str, str]:
@@ -268,6 +276,8 @@ def definitions(stick_threshold: float) -> dict[str, str]:
         "wall_time": "seconds per run, simulation only (mean over seeds)",
         "ratio_to_A": "paired over seeds: mean and standard error of each seed's "
                       "ratio to Method A on the same variant",
+        "comfort": "ride comfort and road holding (ISO 2631-1 Wk; docs/comfort.md): mean "
+                   "and sample sd over seeds, ratio_to_A paired over seeds as ratio_to_A",
         "diff_vs_coulomb": "contact rows: mean over seeds of RMS(contact - coulomb) / "
                            "RMS(coulomb) at the same sliding force; of_effect_*: over "
                            "RMS(coulomb - none) instead; rms_body_acc_ratio: "
@@ -341,4 +351,7 @@ def calibrated_view(methods: list[str], rows: list[Variant], seeds: list[int], s
                 "ratio_to_A": (_ratio_to_a(per_method[m], per_method["A"])
                                if "A" in methods else None),
             }
+            out[v.name][m]["comfort"] = ride.summary(
+                out[v.name][m]["per_seed"]["comfort"],
+                ride.seed_comfort(per_method["A"]) if "A" in methods else None)
     return out
