@@ -24,6 +24,7 @@ import onewheel_mj
 from onewheel_mj import tasks
 from onewheel_mj.cli import main
 from onewheel_mj.controllers import make_controller
+from onewheel_mj.experiments.tune import tune
 from onewheel_mj.params import ActuatorParams, ParameterError, RigParams
 from onewheel_mj.spec import ModelSettings
 
@@ -247,6 +248,7 @@ CLI_CASES = [
     (["montecarlo", "--method", "B", "--vary", "body_mass=+-10%", "--samples", "1000000000"],
      "--samples"),
     (["montecarlo", "--method", "B", "--vary", "g_d=0..100"], "g_d"),
+    (["tune", "--method", "skyhook", "--objective", "comfort"], "comfort"),
     # an abbreviation is not an option: --seed is not --seeds, --road is not --road-rms
     (["fit", "--seed", "3"], "--seed"),
     (["freqresp", "--road", "0.002"], "--road"),
@@ -394,6 +396,8 @@ API_CASES = [
      lambda: onewheel_mj.friction_mode("coulomb", body_force=-1), "body_force"),
     ("make_controller('D', g_d=nan)",
      lambda: make_controller("D", g_d=float("nan")), "g_d"),
+    ("tune(method='skyhook', objective='tyre_load_static')",
+     lambda: tune(method="skyhook", objective="tyre_load_static"), "tyre_load_static"),
 ]
 
 

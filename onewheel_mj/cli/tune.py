@@ -1,4 +1,4 @@
-"""``onewheel tune``: minimise J over a method's parameters."""
+"""``onewheel tune``: minimise J (or another metric) over a method's parameters."""
 
 from __future__ import annotations
 
@@ -20,14 +20,20 @@ DEFAULT_SEEDS, DEFAULT_BUDGET = 8, 40  # as in onewheel_mj.experiments.tune
 def add_subcommand(sub) -> None:
     p = sub.add_parser(
         "tune", help="minimise J over a method's parameters (fuzzy gains, g_d, skyhook...)",
-        description="Minimise the mean J over seeds (common random numbers) over a method's "
-                    "options within bounds, starting from the paper's values; report both, "
-                    "and both unchanged at 2.5 Hz. Resumable: the state file is written after "
-                    "every evaluation.")
+        description="Minimise the mean J (or --objective) over seeds (common random numbers) "
+                    "over a method's options within bounds, starting from the paper's "
+                    "values; report both, with the other metrics, and both unchanged at "
+                    "2.5 Hz. Resumable: the state file is written after every evaluation.")
     p.add_argument("--method", required=True, help="B, C, D, skyhook, lqr (or any registered)")
     p.add_argument("--params", nargs="+", metavar="NAME=LOW..HIGH",
                    help="options with bounds (default per method, e.g. D: beta=0..100 "
                         "s_max=1..10 g_d=0..10000 observer_pole=20..300)")
+    p.add_argument("--objective", default="J", metavar="NAME",
+                   help="what to minimise, its mean over the seeds: J (default), an RMS "
+                        "value (body_acc, susp_defl, force...) or a ride comfort and road "
+                        "holding value (a_w, vdv, mtvv, crest_factor, tyre_load_dyn_rms, "
+                        "tyre_load_ratio, tyre_liftoff_fraction, susp_travel_used; "
+                        "docs/comfort.md)")
     add_rig(p)
     p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS,
                    help=f"seeds 0..N-1 (default: {DEFAULT_SEEDS})")
@@ -72,7 +78,7 @@ def cmd_tune(args) -> int:
                       budget=args.budget, optimizer=args.optimizer, state=state,
                       calibrate_amplitude=calibrate,
                       robustness_bandwidth=args.robustness_bandwidth, on_update=on_update,
-                      options=options)
+                      options=options, objective=args.objective)
     result = study.execute(plan, Progress(not args.quiet), args.jobs)
     result.data["rig"] = args.rig
     write_study(args, result)

@@ -1,5 +1,10 @@
-"""``tune``: minimise J over a method's parameters with bounds (the controller the paper tuned
-by hand), on common random numbers, resumable.
+"""``tune``: minimise J, or another metric, over a method's parameters with bounds (the
+controller the paper tuned by hand), on common random numbers, resumable.
+
+The objective is the mean over seeds of J (the default), of an RMS value or of a ride
+comfort and road holding value (:data:`OBJECTIVES`: the ISO 2631-1 Wk-weighted a_w, the
+VDV, the dynamic tyre load...); every evaluation keeps the others beside it, and the
+result reports them for the paper's and the best parameters.
 
 The parameters are controller options (:func:`onewheel_mj.controllers.options_for`:
 fuzzy scaling and gains, compensator, g_d and the observer pole, skyhook damping, LQR
@@ -20,6 +25,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from onewheel_mj.errors import ParameterError
+from onewheel_mj.experiments import ride
 from onewheel_mj.experiments.batch import (
     Progress,
     StudyFailed,
@@ -32,6 +38,7 @@ from onewheel_mj.experiments.fit.optimize import OPTIMIZERS, minimise
 from onewheel_mj.experiments.fit.ranges import Unknown, current_value, parse_unknown
 from onewheel_mj.experiments.fit.search import Search
 from onewheel_mj.experiments.study import Study, StudyResult, register
+from onewheel_mj.metrics import RMS_KEYS
 from onewheel_mj.runner import check
 from onewheel_mj.spec import RunSpec
 
@@ -47,6 +54,27 @@ DEFAULT_PARAMS = {
 DEFAULT_SEEDS = 8
 DEFAULT_BUDGET = 40
 ROBUSTNESS_BANDWIDTH = 2.5
+DEFAULT_OBJECTIVE = "J"
+# What can be minimised: J, an RMS value, or a comfort and road holding value that a
+# controller moves (not the static tyre load; the travel ratio is the travel used over a
+# constant).
+COMFORT_OBJECTIVES = ("a_w", "vdv", "crest_factor", "mtvv", "tyre_load_dyn_rms",
+                      "tyre_load_ratio", "tyre_liftoff_fraction", "susp_travel_used")
+OBJECTIVES = ("J", *RMS_KEYS, *COMFORT_OBJECTIVES)
+
+
+def check_objective(objective) -> str:
+    """``objective`` if it is one of :data:`OBJECTIVES`, else ParameterError naming it."""
+    if objective not in OBJECTIVES:
+        raise ParameterError(f"--objective {objective!r}; choose from {', '.join(OBJECTIVES)}")
+    return objective
+
+
+def objective_of(runs, objective: str) -> list[float]:
+    """The ``objective``'s value on each of ``runs`` (J, an RMS key or a comfort key)."""
+    if objective == "J" or objective in RMS_KEYS:
+        return [float(r.rms[objective]) for r in runs]
+    return [float(r.comfort[objective]) for r in runs]
 
 
 def check_params(method: str, texts, spec: RunSpec) -> list[Unknown]:
@@ -98,9 +126,11 @@ def tune(
     jobs: int = 1,
     on_update=None,
     options: dict | None = None,
+    objective: str = DEFAULT_OBJECTIVE,
 ) -> dict:
-    """Tune ``method``'s ``params`` to minimise mean J over ``seeds``; return the JSON-ready
-    result ``{"paper": {"params", "J"}, "best": {"params", "J"}, "history": [...],
+    """Tune ``method``'s ``params`` to minimise the mean ``objective`` (J by default, or any
+    of :data:`OBJECTIVES`) over ``seeds``; return the JSON-ready result ``{"objective",
+    "paper": {"params", "J", ...}, "best": {"params", "J", ...}, "history": [...],
     "robustness": {...}, ...}`` (:class:`Tune`'s plan and execute). ``on_update(result)``
     is called with the partial result after every evaluation (for writing it
     incrementally). ``options`` are the method's other controller options (a fitted rig's),
@@ -110,7 +140,7 @@ def tune(
                       budget=budget, optimizer=optimizer, state=state,
                       calibrate_amplitude=calibrate_amplitude,
                       robustness_bandwidth=robustness_bandwidth, on_update=on_update,
-                      options=options)
+                      options=options, objective=objective)
     return study.execute(plan, progress, jobs).data
 
 
@@ -132,11 +162,13 @@ class TunePlan:
     state: object
     calibrate_amplitude: bool
     on_update: Callable | None
+    objective: str = DEFAULT_OBJECTIVE
 
 
 @register
 class Tune(Study):
-    """A method's options tuned for J (module docstring); its runs are not kept."""
+    """A method's options tuned for J or another objective (module docstring); its runs
+    are not kept."""
 
     name = "tune"
     report = "onewheel_mj.report.fit_tables:format_tune"
@@ -148,9 +180,11 @@ class Tune(Study):
              budget: int = DEFAULT_BUDGET, optimizer: str = "nelder-mead", state=None,
              calibrate_amplitude: bool = True,
              robustness_bandwidth: float | None = ROBUSTNESS_BANDWIDTH,
-             on_update: Callable | None = None, options: dict | None = None) -> TunePlan:
+             on_update: Callable | None = None, options: dict | None = None,
+             objective: str = DEFAULT_OBJECTIVE) -> TunePlan:
         from onewheel_mj.experiments.reproduce import check_bandwidths
 
+        objective = check_objective(objective)
         spec = spec or RunSpec()
         bandwidth = check_bandwidths([bandwidth])[0]
         if robustness_bandwidth is not None:
@@ -163,7 +197,8 @@ class Tune(Study):
         unknowns = check_params(method, params, base)
         paper = {u.name: current_value(base, u.path) for u in unknowns}
         return TunePlan(spec, base, method, unknowns, paper, bandwidth, robustness_bandwidth,
-                        seeds, budget, optimizer, state, calibrate_amplitude, on_update)
+                        seeds, budget, optimizer, state, calibrate_amplitude, on_update,
+                        objective)
 
     def execute(self, plan: TunePlan, progress: Progress | None = None, jobs: int = 1,
                 keep_runs: bool = False) -> StudyResult:
@@ -178,8 +213,8 @@ class Tune(Study):
 
         result = _search(plan, base, road_rms, spec_of, progress, jobs)
         if plan.robustness_bandwidth is not None and result["best"]:
-            result["robustness"] = _robustness(spec_of, base, result, plan.seeds,
-                                               plan.robustness_bandwidth, progress, jobs)
+            result["robustness"] = _robustness(spec_of, base, result, plan,
+                                               progress, jobs)
         return StudyResult(self, result, {}, plan.seeds)
 
 
@@ -187,10 +222,12 @@ def _search(plan: TunePlan, base: RunSpec, road_rms: float, spec_of, progress,
             jobs: int) -> dict:
     """The budgeted search from the paper's values; the result without its robustness."""
     say = progress or (lambda message: None)
-    unknowns, seeds = plan.unknowns, plan.seeds
+    unknowns, seeds, objective = plan.unknowns, plan.seeds, plan.objective
     config = {"method": plan.method, "params": {u.name: u.bounds() for u in unknowns},
               "bandwidth": plan.bandwidth, "seeds": seeds, "spec": base.to_dict(),
               "optimizer": plan.optimizer}
+    if objective != "J":  # a J state file of before the objectives is J's still
+        config["objective"] = objective
 
     def evaluate(candidates):
         out = []
@@ -201,31 +238,56 @@ def _search(plan: TunePlan, base: RunSpec, road_rms: float, spec_of, progress,
             except StudyFailed as exc:
                 out.append({"J": None, "error": str(exc)})
                 continue
-            values = [r.rms["J"] for r in runs]
-            out.append({"J": sum(values) / len(values), "per_seed_J": values,
-                        **_costs(runs)})
+            out.append(_record(runs, objective))
         return out
 
     def report(message):
         say(f"[tune {plan.method}] {message}")
         if plan.on_update:
-            plan.on_update(_result(search, result_base(), plan.paper, unknowns))
+            plan.on_update(_result(search, result_base(), plan.paper, unknowns, objective))
 
     def result_base():
         return {"schema": SCHEMA, "version": VERSION, "method": plan.method,
+                "objective": objective,
                 "bandwidth": plan.bandwidth, "params": {u.name: u.bounds() for u in unknowns},
                 "seeds": seeds, "budget": plan.budget, "optimizer": plan.optimizer,
                 "road_rms": road_rms, "spec": base.to_dict()}
 
-    search = Search(evaluate, _j, plan.budget, config, plan.state, report, what="J",
-                    kind="onewheel-mj/tune-state")
+    search = Search(evaluate, _scorer(objective), plan.budget, config, plan.state, report,
+                    what=objective, kind="onewheel-mj/tune-state")
     search([plan.paper])  # the paper's parameters: the first evaluation and the start
     minimise(search, unknowns, plan.optimizer, start=plan.paper)
-    return _result(search, result_base(), plan.paper, unknowns)
+    return _result(search, result_base(), plan.paper, unknowns, objective)
 
 
-def _j(record: dict) -> float:
-    return math.inf if record.get("J") is None else record["J"]
+def _record(runs, objective: str) -> dict:
+    """One evaluation: mean J over the seeds and each seed's, what J does not weigh
+    (:func:`_costs`), the comfort and road holding means, and for another objective than
+    J its mean and per-seed values."""
+    values = [r.rms["J"] for r in runs]
+    record = {"J": sum(values) / len(values), "per_seed_J": values, **_costs(runs),
+              "comfort": ride.means(runs)}
+    if objective != "J":
+        per_seed = objective_of(runs, objective)
+        record.update(objective_value=sum(per_seed) / len(per_seed),
+                      per_seed_objective=per_seed)
+    return record
+
+
+def objective_value(record: dict | None, objective: str) -> float | None:
+    """An evaluation's value of ``objective`` (None for a failed one or none yet)."""
+    if not record:
+        return None
+    return record.get("J") if objective == "J" else record.get("objective_value")
+
+
+def _scorer(objective: str) -> Callable[[dict], float]:
+    """The search's score of a record: the objective's mean, inf for a failed candidate."""
+    def score(record: dict) -> float:
+        value = objective_value(record, objective)
+        return math.inf if value is None or not math.isfinite(value) else value
+
+    return score
 
 
 # What J does not weigh, beside it: the mean over seeds of these RMS values, and the share of
@@ -239,11 +301,14 @@ def _costs(runs) -> dict:
             "saturated_fraction": sum(r.saturated for r in runs) / samples if samples else 0.0}
 
 
-def _entry(record: dict | None, params: dict) -> dict:
-    """A result's paper or best entry: the parameters, J and (for evaluations made since
-    they were recorded) the costs J does not weigh."""
+def _entry(record: dict | None, params: dict, objective: str) -> dict:
+    """A result's paper or best entry: the parameters, J, the objective's value and (for
+    evaluations made since they were recorded) the costs J does not weigh and the comfort
+    and road holding means."""
     entry = {"params": params, "J": record["J"] if record else None}
-    for key in ("rms", "saturated_fraction"):
+    if objective != "J":
+        entry["objective_value"] = objective_value(record, objective)
+    for key in ("rms", "saturated_fraction", "comfort"):
         if record and key in record:
             entry[key] = record[key]
     return entry
@@ -261,23 +326,33 @@ def at_bounds(params: dict, unknowns: list[Unknown]) -> list[str]:
     return out
 
 
-def _result(search: Search, base: dict, paper: dict, unknowns: list[Unknown]) -> dict:
+def _result(search: Search, base: dict, paper: dict, unknowns: list[Unknown],
+            objective: str) -> dict:
     first = search.history[0] if search.history else None
     best = search.best
     return {**base,
-            "paper": _entry(first, paper),
-            "best": ({**_entry(best, best["params"]),
+            "paper": _entry(first, paper, objective),
+            "best": ({**_entry(best, best["params"], objective),
                       "at_bounds": at_bounds(best["params"], unknowns)} if best else None),
-            "history": [{"params": r["params"], "J": r["J"],
-                         **({"error": r["error"]} if "error" in r else {})}
-                        for r in search.history],
+            "history": [_history_entry(r, objective) for r in search.history],
             "evaluations": {"run": search.evaluated, "from_state": search.replayed}}
 
 
-def _robustness(spec_of, base: RunSpec, result: dict, seeds, bandwidth, progress,
+def _history_entry(record: dict, objective: str) -> dict:
+    entry = {"params": record["params"], "J": record["J"]}
+    if objective != "J":
+        entry["objective_value"] = objective_value(record, objective)
+    if "error" in record:
+        entry["error"] = record["error"]
+    return entry
+
+
+def _robustness(spec_of, base: RunSpec, result: dict, plan: TunePlan, progress,
                 jobs) -> dict:
-    """The paper's and the best parameters, and A, unchanged at ``bandwidth`` (amplitude
-    kept), and A at the tuning bandwidth: J and the ratio to passive."""
+    """The paper's and the best parameters, and A, unchanged at the robustness bandwidth
+    (amplitude kept), and A at the tuning bandwidth: J (and another objective's value)
+    and the ratio to passive."""
+    bandwidth, seeds, objective = plan.robustness_bandwidth, plan.seeds, plan.objective
     at = base.replace(bandwidth=bandwidth)
     out = {"bandwidth": bandwidth}
     label = f"[{bandwidth:g} Hz, unchanged] "
@@ -286,12 +361,24 @@ def _robustness(spec_of, base: RunSpec, result: dict, seeds, bandwidth, progress
                        ("best", spec_of(result["best"]["params"], at))):
         try:
             runs = run_specs([spec.replace(seed=s) for s in seeds], progress, label, jobs)
-            out[name] = {"J": sum(r.rms["J"] for r in runs) / len(runs)}
+            out[name] = _summary(runs, objective)
         except StudyFailed as exc:
             out[name] = {"J": None, "error": str(exc)}
     runs = run_specs([for_method(base, "A").replace(seed=s) for s in seeds], None, "", jobs)
-    result["passive"] = {"J": sum(r.rms["J"] for r in runs) / len(runs)}
+    result["passive"] = _summary(runs, objective)
     for name in ("paper", "best"):
         if out[name]["J"] is not None and out["A"]["J"]:
             out[name]["ratio_to_A"] = out[name]["J"] / out["A"]["J"]
+        value, passive = (out[k].get("objective_value") for k in (name, "A"))
+        if value is not None and passive:
+            out[name]["objective_ratio_to_A"] = value / passive
+    return out
+
+
+def _summary(runs, objective: str) -> dict:
+    """Mean J over ``runs``, with another objective's mean beside it."""
+    out = {"J": sum(r.rms["J"] for r in runs) / len(runs)}
+    if objective != "J":
+        values = objective_of(runs, objective)
+        out["objective_value"] = sum(values) / len(values)
     return out

@@ -165,15 +165,18 @@ def _profiles(path: Path, result: dict, names: list[str], profile: dict) -> Path
 
 
 def tune_figures(directory: str | Path, result: dict, fmt: str = DEFAULT_FORMAT) -> list[Path]:
-    """The tuning history."""
+    """The tuning history of its objective (J unless it named another)."""
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
+    objective = result.get("objective", "J")
+    key = "J" if objective == "J" else "objective_value"
     fig, ax = plt.subplots(figsize=(6, 4))
-    _history_plot(ax, [h["J"] for h in result["history"]], "J", log=False)
-    if result["paper"]["J"] is not None:
-        ax.axhline(result["paper"]["J"], color="tab:green", ls="--", label="paper's parameters")
+    _history_plot(ax, [h[key] for h in result["history"]], objective, log=False)
+    if result["paper"].get(key) is not None:
+        ax.axhline(result["paper"][key], color="tab:green", ls="--",
+                   label="paper's parameters")
         ax.legend()
-    ax.set_title(f"tune {result['method']} at {result['bandwidth']:g} Hz")
+    ax.set_title(f"tune {result['method']} for {objective} at {result['bandwidth']:g} Hz")
     return [_save(fig, figure_path(out, "tune_history", fmt))]
 
 

@@ -101,47 +101,90 @@ def _table_text(name: str, table: dict) -> str:
     return "\n".join(lines)
 
 
+# The other values of a tuning's paper and best entries: (where, key, label, unit, scale).
+TUNE_OTHERS = (
+    ("", "J", "J", "-", 1.0),
+    ("rms", "susp_defl", "z1-z2", "mm", 1e3),
+    ("rms", "tyre_defl", "z2-w", "mm", 1e3),
+    ("rms", "force", "u", "N", 1.0),
+    ("comfort", "a_w", "a_w", "m/s^2", 1.0),
+    ("comfort", "vdv", "VDV", "m/s^1.75", 1.0),
+    ("comfort", "tyre_load_ratio", "tyre dyn/st", "-", 1.0),
+    ("comfort", "tyre_liftoff_fraction", "lifted off", "%", 100.0),
+    ("comfort", "susp_travel_used", "max |z1-z2|", "mm", 1e3),
+)
+
+
+def _objective(entry: dict, objective: str):
+    return entry.get("J") if objective == "J" else entry.get("objective_value")
+
+
 def format_tune(result: dict) -> str:
-    """The paper's and the best parameters with their J, and both unchanged at the
-    robustness bandwidth."""
+    """The paper's and the best parameters with their objective (J unless the tuning
+    named another), the other values of both (what the objective does not weigh), and
+    both unchanged at the robustness bandwidth."""
     paper, best = result["paper"], result["best"]
-    lines = [f"tune method {result['method']} at {result['bandwidth']:g} Hz: "
+    objective = result.get("objective", "J")
+    lines = [f"tune method {result['method']} for {objective} at {result['bandwidth']:g} Hz: "
              f"{len(result['history'])} evaluations ({result['evaluations']['run']} run, "
              f"{result['evaluations']['from_state']} from the state file), "
              f"{len(result['seeds'])} seeds, road RMS {result['road_rms'] * 1e3:.4f} mm"]
-    if paper["J"] is not None:
-        lines.append(f"  paper: J {paper['J']:.4g}   {_params(paper['params'])}")
+    start = _objective(paper, objective)
+    if start is not None:
+        lines.append(f"  paper: {objective} {start:.4g}   {_params(paper['params'])}")
     if best:
-        change = (f" ({best['J'] / paper['J'] - 1:+.1%} against the paper's)"
-                  if paper["J"] else "")
-        lines.append(f"  best:  J {best['J']:.4g}{change}   {_params(best['params'])}")
+        value = _objective(best, objective)
+        change = f" ({value / start - 1:+.1%} against the paper's)" if start else ""
+        lines.append(f"  best:  {objective} {value:.4g}{change}   {_params(best['params'])}")
     if "passive" in result:
-        lines.append(f"  passive (A): J {result['passive']['J']:.4g}")
+        passive = _objective(result["passive"], objective)
+        lines.append(f"  passive (A): {objective} {passive:.4g}")
     if best and "rms" in best and "rms" in paper:
-        lines.append("  what J does not weigh (mean RMS over the seeds), paper -> best:")
-        for key, label, unit, scale in (("susp_defl", "z1-z2", "mm", 1e3),
-                                        ("tyre_defl", "z2-w", "mm", 1e3),
-                                        ("force", "u", "N", 1.0)):
-            before, after = paper["rms"][key] * scale, best["rms"][key] * scale
-            change = f" ({after / before - 1:+.0%})" if before else ""
-            lines.append(f"    {label:6s} {before:.3g} -> {after:.3g} {unit}{change}")
-        lines.append(f"    valve saturated on {paper['saturated_fraction']:.1%} -> "
-                     f"{best['saturated_fraction']:.1%} of samples")
+        lines += _tune_others(paper, best, objective)
     if best and best.get("at_bounds"):
         lines.append(f"  at a bound of the search: {', '.join(best['at_bounds'])} (the optimum "
                      f"may lie beyond: widen --params)")
     robust = result.get("robustness")
     if robust:
-        lines.append(f"unchanged at {robust['bandwidth']:g} Hz (amplitude kept):")
-        for name in ("A", "paper", "best"):
-            entry = robust[name]
-            if entry.get("J") is None:
-                lines.append(f"  {name}: {entry.get('error', 'no result')}")
-                continue
-            ratio = (f", ratio to A {entry['ratio_to_A']:.3f}" if "ratio_to_A" in entry
-                     else "")
-            lines.append(f"  {name}: J {entry['J']:.4g}{ratio}")
+        lines += _tune_robustness(robust, objective)
     return "\n".join(lines)
+
+
+def _tune_others(paper: dict, best: dict, objective: str) -> list[str]:
+    """What the objective does not weigh (mean over the seeds), paper -> best."""
+    lines = [f"  what {objective} does not weigh (mean over the seeds), paper -> best:"]
+    for where, key, label, unit, scale in TUNE_OTHERS:
+        if key == objective:
+            continue
+        before = (paper.get(where) or {}).get(key) if where else paper.get(key)
+        after = (best.get(where) or {}).get(key) if where else best.get(key)
+        if before is None or after is None:
+            continue
+        change = f" ({after / before - 1:+.0%})" if before else ""
+        unit = "" if unit == "-" else f" {unit}"
+        lines.append(f"    {label:11s} {before * scale:.3g} -> {after * scale:.3g}"
+                     f"{unit}{change}")
+    lines.append(f"    valve saturated on {paper['saturated_fraction']:.1%} -> "
+                 f"{best['saturated_fraction']:.1%} of samples")
+    return lines
+
+
+def _tune_robustness(robust: dict, objective: str) -> list[str]:
+    lines = [f"unchanged at {robust['bandwidth']:g} Hz (amplitude kept):"]
+    for name in ("A", "paper", "best"):
+        entry = robust[name]
+        if entry.get("J") is None:
+            lines.append(f"  {name}: {entry.get('error', 'no result')}")
+            continue
+        text = f"  {name}: J {entry['J']:.4g}"
+        if "ratio_to_A" in entry:
+            text += f", ratio to A {entry['ratio_to_A']:.3f}"
+        if objective != "J" and entry.get("objective_value") is not None:
+            text += f"; {objective} {entry['objective_value']:.4g}"
+            if "objective_ratio_to_A" in entry:
+                text += f", ratio to A {entry['objective_ratio_to_A']:.3f}"
+        lines.append(text)
+    return lines
 
 
 def format_montecarlo(result: dict) -> str:
