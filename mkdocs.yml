@@ -70,6 +70,7 @@ nav:
       - CLI reference: cli-reference.md
   - Extending: extending.md
   - Reproducing the paper: reproducing.md
+  - Ride comfort and road holding: comfort.md
   - Fit, tune and Monte Carlo:
       - fitting.md
       - The December 2026 fit: fit-2026-12.md
