@@ -134,3 +134,16 @@ def test_the_run_document_has_the_comfort_values(tmp_path):
     expected = onewheel_mj.run(SHORT.replace(method="D")).comfort
     assert doc["runs"][0]["values"]["a_w"] == expected["a_w"]
     assert doc["summary"][0]["mean"]["tyre_load_ratio"] == expected["tyre_load_ratio"]
+
+
+def test_the_comfort_block_widens_a_column_to_a_plug_ins_name(reproduced):
+    """As the RMS table above it: 'module:Class' does not run into the column before it."""
+    from onewheel_mj.report.comfort_tables import comfort_block, comfort_rows
+
+    name = "mycontrol:DeadZoneSkyhook"
+    comfort = {"A": reproduced["5.0"]["A"]["comfort"], name: reproduced["5.0"]["D"]["comfort"]}
+    lines = comfort_block(["A", name], comfort).splitlines()
+    assert lines[1].split() == ["unit", "A", name]
+    assert len(lines[2].split()) == 4  # a_w, its unit and two values
+    rows = comfort_rows([("5", name, comfort[name])], "bandwidth").splitlines()
+    assert rows[1].split()[:2] == ["bandwidth", "method"] and rows[3].split()[1] == name
