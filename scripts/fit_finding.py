@@ -1,6 +1,7 @@
 """Which cells of the target tables no evaluated candidate reaches (issue 19's finding).
 
     python scripts/fit_finding.py FIT.state [--screen SENSITIVITY.json] [--markdown]
+                                  [--sigma candidate|fixed]
 
 Reads a fit's state file (every evaluated candidate's per-seed cells) and prints, per
 cell of the paper's Tables 2 and 3 (absolute cells; B/A, C/A, D/A of z1'' on the same
@@ -10,6 +11,12 @@ the evaluated candidates reach (lowest and highest mean over seeds). A cell whos
 paper value lies outside that range is *not reached* by any candidate evaluated. With
 --screen, the two unknowns of largest Morris mu* on that cell (and their signed mu: the
 direction of the move over the bounds) from ``onewheel sensitivity --json``.
+
+``--sigma fixed`` ranks the candidates by a chi^2 whose cell sigmas are the same for every
+candidate: sqrt(floor^2 + s^2), s the median over the candidates of the cell's relative
+standard error. The fit's own chi^2 (``candidate``) weighs each candidate's cells by its
+own seed spread, so a candidate that hunts on one seed of eight (a limit cycle: a large
+mean and a larger spread) is forgiven its residuals; the fixed sigmas do not forgive it.
 """
 
 from __future__ import annotations
@@ -45,20 +52,47 @@ def target_of(targets, table: str, method: str, signal: str, ratio) -> float:
     return cells[method][signal] / (cells[method][ratio] if ratio else 1.0)
 
 
+def fixed_sigmas(history, targets, chosen, floor: float = objective.DEFAULT_FLOOR) -> dict:
+    """Per cell sqrt(floor^2 + s^2), s the median relative standard error over candidates."""
+    out = {}
+    for cell in chosen:
+        rel = []
+        for record in history:
+            mean, se = objective.cell_stats(record["cells"][cell[0]][cell[1]][cell[2]])
+            if mean > 0:
+                rel.append(se / mean)
+        out[cell] = math.sqrt(floor ** 2 + float(np.median(rel)) ** 2)
+    return out
+
+
+def fixed_misfit(record, targets, chosen, sigmas) -> float:
+    """chi^2 with the candidate-independent sigmas of :func:`fixed_sigmas`."""
+    residuals = objective.residuals(record, targets, chosen)
+    return float(sum((r / sigmas[cell]) ** 2 for cell, (r, _) in residuals.items()))
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("state")
     p.add_argument("--screen")
     p.add_argument("--markdown", action="store_true")
+    p.add_argument("--sigma", choices=("candidate", "fixed"), default="candidate",
+                   help="cell sigmas: each candidate's own seed spread (the fit's chi^2) or "
+                        "the same for every candidate")
     args = p.parse_args()
     history = [r for r in json.load(open(args.state))["history"] if "cells" in r]
     targets = paper_targets()
     chosen = objective.cells(targets, list(targets), SIGNALS)
-    scored = [(objective.misfit(r, targets, chosen), r) for r in history]
+    if args.sigma == "fixed":
+        sigmas = fixed_sigmas(history, targets, chosen)
+        scored = [(fixed_misfit(r, targets, chosen, sigmas), r) for r in history]
+    else:
+        scored = [(objective.misfit(r, targets, chosen), r) for r in history]
     chi2, best = min(scored, key=lambda pair: pair[0])
     dof = len(chosen) - sum(isinstance(v, float) for v in best["params"].values())
     screen = json.load(open(args.screen))["morris"]["indices"] if args.screen else {}
-    print(f"{len(history)} candidates; best chi^2 {chi2:.1f} over {len(chosen)} cells "
+    print(f"{len(history)} candidates; best chi^2 ({args.sigma} sigmas) {chi2:.1f} over "
+          f"{len(chosen)} cells "
           f"(chi^2/dof {chi2 / max(dof, 1):.2f}) at {best['params']}")
     rows = [(t, m, s, False) for t, m, s in chosen]
     rows += [(t, m, "body_acc", True) for t in targets for m in ("B", "C", "D")]
