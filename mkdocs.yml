@@ -2,7 +2,8 @@
 # `mkdocs build --strict` (what tests/test_docs.py runs: a broken link, a missing page or a
 # failed API import fails it). Source in docs/; the CLI reference and the tasks' manual are
 # generated at build time by the hooks below, from the argparse parser and the tasks'
-# docstrings.
+# docstrings; results.py renders the pages' measured numbers from the committed result
+# files (docs/results/, rigs/, the fit's state and screen).
 site_name: onewheel-mj
 site_description: A MuJoCo model of a pneumatic active-suspension quarter-car rig
 docs_dir: docs
@@ -22,6 +23,7 @@ theme:
 hooks:
   - docs/hooks/cli_reference.py
   - docs/hooks/tasks_manual.py
+  - docs/hooks/results.py
 
 markdown_extensions:
   - admonition

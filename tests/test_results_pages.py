@@ -1,0 +1,91 @@
+"""The measured numbers of the docs come from the committed result files.
+
+``docs/hooks/results.py`` renders ``{{ NAME:PATH | FORMAT }}`` values and
+``<!-- results-table: ... -->`` tables from the files of its ``FILES`` when the site is
+built. Here: every placeholder of every page renders (a missing file or key fails), none
+is left, a page that renders from a file names that file (and so the command that made
+it), and the committed reproduce result is the run its page describes.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PAGES = sorted((ROOT / "docs").glob("*.md"))
+
+
+def _hook():
+    spec = importlib.util.spec_from_file_location("results_hook",
+                                                  ROOT / "docs" / "hooks" / "results.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+results = _hook()
+
+
+def _files_used(text: str) -> set[str]:
+    names = {m.group(1) for m in results.VALUE.finditer(text)}
+    names |= {m.group(2) for m in results.TABLE.finditer(text)}
+    names |= {m.group(3) for m in results.TABLE.finditer(text) if m.group(3) in results.FILES}
+    return names - {"derived"}
+
+
+def test_every_placeholder_renders_and_none_is_left():
+    rendered_pages = 0
+    for page in PAGES:
+        text = page.read_text()
+        out = results.render(text)
+        if out != text:
+            rendered_pages += 1
+        assert not re.search(r"\{\{\s*\w+:", out), page.name
+        assert "<!-- results-table" not in out, page.name
+    assert rendered_pages >= 2  # reproducing.md and fit-2026-12.md at least
+
+
+def test_a_page_names_the_result_files_it_renders_from():
+    for page in PAGES:
+        text = page.read_text()
+        for name in _files_used(text):
+            assert results.FILES[name] in text, f"{page.name} renders from {name} unnamed"
+
+
+def test_the_reproduce_and_fit_pages_render_their_tables_from_files():
+    reproduce = (ROOT / "docs" / "reproducing.md").read_text()
+    assert "<!-- results-table: reproduce reproduce 5.0 -->" in reproduce
+    assert "<!-- results-table: reproduce reproduce 2.5 -->" in reproduce
+    fit = (ROOT / "docs" / "fit-2026-12.md").read_text()
+    for table in ("fit fit 2", "fit fit 3", "fit_ratios fit fitstate", "fit_shape fit fitstate"):
+        assert f"<!-- results-table: {table} -->" in fit, table
+
+
+def test_the_committed_reproduce_result_is_the_run_its_page_describes():
+    """16 seeds, MuJoCo, RK4 at 1 ms, no friction, the paper's protocol (amplitude kept)."""
+    study = json.loads((ROOT / results.FILES["reproduce"]).read_text())
+    spec = study["meta"]["spec"]
+    assert study["schema"] == "onewheel-mj/reproduce"
+    assert study["seeds"] == list(range(16))
+    assert spec["backend"] == "mujoco" and spec["model"]["integrator"] == "RK4"
+    assert spec["model"]["timestep"] == 0.001
+    assert spec["model"]["friction"] == {"mode": "none"}
+    assert study["meta"]["amplitude"] == "kept" and set(study) >= {"5.0", "2.5"}
+
+
+def test_a_rendered_table_holds_the_files_numbers():
+    table = results.reproduce_table("reproduce", "5.0")
+    study = results.load("reproduce")
+    assert f"{study['5.0']['B']['body_acc']:.4g}" in table
+    fit = results.fit_table("fit", "2")
+    assert f"{results.load('fit')['tables']['2']['model']['C']['body_acc']:.4g}" in fit
+
+
+def test_a_missing_key_is_an_error():
+    import pytest
+
+    with pytest.raises(ValueError, match="has no"):
+        results.render("{{ fit:best/no_such_key | .3f }}")
