@@ -43,6 +43,12 @@ def test_the_site_builds_in_strict_mode(tmp_path):
     assert done.returncode == 0, done.stderr[-3000:]
     for page in ("cli-reference", "tasks-manual", "api", "changelog", "model"):
         assert (tmp_path / page / "index.html").stat().st_size > 10_000, page
+    api = (tmp_path / "api" / "index.html").read_text()
+    for name in ("tasks.onewheel.load", "tasks.policies.run_policy", "tasks.gym_env.OneWheelEnv"):
+        assert f'id="{name}"' in api, name  # the tasks on the API page
+    for page in ("reproducing", "fit-2026-12"):  # numbers rendered from the result files
+        html = (tmp_path / page / "index.html").read_text()
+        assert "{{" not in html and "results-table" not in html, page
 
 
 def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
