@@ -30,6 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 REPRODUCE_JSON = DOCS / "results" / "reproduce.json"
 FREQRESP_JSON = DOCS / "results" / "freqresp.json"
+FIT_JSON = ROOT / "rigs" / "fitted-2026-12.json"
 TUTORIAL = DOCS / "tutorial.md"
 MAX_BYTES = 200_000  # per image
 MAX_WIDTH = 1200  # pixels
@@ -127,6 +128,16 @@ def reproduce_bars(out: Path) -> None:
     axes[1].legend(title="filled: ours (+- sd over seeds)\nhatched: paper", fontsize=8,
                    title_fontsize=8)
     save_figure(fig, out)
+
+
+@figure("img/fit-2026-12-residuals.png", "the December 2026 fit's log residual of every "
+        "cell, one heat map per table (fit --plots' fit_residuals, from rigs/fitted-2026-12.json)")
+def fit_residuals(out: Path) -> None:
+    import json
+
+    from onewheel_mj.report import fit_plots
+
+    fit_plots._residuals(out, json.loads(FIT_JSON.read_text())["tables"])  # fit --plots' own
 
 
 @figure("img/comfort-wk.png", "the ISO 2631-1 Wk weighting's magnitude, as "

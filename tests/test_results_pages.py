@@ -55,13 +55,15 @@ def test_a_page_names_the_result_files_it_renders_from():
             assert results.FILES[name] in text, f"{page.name} renders from {name} unnamed"
 
 
-def test_the_reproduce_and_fit_pages_render_their_tables_from_files():
+def test_the_reproduce_fit_and_verification_pages_render_their_tables_from_files():
     reproduce = (ROOT / "docs" / "reproducing.md").read_text()
     assert "<!-- results-table: reproduce reproduce 5.0 -->" in reproduce
     assert "<!-- results-table: reproduce reproduce 2.5 -->" in reproduce
     fit = (ROOT / "docs" / "fit-2026-12.md").read_text()
     for table in ("fit fit 2", "fit fit 3", "fit_ratios fit fitstate", "fit_shape fit fitstate"):
         assert f"<!-- results-table: {table} -->" in fit, table
+    verification = (ROOT / "docs" / "verification.md").read_text()
+    assert "<!-- results-table: frontier frontier steps -->" in verification
 
 
 def test_the_committed_reproduce_result_is_the_run_its_page_describes():

@@ -8,8 +8,9 @@ A page never types a number a result file holds. It writes
   ``FORMAT * SCALE`` (``.4g * 1e3`` for millimetres): ``{{ fit:best/misfit | .1f }}`` is
   the fit's chi^2; ``derived:NAME`` is a value of :data:`DERIVED`, computed from the files.
 - ``<!-- results-table: KIND NAME ARG -->`` on a line of its own for a whole table, drawn
-  by :data:`TABLES` (``reproduce`` of a reproduce study at a bandwidth, ``fit`` of a
-  fit's table).
+  by :data:`TABLES`: ``reproduce`` (a reproduce study at a bandwidth), ``fit`` (a fit's
+  table), ``fit_ratios`` and ``fit_shape`` (the fit's best from its state file),
+  ``frontier`` (``scripts/frontier_physics.py``'s table of its JSON).
 
 A missing file, key or table is an error, so ``mkdocs build --strict`` (``tests/
 test_docs.py``) fails rather than show a stale number; ``tests/test_results_pages.py``
@@ -31,6 +32,7 @@ FILES = {
     "fit": "rigs/fitted-2026-12.json",
     "screen": "docs/fit-2026-12-screen.json",
     "fitstate": "docs/fit-2026-12-cma.state",
+    "frontier": "docs/frontier-physics.json",
 }
 VALUE = re.compile(r"\{\{\s*(\w+):([^|{}]+?)\s*\|\s*([^{}*]*?)\s*(?:\*\s*([0-9.e+-]+)\s*)?\}\}")
 TABLE = re.compile(r"^<!-- results-table: (\w+) (\w+) (\S+) -->$", re.M)
@@ -224,8 +226,27 @@ def fit_shape_chi2(fit: str, state: str) -> float:
                for _, paper, best, _, _ in _shape_rows(fit, state))
 
 
-TABLES = {"reproduce": reproduce_table, "fit": fit_table, "fit_ratios": fit_ratios,
-          "fit_shape": fit_shape}
+def frontier_table(name: str, _: str) -> str:
+    """The physics step's accuracy-cost table of ``scripts/frontier_physics.py --json``,
+    drawn by that script's own ``markdown`` from the file's measurements."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "frontier_physics", ROOT / "scripts" / "frontier_physics.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    rows = load(name)["steps"]
+    steps = [row["timestep"] for row in rows]
+    errors = {(m, row["timestep"]): e for row in rows for m, e in row["z1_error"].items()}
+    cost = {(m, row["timestep"]): c for row in rows
+            for m, c in row["cpu_seconds_8_runs"].items()}
+    shifts = {row["timestep"]: (row["table_shift_over_stderr"], row["worst_cell"])
+              for row in rows}
+    return script.markdown(steps, errors, cost, shifts)
+
+
+TABLES = {"reproduce": reproduce_table, "frontier": frontier_table, "fit": fit_table,
+          "fit_ratios": fit_ratios, "fit_shape": fit_shape}
 # Values derived from the files, for ``{{ derived:NAME | FORMAT }}``.
 DERIVED = {
     "fit_chi2_per_dof": lambda: load("fit")["best"]["misfit"] / load("fit")["best"]["dof"],
