@@ -20,15 +20,19 @@ ENV_IDS = {
     "onewheel/Road-v0": "road",
 }
 ENTRY_POINT = "onewheel_mj.tasks.gym_env:OneWheelEnv"
+VECTOR_ENTRY_POINT = "onewheel_mj.tasks.gym_vector:make_vector"
 
 
 def register_envs() -> None:
-    """Register :data:`ENV_IDS` with Gymnasium (once; the tasks end their own episodes)."""
+    """Register :data:`ENV_IDS` with Gymnasium (once; the tasks end their own episodes),
+    each with its single environment and its vector environment on the batched engine
+    (``gymnasium.make_vec``: :mod:`onewheel_mj.tasks.gym_vector`)."""
     import gymnasium
 
     for env_id, task in ENV_IDS.items():
         if env_id not in gymnasium.registry:
-            gymnasium.register(env_id, entry_point=ENTRY_POINT, kwargs={"task": task})
+            gymnasium.register(env_id, entry_point=ENTRY_POINT,
+                               vector_entry_point=VECTOR_ENTRY_POINT, kwargs={"task": task})
 
 
 # Duck-typed finder and loader (the import system needs only these methods): importing

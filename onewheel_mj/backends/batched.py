@@ -173,47 +173,67 @@ class BatchedRig:
     # -- the excitation, precomputed ---------------------------------------------------------
 
     def _midpoint_forces(self) -> np.ndarray:
-        """(n, n_samples, substeps): fe at each substep's midpoint, computed as
+        """(n, n_samples, substeps): fe at each substep's midpoint, per rig
+        (:meth:`_midpoint_forces_of`)."""
+        out = np.empty((self.n, self.n_samples, self.substeps))
+        for i, exc in enumerate(self.excitations):
+            out[i] = self._midpoint_forces_of(exc)
+        return out
+
+    def _midpoint_forces_of(self, exc: Excitation) -> np.ndarray:
+        """(n_samples, substeps): fe of ``exc`` at each substep's midpoint, computed as
         ``force_at_midpoints(k substeps h, h, substeps)`` computes it for sample k."""
         h, s = self.timestep, self.substeps
         starts = (np.arange(self.n_samples) * s) * h  # int * float, as (end - nstep) * h
         offsets = (np.arange(s) + 0.5) * h
-        times = starts[:, None] + offsets[None, :]
-        out = np.empty((self.n, self.n_samples, s))
-        for i, exc in enumerate(self.excitations):
-            out[i] = np.asarray(exc.force(times))
-            # the batch assumes the rig's definition of the substep force: check it on sample 0
-            if not np.array_equal(out[i, 0], np.asarray(exc.force_at_midpoints(0.0, h, s))):
-                raise ValueError("the excitation's force_at_midpoints is not fe at the midpoints:"
-                                 " the batched rig cannot precompute it")
+        out = np.asarray(exc.force(starts[:, None] + offsets[None, :]), dtype=float)
+        # the batch assumes the rig's definition of the substep force: check it on sample 0
+        if not np.array_equal(out[0], np.asarray(exc.force_at_midpoints(0.0, h, s))):
+            raise ValueError("the excitation's force_at_midpoints is not fe at the midpoints:"
+                             " the batched rig cannot precompute it")
         return out
 
     def _ramp_inputs(self) -> tuple[np.ndarray, np.ndarray]:
         """(n, n_samples) fe at each sample's start and (n, n_samples, substeps) fe's slope
-        over each substep [N/s], computed as ``ramp_inputs(k substeps, substeps, h)``
+        over each substep [N/s], per rig (:meth:`_ramp_inputs_of`)."""
+        starts = np.empty((self.n, self.n_samples))
+        slopes = np.empty((self.n, self.n_samples, self.substeps))
+        for i, exc in enumerate(self.excitations):
+            starts[i], slopes[i] = self._ramp_inputs_of(exc)
+        return starts, slopes
+
+    def _ramp_inputs_of(self, exc: Excitation) -> tuple[np.ndarray, np.ndarray]:
+        """(n_samples,) fe of ``exc`` at each sample's start and (n_samples, substeps) its
+        slope over each substep, computed as ``ramp_inputs(k substeps, substeps, h)``
         computes them for sample k (fe elementwise at the step boundaries, then np.diff)."""
         h, s, k = self.timestep, self.substeps, self.n_samples
-        times = np.arange(k * s + 1) * h  # int * float, as ramp_inputs' boundaries
-        starts = np.empty((self.n, k))
-        slopes = np.empty((self.n, k, s))
-        for i, exc in enumerate(self.excitations):
-            force = np.asarray(exc.force(times))
-            starts[i] = force[:-1:s]
-            slopes[i] = (np.diff(force) / h).reshape(k, s)
-            # the batch assumes the rig's definition of the substep inputs: check the
-            # first and the last sample
-            for sample in (0, k - 1):
-                start, slope = ramp_inputs(exc, sample * s, s, h)
-                if not (start == starts[i, sample]
-                        and np.array_equal(slope, slopes[i, sample])):
-                    raise ValueError("the excitation's force is not elementwise: the batched"
-                                     " rig cannot precompute its slopes")
+        force = np.asarray(exc.force(np.arange(k * s + 1) * h))  # as ramp_inputs' boundaries
+        starts, slopes = force[:-1:s], (np.diff(force) / h).reshape(k, s)
+        # the batch assumes the rig's definition of the substep inputs: check the first and
+        # the last sample
+        for sample in (0, k - 1):
+            start, slope = ramp_inputs(exc, sample * s, s, h)
+            if not (start == starts[sample] and np.array_equal(slope, slopes[sample])):
+                raise ValueError("the excitation's force is not elementwise: the batched"
+                                 " rig cannot precompute its slopes")
         return starts, slopes
 
     def _sample_roads(self) -> np.ndarray:
         """(n, n_samples + 1): the road input w at each sample instant [m]."""
+        return np.stack([self._roads_of(exc) for exc in self.excitations])
+
+    def _roads_of(self, exc: Excitation) -> np.ndarray:
+        """(n_samples + 1,): the road input w of ``exc`` at each sample instant [m]."""
         times = (np.arange(self.n_samples + 1) * self.substeps) * self.timestep
-        return np.stack([np.asarray(exc.road(times), dtype=float) for exc in self.excitations])
+        return np.asarray(exc.road(times), dtype=float)
+
+    def _inputs_at(self, k, ids: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The vibrator's substep inputs of sample ``k`` and fe at its start (the ramped
+        vibrator's act; unused otherwise) for every rig, or for rigs ``ids``."""
+        starts = self.start_forces if self.start_forces is not None else self.forces[:, :, 0]
+        if ids is None:
+            return self.forces[:, k], starts[:, k]
+        return self.forces[ids, k], starts[ids, k]
 
     # -- time and state ----------------------------------------------------------------------
 
@@ -295,9 +315,10 @@ class BatchedRig:
         if self._held.size:  # the inputs held as they are
             self._control[:, :, self._held] = self._ctrl[:, None, self._held]
         self._valve_inputs[...] = volts
-        self._vibrator_inputs[...] = self.forces[:, k]
+        forces, starts = self._inputs_at(k)
+        self._vibrator_inputs[...] = forces
         if self._vib_act is not None:  # fe itself at the sample's start, as MujocoRig.step
-            self._vibrator_act[...] = self.start_forces[:, k]
+            self._vibrator_act[...] = starts
         try:
             self._rollout_all(self._control)
         except mujoco.batch.SimulationError as exc:
@@ -316,9 +337,10 @@ class BatchedRig:
         if self._held.size:
             control[:, :, self._held] = self._ctrl[ids][:, None, self._held]
         control[:, :, self._cyl] = volts[ids][:, None]
-        control[:, :, self._vib] = self.forces[ids, k]
+        forces, starts = self._inputs_at(k, ids)
+        control[:, :, self._vib] = forces
         if self._vib_act is not None:
-            self._act[ids, self._vib_act] = self.start_forces[ids, k]
+            self._act[ids, self._vib_act] = starts
         failed: list[tuple[int, Divergence]] = []
         try:
             self.batch.rollout(self.substeps, control, record=(), ids=ids)
