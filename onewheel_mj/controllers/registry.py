@@ -53,6 +53,7 @@ from collections.abc import Callable
 
 from onewheel_mj.controllers import options as _options
 from onewheel_mj.controllers import plugins as _plugins
+from onewheel_mj.controllers import policy as _policy
 from onewheel_mj.controllers.base import Controller
 from onewheel_mj.controllers.method import Builder, MethodInfo
 from onewheel_mj.controllers.plugins import ENTRY_POINT_GROUP, method_from_object
@@ -115,10 +116,13 @@ def register(
 def method_info(method: str) -> MethodInfo:
     """The registered method ``method``; a :class:`ParameterError` naming the choices if none.
 
-    A name not yet registered is looked up in the plug-ins (:func:`load_plugins`) and, when
-    it reads ``package.module:Object``, imported (:func:`register_reference`).
+    ``policy:FILE`` loads a trained policy (:mod:`.policy`); another name not yet registered
+    is looked up in the plug-ins (:func:`load_plugins`) and, when it reads
+    ``package.module:Object``, imported (:func:`register_reference`).
     """
     info = METHODS.get(method)
+    if info is None and isinstance(method, str) and method.startswith(_policy.PREFIX):
+        info = METHODS[method] = _policy.policy_method(method)
     if info is None and isinstance(method, str):
         load_plugins()
         info = METHODS.get(method)
@@ -126,7 +130,7 @@ def method_info(method: str) -> MethodInfo:
             info = register_reference(method)
     if info is None:
         raise ParameterError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}, "
-                             f"or package.module:Class")
+                             f"package.module:Class or policy:FILE")
     return info
 
 

@@ -141,11 +141,10 @@ class MonteCarlo(Study):
              samples: int = DEFAULT_SAMPLES, seeds: int | list[int] = DEFAULT_SEEDS,
              sample_seed: int = 0, calibrate_amplitude: bool = True,
              options: dict | None = None) -> MonteCarloPlan:
-        from onewheel_mj.controllers import METHODS
+        from onewheel_mj.controllers import method_info
 
         spec = spec or RunSpec()
-        if method not in METHODS:
-            raise ParameterError(f"--method {method!r}; choose from {', '.join(METHODS)}")
+        method_info(method)  # a registered name, a plug-in, module:Class or policy:FILE
         check_count("--samples", samples, MAX_SAMPLES,
                     " (each sample is a rig run on every seed; split a larger study)")
         seeds = check_seeds(seeds)
