@@ -10,6 +10,7 @@ EXIT_WRITE_FAILED = 1  # OutputError: an output could not be written (disk full,
 EXIT_WORKER_LOST = 1  # WorkerLost: a batch's worker process died on every retry
 EXIT_FAILED = 3  # a run diverged or a study failed; what was recorded is still written
 EXIT_INTERRUPTED = 130  # Ctrl-C (128 + SIGINT); no partial output is left
+EXIT_BROKEN_PIPE = 141  # stdout's reader went away (128 + SIGPIPE, as a shell reports it)
 
 
 class ParameterError(ValueError):
@@ -81,3 +82,13 @@ class WorkerLost(RuntimeError):
     def __init__(self, message: str, batch: int | None = None) -> None:
         super().__init__(message)
         self.batch = batch
+
+
+class StudyIncomplete(WorkerLost):
+    """A study stopped at a batch lost for good (:class:`WorkerLost`); ``document`` is the
+    study document of the runs that finished, marked ``"incomplete"`` with the runs that are
+    missing (the command writes it to ``--json``, exit 1)."""
+
+    def __init__(self, message: str, document: dict, batch: int | None = None) -> None:
+        super().__init__(message, batch)
+        self.document = document

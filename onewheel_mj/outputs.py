@@ -126,6 +126,11 @@ def open_output(path: str | Path, what: str = "output") -> Iterator[BinaryIO]:
                 yield f
                 f.flush()
                 os.fsync(f.fileno())
+    except BrokenPipeError:
+        if path_str == STDOUT:  # its reader has gone (| head): the CLI lets it go quietly
+            raise
+        raise OutputError(f"{what} {path_str!r} could not be written: its reader has "
+                          f"gone (broken pipe)") from None
     except OSError as exc:
         reason = exc.strerror or str(exc)
         raise OutputError(f"{what} {path_str!r} could not be written: {reason}") from None

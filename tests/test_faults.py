@@ -21,6 +21,7 @@ import pytest
 from onewheel_mj import outputs
 from onewheel_mj.cli import main
 from onewheel_mj.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_WRITE_FAILED
+from onewheel_mj.experiments import resume
 
 RUN = ["run", "--duration", "0.5", "--settle", "0", "--callbacks", "python", "--quiet"]
 OLD = b"the previous result\n"
@@ -132,7 +133,7 @@ def _interrupt(tmp_path: Path, argv: list[str], event: str, outputs_: list[str])
     for name in INTERRUPTS])
 def test_ctrl_c_exits_130_with_one_line_and_leaves_the_previous_file(tmp_path, case):
     """Exit 130, one line saying so after any progress lines, no traceback, and the previous
-    file untouched."""
+    file untouched; a study's state file (whole, of the batches that finished) beside it."""
     argv, event = INTERRUPTS[case]
     (tmp_path / "out.json").write_bytes(OLD)  # a previous result must survive
     rc, _, err = _interrupt(tmp_path, argv, event, ["--json", "out.json"])
@@ -141,7 +142,10 @@ def test_ctrl_c_exits_130_with_one_line_and_leaves_the_previous_file(tmp_path, c
     assert "Traceback" not in err and "interrupted" in lines[-1], err
     assert [line for line in lines if line.startswith("onewheel")] == lines[-1:], err
     assert (tmp_path / "out.json").read_bytes() == OLD
-    only(tmp_path, "out.json")
+    state = tmp_path / "out.json.state"  # a study keeps its finished batches to resume from
+    if state.exists():
+        assert argv[0] != "run" and state.read_bytes().startswith(resume.MAGIC)
+    only(tmp_path, "out.json", *([state.name] if state.exists() else []))
 
 
 class HalfWritten:

@@ -144,10 +144,20 @@ def test_json_dash_is_one_document_on_stdout_and_no_file(command, tmp_path, monk
     assert _names(cwd) == []
 
 
-@pytest.mark.parametrize("command", _commands_with("--state"))
+def _resumable_studies() -> list[str]:
+    """The studies whose state file holds finished runs and is removed once they finish
+    (fit and tune keep theirs: it is their evaluation history)."""
+    from onewheel_mj.experiments.study import studies
+
+    return sorted(name for name, study in studies().items() if study.resumable)
+
+
+@pytest.mark.parametrize("command", sorted(set(_commands_with("--state"))
+                                           - set(_resumable_studies())))
 def test_json_dash_without_state_is_one_line_and_exit_2_before_any_work(command, tmp_path,
                                                                         monkeypatch, capsys):
-    """A state file cannot be named after stdout: one line naming both options, no file."""
+    """A state file cannot be named after stdout: one line naming both options, no file (a
+    resumable study runs without a state file instead: ``--json -`` alone is its pipe)."""
     monkeypatch.chdir(tmp_path)
     assert main([command, *CHEAP_ARGS[command], "--json", "-"]) == 2
     out, err = capsys.readouterr()
@@ -158,12 +168,14 @@ def test_json_dash_without_state_is_one_line_and_exit_2_before_any_work(command,
 
 @pytest.mark.parametrize("command", _commands_with("--state"))
 def test_state_defaults_beside_a_real_json(command, tmp_path, monkeypatch, capsys):
-    """A real --json puts its state file beside it, not in the working folder."""
+    """A real --json puts its state file beside it, not in the working folder (where
+    tests/test_resume.py sees a study's, interrupted)."""
     monkeypatch.chdir(tmp_path)
     out = tmp_path / "out"
     out.mkdir()
     assert main([command, *CHEAP_ARGS[command], "--quiet", "--json", "out/r.json"]) == 0
-    assert _names(out) == ["r.json", "r.json.state"]
+    finished = command in _resumable_studies()  # its state is removed once it has finished
+    assert _names(out) == (["r.json"] if finished else ["r.json", "r.json.state"])
     assert _names(tmp_path) == ["out"]
     capsys.readouterr()
 

@@ -26,12 +26,14 @@ import sys
 
 from onewheel_mj.errors import (
     EXIT_BAD_INPUT,
+    EXIT_BROKEN_PIPE,
     EXIT_FAILED,
     EXIT_INTERRUPTED,
     EXIT_WORKER_LOST,
     EXIT_WRITE_FAILED,
     OutputError,
     RerunUnavailable,
+    StudyIncomplete,
     WorkerLost,
 )
 from onewheel_mj.params import ParameterError
@@ -70,10 +72,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     try:
-        return _main(argv)
+        code = _main(argv)
+        sys.stdout.flush()  # a closed pipe shows here, not as the interpreter exits
+        return code
     except KeyboardInterrupt:  # also while the parser or the study modules load
         print("onewheel: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # stdout's reader went away (| head): no traceback, no message
+        from onewheel_mj.cli.args import stdout_closed
+
+        stdout_closed()
+        return EXIT_BROKEN_PIPE
 
 
 def _import_mujoco_uninterrupted() -> None:
@@ -108,7 +117,9 @@ def _main(argv: list[str] | None) -> int:
 
     try:
         with _executor(args):
-            return args.func(args)
+            code = args.func(args)
+        _remove_state(args)
+        return code
     except ParameterError as exc:
         print(f"onewheel: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -121,9 +132,44 @@ def _main(argv: list[str] | None) -> int:
     except OutputError as exc:
         print(f"onewheel: error: {exc}", file=sys.stderr)
         return EXIT_WRITE_FAILED
+    except StudyIncomplete as exc:
+        return _incomplete(args, exc)
     except WorkerLost as exc:
         print(f"onewheel: study stopped: {exc}", file=sys.stderr)
         return EXIT_WORKER_LOST
+
+
+def _remove_state(args) -> None:
+    """A study that finished (its outputs written) needs its state file no more: removed,
+    so that a later run of the same command runs again (on the code of then)."""
+    import contextlib
+    import os
+
+    path = getattr(args, "study_state_file", None)
+    if path:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(path)
+
+
+def _incomplete(args, exc: StudyIncomplete) -> int:
+    """A study stopped by a lost batch: its document of the finished runs to ``--json``
+    (marked incomplete), one line naming the loss and where the runs are kept; exit 1."""
+    from onewheel_mj.cli.results import write_document
+
+    kept = []
+    try:
+        write_document(args, lambda: exc.document)
+    except OutputError as error:
+        kept.append(f"(the document could not be written: {error})")
+    else:
+        if getattr(args, "json", None):
+            kept.append(f"{exc.document['incomplete']['finished']} finished run(s) written "
+                        f"to {args.json}, marked incomplete")
+    if getattr(args, "state", None) or (getattr(args, "json", None) not in (None, "-")):
+        kept.append("they are kept in the state file: run the command again to resume")
+    print(f"onewheel: study incomplete: {exc}{'; ' if kept else ''}{'; '.join(kept)}",
+          file=sys.stderr)
+    return EXIT_WORKER_LOST
 
 
 def _executor(args):

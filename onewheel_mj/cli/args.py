@@ -214,6 +214,32 @@ def report_stream(args):
     return sys.stderr if to_stdout(args) else sys.stdout
 
 
+def show(text: str, stream=None) -> None:
+    """Print ``text`` on ``stream`` (stdout by default), flushed. A closed stdout (``onewheel
+    run | head -3``) is let go quietly: the rest of the output goes nowhere
+    (:func:`stdout_closed`) and the command goes on to write its files."""
+    stream = stream or sys.stdout
+    try:
+        print(text, file=stream, flush=True)
+    except BrokenPipeError:
+        if stream is not sys.stdout:
+            raise
+        stdout_closed()
+
+
+def stdout_closed() -> None:
+    """Point the standard output at the null device: its reader has gone (a closed pipe),
+    and what is still buffered or printed later would raise BrokenPipeError again, at the
+    latest when the interpreter flushes it on exit."""
+    import os
+
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, sys.stdout.fileno())
+    finally:
+        os.close(devnull)
+
+
 def shown(path: str) -> str:
     """An output's name in a status line (``-`` is stdout)."""
     return "stdout" if path == "-" else path
@@ -321,7 +347,36 @@ def add_study_options(p: argparse.ArgumentParser, plots: str | None) -> None:
         p.add_argument("--plots", metavar="DIR", type=output_path,
                        help=f"write {plots} into DIR")
         add_format(p)
+    add_study_state(p)
     add_quiet(p)
+
+
+def add_study_state(p: argparse.ArgumentParser) -> None:
+    """``--state FILE``: a resumable study's finished runs (:func:`study_state`)."""
+    p.add_argument("--state", metavar="FILE",
+                   help="the study's state file: its finished runs, written after every "
+                        "batch; when it exists the study resumes from it (only the runs "
+                        "missing are run); removed once the study has finished (default: "
+                        "OUT.json.state beside --json OUT.json; none without --json or with "
+                        "--json -)")
+
+
+def study_state(args) -> str | None:
+    """``--state``, else ``OUT.json.state`` beside a real ``--json OUT.json``, else None;
+    checked writable and distinct from the other outputs, before any work. The file is
+    removed once the study has finished and written its outputs (an interrupted or
+    incomplete study keeps it)."""
+    from onewheel_mj.outputs import STDOUT, distinct_outputs
+
+    path = args.state
+    if path is None and args.json and args.json != STDOUT:
+        path = f"{args.json}.state"
+    if path:
+        writable_file(path, "--state")
+        distinct_outputs({"--json": args.json, "--plots": getattr(args, "plots", None),
+                          "--rerun-save": getattr(args, "rerun_save", None), "--state": path})
+    args.study_state_file = path  # removed once the study's outputs are written
+    return path
 
 
 

@@ -12,6 +12,7 @@ from onewheel_mj.cli.args import (
     check_study_args,
     key_values,
     spec_from_args,
+    study_state,
 )
 from onewheel_mj.cli.recording import add_rerun_save, check_rerun_save
 from onewheel_mj.cli.results import print_report, write_study_outputs
@@ -74,6 +75,7 @@ def cmd_compare(args) -> int:
     from onewheel_mj.experiments.study import get
 
     args.seeds = check_study_args(args, args.seeds, **{"--rerun-save": args.rerun_save})
+    state = study_state(args)
     check_rerun_save(args.rerun_save)
     check_number(args.stick_threshold, "--stick-threshold [m/s]", strict=True)
     for level in args.friction_levels:
@@ -94,7 +96,7 @@ def cmd_compare(args) -> int:
                       limits=(max([*args.friction_levels, 0.0]) or 10.0) if args.limits
                       else None)
     result = study.execute(plan, Progress(not args.quiet), args.jobs,
-                           keep_runs=bool(args.rerun_save))
+                           keep_runs=bool(args.rerun_save), state=state)
     report = result.report()
     print_report(args, report)
     warn_saturation((f"method {e['method']}, {e['name']}", e.get("saturated_fraction"))

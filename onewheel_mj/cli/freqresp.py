@@ -12,6 +12,7 @@ from onewheel_mj.cli.args import (
     check_study_args,
     key_values,
     spec_from_args,
+    study_state,
 )
 from onewheel_mj.cli.results import print_report, write_study_outputs
 
@@ -48,11 +49,12 @@ def cmd_freqresp(args) -> int:
     from onewheel_mj.experiments.study import get
 
     args.seeds = check_study_args(args, args.seeds)
+    state = study_state(args)
     study = get("freqresp")
     plan = study.plan(spec_from_args(args, method="A", options={}), methods=args.methods,
                       seeds=list(range(args.seeds)),
                       options=key_values(args.option, "--option"), sweep=not args.no_sweep)
-    result = study.execute(plan, Progress(not args.quiet), args.jobs)
+    result = study.execute(plan, Progress(not args.quiet), args.jobs, state=state)
     report = result.report()
     print_report(args, report)
     write_study_outputs(args, result, report, "figure(s)")

@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
-from onewheel_mj.cli.args import add_jobs, check_study_args, spec_from_args
+from onewheel_mj.cli.args import (
+    add_jobs,
+    add_study_state,
+    check_study_args,
+    spec_from_args,
+    study_state,
+)
 from onewheel_mj.cli.fitting import add_outputs, add_run_length, write_study
 from onewheel_mj.cli.rig import add_rig, apply_rig, fitted_rig
 from onewheel_mj.params import ParameterError
@@ -33,6 +39,7 @@ def add_subcommand(sub) -> None:
                    help="controller option of the method (repeatable)")
     add_jobs(p)
     add_outputs(p, "the histogram of J and of the ratio")
+    add_study_state(p)
     add_rig(p)
     p.set_defaults(func=cmd_montecarlo)
 
@@ -45,6 +52,7 @@ def cmd_montecarlo(args) -> int:
     if args.no_calibration is False and args.road_rms is not None:
         raise ParameterError("--road-rms is calibrated over; give --no-calibration with it")
     args.seeds = check_study_args(args, args.seeds)
+    state = study_state(args)
     options = key_values(args.option, "--option")
     rig = fitted_rig(args)
     spec = spec_from_args(args, method=args.method, options=options)
@@ -54,7 +62,7 @@ def cmd_montecarlo(args) -> int:
     plan = study.plan(spec, method=args.method, vary=args.vary, samples=args.samples,
                       seeds=args.seeds, sample_seed=args.sample_seed,
                       calibrate_amplitude=calibrate, options=options)
-    result = study.execute(plan, Progress(not args.quiet), args.jobs)
+    result = study.execute(plan, Progress(not args.quiet), args.jobs, state=state)
     result.data["rig"] = args.rig
     write_study(args, result)
     return 0

@@ -8,12 +8,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from onewheel_mj.cli.args import make_dir, report_stream, shown, status
+from onewheel_mj.cli.args import make_dir, report_stream, show, shown, status
 
 
 def print_report(args, report: str) -> None:
     """The study's tables: stdout, unless an output is written there (then stderr)."""
-    print(report, file=report_stream(args))
+    show(report, report_stream(args))
 
 
 def write_document(args, document: Callable[[], dict]) -> None:

@@ -15,6 +15,7 @@ from onewheel_mj.cli.args import (
     load_spec,
     output_path,
     report_stream,
+    show,
     shown,
     spec_from_args,
     status,
@@ -195,22 +196,21 @@ def write_run_outputs(args, result) -> None:
 def _print_run(result, stream=None) -> None:
     from onewheel_mj.report.tables import format_comfort, format_rms
 
-    stream = stream or sys.stdout
     meta = result.meta
-    print(f"method {meta['method']}, backend {meta['backend']}, friction "
-          f"{meta['friction']['mode']} ({meta['friction']['sliding_force']:g} N), "
-          f"{meta['excitation']}; {result.wall_time:.2f} s wall", file=stream)
-    print(format_rms(result.rms), file=stream)
+    lines = [f"method {meta['method']}, backend {meta['backend']}, friction "
+             f"{meta['friction']['mode']} ({meta['friction']['sliding_force']:g} N), "
+             f"{meta['excitation']}; {result.wall_time:.2f} s wall", format_rms(result.rms)]
     comfort = result.comfort
     if comfort:
-        print(format_comfort(comfort), file=stream)
+        lines.append(format_comfort(comfort))
     if result.saturated:
         n = len(result.series["t"])
-        print(f"valve saturated on {result.saturated} of {n} samples "
-              f"(+-{result.spec.rig.actuator.max_voltage:g} V)", file=stream)
+        lines.append(f"valve saturated on {result.saturated} of {n} samples "
+                     f"(+-{result.spec.rig.actuator.max_voltage:g} V)")
     if result.susp_travel is not None:
-        print(f"bump stops (+-{result.susp_travel * 1e3:g} mm): {result.stop_hits} hits, "
-              f"{result.stop_fraction:.1%} of samples on a stop", file=stream)
+        lines.append(f"bump stops (+-{result.susp_travel * 1e3:g} mm): {result.stop_hits} "
+                     f"hits, {result.stop_fraction:.1%} of samples on a stop")
+    show("\n".join(lines), stream)  # a closed stdout (| head) does not stop the outputs
     warn_saturation([("", result.saturated_fraction)])
 
 

@@ -14,6 +14,7 @@ from onewheel_mj.cli.args import (
     key_values,
     parse_value,
     spec_from_args,
+    study_state,
 )
 from onewheel_mj.cli.recording import add_rerun_save, check_rerun_save
 from onewheel_mj.cli.results import print_report, write_study_outputs
@@ -103,6 +104,7 @@ def cmd_reproduce(args) -> int:
     seeds = args.seeds if args.seeds is not None else (QUICK_SEEDS if args.quick
                                                        else DEFAULT_SEEDS)
     seeds = check_study_args(args, seeds, **{"--rerun-save": args.rerun_save})
+    state = study_state(args)
     check_bandwidths(args.bandwidth)
     check_rerun_save(args.rerun_save)
     spec = spec_from_args(args, method="A", options={})
@@ -114,7 +116,7 @@ def cmd_reproduce(args) -> int:
     plan = study.plan(spec, bandwidths=args.bandwidth, seeds=seeds, methods=args.methods,
                       options=options, amplitude=amplitude, changes_at=changes_at)
     result = study.execute(plan, Progress(not args.quiet), args.jobs,
-                           keep_runs=bool(args.rerun_save))
+                           keep_runs=bool(args.rerun_save), state=state)
     result.data["meta"]["rig"] = args.rig
     report = result.report()
     print_report(args, report)
@@ -130,6 +132,7 @@ def cmd_sweep(args) -> int:
     from onewheel_mj.experiments.study import get
 
     args.seeds = check_study_args(args, args.seeds, **{"--rerun-save": args.rerun_save})
+    state = study_state(args)
     check_rerun_save(args.rerun_save)
     spec = spec_from_args(args, method="A", options={})
     options = key_values(args.option, "--option")
@@ -138,7 +141,7 @@ def cmd_sweep(args) -> int:
     plan = study.plan(spec, param=args.param, values=args.values, methods=args.methods,
                       seeds=args.seeds, options=options, recalibrate=args.recalibrate)
     result = study.execute(plan, Progress(not args.quiet), args.jobs,
-                           keep_runs=bool(args.rerun_save))
+                           keep_runs=bool(args.rerun_save), state=state)
     report = result.report()
     print_report(args, report)
     warn_saturation((f"{args.param}={_text(row['value'])}, method {m}", fraction)

@@ -3,13 +3,13 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 
 import numpy as np
 
 from onewheel_mj.backends.base import Divergence
 from onewheel_mj.errors import WorkerLost
-from onewheel_mj.experiments import executors
+from onewheel_mj.experiments import executors, resume
 from onewheel_mj.experiments.stats import mean_sd
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.params import ParameterError
@@ -144,17 +144,35 @@ def _failure(spec: RunSpec, label: str, result: RunResult) -> StudyFailed:
 
 
 def _run_all(specs: list[RunSpec], progress: Progress | None, labels: list[str], jobs: int):
-    """(spec, label, result) for every spec in order, the progress line printed for each."""
+    """(spec, label, result) for every spec in order, the progress line printed for each.
+
+    Inside a study's :func:`.resume.session`, the runs its state file holds are read back
+    instead of run, and every batch that finishes is saved (and noted) as soon as it is
+    seen; a batch lost for good has its runs noted as missing before WorkerLost is raised."""
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ParameterError(f"jobs must be an integer >= 1, got {jobs!r}")
-    batches = plan_batches(specs, jobs)
+    session = resume.current()
+    saved = session.saved(specs) if session else [None] * len(specs)
+    todo = [i for i, result in enumerate(saved) if result is None]
+    batches = [[todo[k] for k in b] for b in plan_batches([specs[i] for i in todo], jobs)]
+    if session is not None:
+        replayed = [i for i in range(len(specs)) if saved[i] is not None]
+        session.batch_done([specs[i] for i in replayed], [labels[i] for i in replayed],
+                           [saved[i] for i in replayed], replayed=True)
+
+    def done(b: int, results: list[RunResult]) -> None:
+        session.batch_done([specs[i] for i in batches[b]], [labels[i] for i in batches[b]],
+                           results)
+
     outcomes = executors.current().map(run_batch_of, [[specs[i] for i in b] for b in batches],
-                                       jobs)
+                                       jobs, on_done=done if session else None)
     try:
-        yield from _advance(outcomes, specs, labels, progress)
+        yield from _advance(_merged(saved, outcomes), specs, labels, progress)
     except WorkerLost as exc:  # name the runs the dead batch held
-        lost = [specs[k] for k in batches[exc.batch]] if exc.batch is not None else []
-        seeds = ", ".join(f"{s.method} seed {s.seed}" for s in lost)
+        lost = batches[exc.batch] if exc.batch is not None else []
+        if session is not None:
+            session.lost([specs[i] for i in lost], [labels[i] for i in lost])
+        seeds = ", ".join(f"{specs[i].method} seed {specs[i].seed}" for i in lost)
         raise WorkerLost(f"{exc}; its runs were lost ({seeds})" if lost else str(exc),
                          batch=exc.batch) from None
     finally:  # a failed run or Ctrl-C: the batches not yet started are not wanted
@@ -163,19 +181,32 @@ def _run_all(specs: list[RunSpec], progress: Progress | None, labels: list[str],
             close()
 
 
+def _merged(saved: list, outcomes) -> Iterator[tuple[RunResult, bool]]:
+    """(result, whether it was saved) for every run in order: a saved one from ``saved``,
+    the others from the batches' results (``outcomes``, in order)."""
+    batch: Iterator = iter(())
+    for result in saved:
+        if result is not None:
+            yield result, True
+            continue
+        fresh = next(batch, None)
+        while fresh is None:  # the next batch (a batch is never empty)
+            batch = iter(next(outcomes))
+            fresh = next(batch, None)
+        yield fresh, False
+
+
 def _advance(outcomes, specs: list[RunSpec], labels: list[str], progress: Progress | None):
-    """(spec, label, result) for each run of each batch's results, the progress printed."""
-    i = 0
-    for batch_results in outcomes:
-        for result in batch_results:
-            spec, label = specs[i], labels[i]
-            i += 1
-            if progress:
-                advance(progress, i, len(specs),
-                        f"{label}method {result.meta['method']}: seed {spec.seed} "
-                        f"body_acc {result.rms['body_acc']:.4f} m/s^2, "
-                        f"{result.wall_time:.2f} s")
-            yield spec, label, result
+    """(spec, label, result) for each run, the progress printed (``(saved)`` for a run read
+    back from the state file)."""
+    for i, (result, was_saved) in enumerate(outcomes, start=1):
+        spec, label = specs[i - 1], labels[i - 1]
+        if progress:
+            advance(progress, i, len(specs),
+                    f"{label}method {result.meta['method']}: seed {spec.seed} "
+                    f"body_acc {result.rms['body_acc']:.4f} m/s^2, "
+                    f"{'saved' if was_saved else f'{result.wall_time:.2f} s'}")
+        yield spec, label, result
 
 
 def per_seed(results: list[RunResult], keys=RESULT_KEYS) -> dict[str, np.ndarray]:

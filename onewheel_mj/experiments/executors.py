@@ -2,8 +2,12 @@
 cluster (``ray``, ``pip install "onewheel-mj[ray]"``).
 
 An executor maps a function over work items (here: lists of run specs, each one batch of
-the engine) and gives the results back in order. The results do not depend on the executor:
-a rig's numbers do not depend on the batch it shares (:mod:`onewheel_mj.engine`).
+the engine) and gives the results back in order; ``on_done(index, result)``, if given, is
+called in this process once per item as soon as its result is seen, in any order (the
+local pool reports a batch that finished before the ones ahead of it; Ray's results are
+reported in order), so that a study's state file keeps every finished batch. The results
+do not depend on the executor: a rig's numbers do not depend on the batch it shares
+(:mod:`onewheel_mj.engine`).
 
 The study commands choose one with ``--executor local|ray [--address ADDR]``; in Python::
 
@@ -63,24 +67,63 @@ class LocalExecutor:
 
     name = "local"
 
-    def map(self, fn: Callable, items: Sequence, jobs: int) -> Iterator:
+    def map(self, fn: Callable, items: Sequence, jobs: int,
+            on_done: Callable | None = None) -> Iterator:
         if jobs <= 1 or len(items) <= 1:
-            return map(fn, items)
-        return _results(fn, items, min(jobs, len(items)))  # never more workers than batches
+            return _in_turn(fn, items, on_done)
+        # never more workers than batches
+        return _results(fn, items, min(jobs, len(items)), on_done)
 
 
-def _results(fn: Callable, items: Sequence, jobs: int) -> Iterator:
+def _in_turn(fn: Callable, items: Sequence, on_done: Callable | None) -> Iterator:
+    """``fn(item)`` for each item in this process, ``on_done`` told of each."""
+    for i, item in enumerate(items):
+        result = fn(item)
+        if on_done is not None:
+            on_done(i, result)
+        yield result
+
+
+def _report(futures: list, reported: set, on_done: Callable | None, first: int) -> None:
+    """Tell ``on_done`` of every future from ``first`` on that finished with a result and
+    was not told of yet."""
+    if on_done is None:
+        return
+    for j in range(first, len(futures)):
+        future = futures[j]
+        if j not in reported and future.done() and not future.cancelled() \
+                and future.exception() is None:
+            reported.add(j)
+            on_done(j, future.result())
+
+
+def _wait_for(futures: list, i: int, reported: set, on_done: Callable | None) -> None:
+    """Until future ``i`` is done, each other one that finishes meanwhile reported."""
+    while not futures[i].done():
+        waiting = [futures[j] for j in range(i, len(futures)) if j not in reported]
+        concurrent.futures.wait(waiting, return_when=concurrent.futures.FIRST_COMPLETED)
+        _report(futures, reported, on_done, i + 1)
+
+
+def _results(fn: Callable, items: Sequence, jobs: int,
+             on_done: Callable | None = None) -> Iterator:
     """``fn(item)`` for each item, in order, on a pool of ``jobs`` workers; when a worker
     dies, the unfinished items go to a fresh pool, each at most :data:`RETRIES` times."""
     pool = worker_pool(jobs)
     futures = [pool.submit(fn, item) for item in items]
     owner = [pool] * len(items)  # the pool each future runs on
     tries = [1] * len(items)
+    reported: set[int] = set()  # the items on_done was told of
     try:
         for i in range(len(items)):
             while True:
                 try:
+                    if on_done is not None:
+                        _wait_for(futures, i, reported, on_done)
                     result = futures[i].result()
+                    if i not in reported and on_done is not None:
+                        reported.add(i)
+                        on_done(i, result)
                     break
                 except BrokenProcessPool:
                     if tries[i] > RETRIES:
@@ -196,17 +239,21 @@ class RayExecutor:
         self._task = ray.remote(max_retries=RETRIES)(_pinned)
         self._ray = ray
 
-    def map(self, fn: Callable, items: Sequence, jobs: int) -> Iterator:
+    def map(self, fn: Callable, items: Sequence, jobs: int,
+            on_done: Callable | None = None) -> Iterator:
         ray = self._ray
         # every batch a task (Ray schedules them on the cluster's CPUs), results in order
         refs = [self._task.remote(fn, item) for item in items]
         try:
             for i, ref in enumerate(refs):
                 try:
-                    yield ray.get(ref)
+                    result = ray.get(ref)
                 except ray.exceptions.WorkerCrashedError:
                     raise WorkerLost(f"batch {i + 1} of {len(items)}: its Ray worker died on "
                                      f"each of {RETRIES + 1} tries", batch=i) from None
+                if on_done is not None:
+                    on_done(i, result)
+                yield result
         except BaseException:
             for ref in refs:
                 with contextlib.suppress(Exception):

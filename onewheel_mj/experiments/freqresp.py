@@ -202,6 +202,7 @@ class FreqResp(Study):
     ``runs`` stays empty."""
 
     name = "freqresp"
+    resumable = True
     report = "onewheel_mj.report.freqresp_plots:format_freqresp"
     document = "onewheel_mj.experiments.study:as_written"
     figures = "onewheel_mj.report.freqresp_plots:write_figures"

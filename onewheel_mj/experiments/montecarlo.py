@@ -133,6 +133,7 @@ class MonteCarlo(Study):
     """J and its ratio to passive over sampled rigs (module docstring)."""
 
     name = "montecarlo"
+    resumable = True
     report = "onewheel_mj.report.fit_tables:format_montecarlo"
     document = "onewheel_mj.experiments.study:as_written"
     figures = "onewheel_mj.report.fit_plots:montecarlo_figures"

@@ -120,6 +120,7 @@ class Reproduce(Study):
     """The paper's experiment (module docstring); groups are the bandwidths ("5.0Hz")."""
 
     name = "reproduce"
+    resumable = True
     report = "onewheel_mj.report.tables:reproduce_report"
     document = "onewheel_mj.report.documents:reproduce_document"
     figures = "onewheel_mj.report.plots:reproduce_figures"

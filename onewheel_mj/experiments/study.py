@@ -9,6 +9,14 @@ A study has two steps:
   data, every run kept for a recording (``{group: {method: [RunResult per seed]}}``), and
   :meth:`StudyResult.to_document` (the ``--json`` document).
 
+A study with :attr:`Study.resumable` set (reproduce, sweep, compare, montecarlo, freqresp)
+takes ``execute(plan, ..., state=PATH)``: its finished runs are saved in that state file
+after every batch and a run saved there is read back instead of run again
+(:mod:`.resume`), so an interrupted study given the same state gives the same document
+bit for bit; and a batch lost for good (its worker died on every retry) stops it with
+:class:`~onewheel_mj.errors.StudyIncomplete`, whose document keeps every run that
+finished, marked ``"incomplete"`` with the runs missing.
+
 The registry (:func:`register`, :func:`get`, :func:`recognise`) is where the command line,
 ``onewheel plot`` and the Rerun study recorder find a study: its report, its document and
 its figures are named by ``"module:function"`` (they live in :mod:`onewheel_mj.report`,
@@ -24,6 +32,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
+from onewheel_mj.errors import StudyIncomplete, WorkerLost
 from onewheel_mj.params import ParameterError
 from onewheel_mj.spec import RunSpec
 
@@ -90,6 +99,13 @@ class Study:
     report: ClassVar[str] = ""
     document: ClassVar[str] = ""
     figures: ClassVar[str] = ""
+    resumable: ClassVar[bool] = False  # execute(..., state=PATH) keeps its finished runs
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """A resumable subclass's own :meth:`execute` is wrapped to take ``state``."""
+        super().__init_subclass__(**kwargs)
+        if cls.resumable and "execute" in cls.__dict__:
+            cls.execute = _resumable(cls.__dict__["execute"])
 
     def plan(self, spec: RunSpec | None = None, **inputs: Any) -> Any:
         """Every check, before any run; the checked inputs (a frozen dataclass)."""
@@ -98,7 +114,8 @@ class Study:
     def execute(self, plan: Any, progress=None, jobs: int = 1,
                 keep_runs: bool = False) -> StudyResult:
         """The runs of ``plan``; every run kept in :attr:`StudyResult.runs` if
-        ``keep_runs``."""
+        ``keep_runs``. A :attr:`resumable` study also takes ``state`` (a path or None):
+        the state file of its finished runs (module docstring)."""
         raise NotImplementedError
 
     def recognises(self, data: dict) -> bool:
@@ -149,7 +166,14 @@ def get(name: str) -> Study:
 
 
 def recognise(data: dict) -> Study:
-    """The study with figures that wrote ``data``; ParameterError naming them if none did."""
+    """The study with figures that wrote ``data``; ParameterError naming them if none did
+    (or if ``data`` is an incomplete study's document)."""
+    if isinstance(data, dict) and data.get("incomplete"):
+        missing = data["incomplete"].get("missing") if isinstance(data["incomplete"],
+                                                                 dict) else None
+        raise ParameterError(f"the JSON is an incomplete {data.get('command', 'study')} "
+                             f"({len(missing) if isinstance(missing, list) else 'some'} "
+                             f"run(s) missing): run the study again to finish it")
     drawn = {name: s for name, s in studies().items() if s.figures}
     for study in drawn.values():
         if study.recognises(data):
@@ -162,6 +186,45 @@ def as_written(data: dict) -> dict:
     """The document of a study whose data carries its own schema and version (fit, tune,
     montecarlo, freqresp): the data as it is."""
     return data
+
+
+# ------------------------------------------------------------------ resumable studies
+
+def _resumable(execute: Callable) -> Callable:
+    """``execute`` inside a :func:`.resume.session` of its ``state`` file: a batch lost for
+    good becomes :class:`~onewheel_mj.errors.StudyIncomplete` with the finished runs."""
+    import functools
+
+    @functools.wraps(execute)
+    def wrapped(self: Study, plan: Any, progress=None, jobs: int = 1,
+                keep_runs: bool = False, state=None) -> StudyResult:
+        from onewheel_mj.experiments import resume
+
+        with resume.session(state, self.name, plan) as session:
+            try:
+                return execute(self, plan, progress, jobs, keep_runs)
+            except WorkerLost as exc:
+                document = incomplete_document(self.name, plan, session, str(exc))
+                raise StudyIncomplete(str(exc), document, exc.batch) from None
+
+    return wrapped
+
+
+def incomplete_document(name: str, plan: Any, session, reason: str) -> dict:
+    """The study document of a study stopped by a lost batch: every run that finished (its
+    label as the group), no summary, and ``"incomplete"``: why, and the runs missing."""
+    from onewheel_mj.jsonio import study_document
+
+    spec = getattr(plan, "spec", None)
+    runs = [{"group": {"label": r["label"]}, "method": r["method"], "seed": r["seed"],
+             "values": r["values"], "saturated": r["saturated"]} for r in session.finished]
+    return study_document(name, spec.to_dict() if spec is not None else None,
+                          list(getattr(plan, "seeds", []) or []), runs, [], incomplete={
+                              "reason": reason, "finished": len(runs),
+                              "missing": list(session.missing),
+                              "note": "the study stopped at the lost batch; the runs after it "
+                                      "were not started (run the command again: with its "
+                                      "state file, only the missing runs run)"})
 
 
 # ------------------------------------------------------------------ the shared set-up

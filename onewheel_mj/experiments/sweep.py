@@ -117,6 +117,7 @@ class Sweep(Study):
     values ("actuator.dead_time=0.02")."""
 
     name = "sweep"
+    resumable = True
     report = "onewheel_mj.report.tables:format_sweep"
     document = "onewheel_mj.report.documents:sweep_document"
     figures = "onewheel_mj.report.sweep_plots:write_figures"

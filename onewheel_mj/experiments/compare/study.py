@@ -112,6 +112,7 @@ class Compare(Study):
     variants, each with every method."""
 
     name = "compare"
+    resumable = True
     report = "onewheel_mj.report.compare_tables:format_compare"
     document = "onewheel_mj.report.documents:compare_document"
     figures = "onewheel_mj.report.compare_plots:drawn_figures"
