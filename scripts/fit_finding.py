@@ -1,7 +1,7 @@
 """Which cells of the target tables no evaluated candidate reaches (issue 19's finding).
 
     python scripts/fit_finding.py FIT.state [--screen SENSITIVITY.json] [--markdown]
-                                  [--sigma candidate|fixed]
+                                  [--sigma candidate|fixed] [--rig-out RIG.json --command C]
 
 Reads a fit's state file (every evaluated candidate's per-seed cells) and prints, per
 cell of the paper's Tables 2 and 3 (absolute cells; B/A, C/A, D/A of z1'' on the same
@@ -17,6 +17,10 @@ candidate: sqrt(floor^2 + s^2), s the median over the candidates of the cell's r
 standard error. The fit's own chi^2 (``candidate``) weighs each candidate's cells by its
 own seed spread, so a candidate that hunts on one seed of eight (a limit cycle: a large
 mean and a larger spread) is forgiven its residuals; the fixed sigmas do not forgive it.
+
+``--rig-out`` writes the best candidate of that ranking as a rig file that ``--rig fitted``
+reads (the fit's spec, the candidate's parameters and chi^2, the tables' bandwidths), with
+``--command`` the command that made the state.
 """
 
 from __future__ import annotations
@@ -79,8 +83,11 @@ def main() -> None:
     p.add_argument("--sigma", choices=("candidate", "fixed"), default="candidate",
                    help="cell sigmas: each candidate's own seed spread (the fit's chi^2) or "
                         "the same for every candidate")
+    p.add_argument("--rig-out", metavar="RIG.json")
+    p.add_argument("--command", default="", help="with --rig-out: what made the state")
     args = p.parse_args()
-    history = [r for r in json.load(open(args.state))["history"] if "cells" in r]
+    state = json.load(open(args.state))
+    history = [r for r in state["history"] if "cells" in r]
     targets = paper_targets()
     chosen = objective.cells(targets, list(targets), SIGNALS)
     if args.sigma == "fixed":
@@ -117,6 +124,27 @@ def main() -> None:
         print(("| " + " | ".join(cells) + " |") if args.markdown else "  ".join(cells))
     if not math.isfinite(chi2):
         raise SystemExit("no finite candidate")
+    if args.rig_out:
+        write_rig(args.rig_out, state, best, chi2, args.sigma, len(chosen), args.command)
+
+
+def write_rig(path: str, state: dict, best: dict, chi2: float, sigma: str, n_cells: int,
+              command: str) -> None:
+    """The best candidate as a rig file (what ``--rig fitted`` reads), written atomically."""
+    from onewheel_mj.outputs import write_json
+
+    config = state["config"]
+    write_json(path, {
+        "schema": "onewheel-mj/fit", "version": 1, "spec": config["spec"],
+        "unknowns": config["unknowns"], "seeds": config["seeds"], "fit_on": config["tables"],
+        "best": {"params": best["params"], "misfit": chi2, "sigma": sigma, "cells": n_cells,
+                 "cell_means": {t: {m: {k: float(np.mean(v)) for k, v in c.items()}
+                                    for m, c in ms.items()}
+                                for t, ms in best["cells"].items()}},
+        "tables": {name: {"bandwidth": t["bandwidth"]}
+                   for name, t in config["targets"]["tables"].items()},
+        "evaluations": len(state["history"]), "command": command,
+        "chosen_by": f"scripts/fit_finding.py --sigma {sigma}"})
 
 
 if __name__ == "__main__":
