@@ -253,12 +253,91 @@ CLI_CASES = [
     (["fit", "--seed", "3"], "--seed"),
     (["freqresp", "--road", "0.002"], "--road"),
     (["reproduce", "--band", "5"], "--band"),
+    # -- the audit of issue 22 --------------------------------------------------------------
+    (["fit", "--unknowns", "order=1..4"], "butterworth"),  # the shape is ideal
+    (["montecarlo", "--method", "B", "--vary", "order=1..4"], "butterworth"),
+    (["montecarlo", "--method", "B", "--shape", "butterworth", "--vary", "order=1.5..3"],
+     "integer"),
+    (["render", "--out", "x.png", "--at-rest", "--method", "D"], "--method"),
+    (["render", "--out", "x.png", "--at-rest", "--seed", "3"], "--seed"),
+    (["render", "--out", "x.png", "--at-rest", "--scale", "5"], "--scale"),
+    (["render", "--out", "x.png", "--fps", "10"], "--fps"),
     # -- files ----------------------------------------------------------------------------
     (["run", "--spec", "missing.json"], "missing.json"),
     (["run", "--save", "no/such/dir/x.npz"], "no/such/dir"),
     (["run", "--json", "no/such/dir/x.json"], "no/such/dir"),
     (["reproduce", "--json", "no/such/dir/x.json"], "no/such/dir"),
 ]
+
+
+_FIT = '{"schema": "onewheel-mj/fit", "best": {"params": %s}, "tables": %s}'
+_TARGETS = '{"tables": {"2": {"bandwidth": %s, "cells": {"A": {"body_acc": %s}}}}}'
+_SEARCH = '{"schema": "onewheel-mj/%s-state", "config": {}, "history": %s}'
+_FREQRESP = ('{"schema": "onewheel-mj/freqresp", "version": 1, "methods": {"A": {}}, '
+             '"units": {}, "analytic": {}, "meta": {}}')
+
+# (files written in the empty folder first, argv, a word the message must contain): files
+# of the right schema and the wrong shape or values.
+FILE_CASES = [
+    ({"t.json": _TARGETS % ("5.0", "true")}, ["fit", "--targets", "t.json"], "True"),
+    ({"t.json": _TARGETS % ("true", "0.87")}, ["fit", "--targets", "t.json"], "bandwidth"),
+    ({"f.json": _FIT % ('{"dead_time": 0.02}', "[]")}, ["sweep", "--param", "g_d",
+                                                          "--values", "1", "--rig", "fitted",
+                                                          "f.json"], "tables"),
+    ({"f.json": _FIT % ('{"dead_time": 0.02}', '{"2": {"bandwidth": "fast"}}')},
+     ["reproduce", "--rig", "fitted", "f.json"], "bandwidth"),
+    ({"f.json": _FIT % ('{"dead_time": [0.02]}', "{}")},
+     ["montecarlo", "--method", "B", "--vary", "body_mass=+-1%", "--rig", "fitted",
+      "f.json"], "dead_time"),
+    ({"s.state": _SEARCH % ("fit", "3")}, ["fit", "--state", "s.state"], "history"),
+    ({"s.state": _SEARCH % ("fit", "[[1]]")}, ["fit", "--state", "s.state"], "params"),
+    ({"s.state": _SEARCH % ("tune", "[]")}, ["tune", "--method", "B", "--state", "s.state"],
+     "another search"),  # refused before the calibration, not after it
+    ({"s.state": "{}"}, ["reproduce", "--state", "s.state"], "study-state"),
+    ({"r.json": _FREQRESP}, ["plot", "r.json"], "frequency_hz"),
+    ({"r.json": '{"schema": "onewheel-mj/sweep", "param": "g_d", "rows": [{"value": 1}]}'},
+     ["plot", "r.json"], "whole sweep"),
+    ({"r.json": '{"schema": "onewheel-mj/reproduce", "incomplete": {"missing": [{}]}}'},
+     ["plot", "r.json"], "incomplete"),
+]
+
+
+@pytest.mark.parametrize(("files", "argv", "named"), FILE_CASES,
+                         ids=[" ".join(c[1]) + f" ({i})" for i, c in enumerate(FILE_CASES)])
+def test_a_file_of_the_wrong_shape_exits_2_with_one_line_before_any_work(files, argv, named,
+                                                                        tmp_path,
+                                                                        monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    _forbid_work(monkeypatch)
+    code, out, err = _run_cli(argv)
+    lines = err.strip().splitlines()
+    assert code == 2, (code, err)
+    assert "Traceback" not in err
+    assert named in lines[-1], lines
+    assert len([line for line in lines if line.startswith("onewheel")]) == 1, lines
+    assert sorted(os.listdir(tmp_path)) == sorted(files)  # no figure, no state left
+
+
+def test_valid_inputs_the_audit_found_refused_are_accepted(tmp_path):
+    """A CSV with a UTF-8 byte-order mark (as Excel saves it) and the README's bare
+    ``observer_sign=-1,1``; an integer field varied by montecarlo samples its integers."""
+    from onewheel_mj.experiments.fit.ranges import parse_unknown, parse_variation
+    from onewheel_mj.experiments.fit.targets import load_targets
+    from onewheel_mj.spec import RunSpec
+
+    csv = tmp_path / "t.csv"
+    csv.write_bytes(b"\xef\xbb\xbftable,bandwidth,method,signal,value\n2,5.0,A,body_acc,0.87\n")
+    assert load_targets(csv)["2"].cells == {"A": {"body_acc": 0.87}}
+    sign = parse_unknown("observer_sign=-1,1", RunSpec())
+    assert sign.path == "controller.observer_sign" and sign.choices == (-1, 1)
+    order = parse_variation("order=1..4", RunSpec().replace(shape="butterworth"))
+    drawn = {order.sample(u) for u in np.linspace(0, 1, 400, endpoint=False)}
+    assert drawn == {1, 2, 3, 4}
+    quarter = [sum(order.sample(u) == k for u in np.linspace(0, 1, 400, endpoint=False))
+               for k in (1, 2, 3, 4)]
+    assert quarter == [100, 100, 100, 100]  # each integer equally likely, the ends too
 
 
 def _run_cli(argv: list[str]) -> tuple[int, str, str]:
@@ -430,7 +509,8 @@ def test_a_closed_environment_says_so_on_step_and_reset():
 
 
 if __name__ == "__main__":  # docs/reliability.md's counts
-    print(f"{len(CLI_CASES)} command lines and {len(API_CASES)} API calls")
+    print(f"{len(CLI_CASES)} command lines, {len(FILE_CASES)} files and {len(API_CASES)} API "
+          f"calls")
 
 
 def test_jobs_above_the_cores_are_cut_to_them_with_one_line(capsys):

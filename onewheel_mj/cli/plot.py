@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from onewheel_mj.cli.args import add_format, read_json_file, writable_dir
+from onewheel_mj.cli.args import add_format, make_dir, read_json_file, writable_dir
 from onewheel_mj.params import ParameterError
 
 
@@ -55,9 +55,39 @@ def cmd_plot(args) -> int:
 
     kind, data = load_result(args.result)
     outdir = writable_dir(args.plots or str(Path(args.result).resolve().parent), "--plots")
-    try:
-        written = get(kind).presentation("figures")(outdir, data, args.format or "png")
-    except ParameterError as exc:  # "has no figure data ...": name the file
-        raise ParameterError(f"{args.result!r} {exc}") from None
+    figures = get(kind).presentation("figures")
+    written = _drawn(lambda folder: figures(folder, data, args.format or "png"), outdir,
+                     f"{args.result!r}", kind)
     print(f"{len(written)} {kind} figure(s) written to {outdir}")
     return 0
+
+
+def _drawn(draw, outdir: Path, name: str, kind: str) -> list[Path]:
+    """The figures ``draw(folder)`` writes, drawn into a temporary folder inside ``outdir``
+    and moved into it only when all of them are drawn: a JSON whose keys are there but whose
+    data is not (a KeyError deep in a figure) is a ParameterError naming the file, and
+    leaves no figure behind."""
+    import os
+    import shutil
+    import tempfile
+
+    beside = next(p for p in (outdir, *outdir.resolve().parents) if p.is_dir())
+    folder = Path(tempfile.mkdtemp(prefix=".plot-", dir=beside))  # outdir made on success
+    try:
+        try:
+            drawn = draw(folder)
+        except ParameterError as exc:  # "has no figure data ...": name the file
+            raise ParameterError(f"{name} {exc}") from None
+        except (KeyError, IndexError, TypeError, ValueError, AttributeError) as exc:
+            raise ParameterError(f"{name} is not a whole {kind} result: its figures need "
+                                 f"{type(exc).__name__} {exc}".rstrip()) from None
+        make_dir(str(outdir), "--plots")
+        written = []
+        for path in drawn:
+            target = outdir / Path(path).relative_to(folder)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(path, target)
+            written.append(target)
+        return written
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)

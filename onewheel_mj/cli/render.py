@@ -39,6 +39,7 @@ def add_subcommand(sub) -> None:
     p.add_argument("--height", type=int, default=DEFAULT_SIZE[1], help="pixels (max 720)")
     p.add_argument("--fps", type=float, default=25.0, help="video frames per second "
                    "(default: 25, real time)")
+    first_run_option = len(p._actions)
     p.add_argument("--method", default="A", help="controller of the run (default: A)")
     p.add_argument("--option", action="append", metavar="KEY=VALUE",
                    help="controller option (repeatable)")
@@ -50,7 +51,28 @@ def add_subcommand(sub) -> None:
         if action.dest == "duration":
             action.default = 4.0
             action.help = "recorded time [s] (default here: 4)"
-    p.set_defaults(func=cmd_render, offscreen_gl=True)  # main() sets MUJOCO_GL=egl
+    # the options only a run uses (not --set: the still at rest shows the rig it sets)
+    run_only = {a.dest: a.option_strings[0] for a in p._actions[first_run_option:]
+                if a.option_strings and a.dest != "set"}
+    p.set_defaults(func=cmd_render, offscreen_gl=True,  # main() sets MUJOCO_GL=egl
+                   run_only=run_only)
+
+
+def _check_used(args) -> None:
+    """An option the picture would ignore is an error: ``--fps`` without ``--video``; with
+    ``--at-rest`` and no ``--video`` nothing runs, so the run's options and ``--scale``
+    (the displacements shown) have nothing to act on."""
+    given = getattr(args, "given", None)
+    if given is None:  # a namespace built in code: nothing to tell typed from defaults
+        return
+    if "fps" in given and not args.video:
+        raise ParameterError("--fps applies to the video (--video)")
+    if args.at_rest and not args.video:
+        unused = [flag for dest, flag in getattr(args, "run_only", {}).items()
+                  if dest in given] + (["--scale"] if "scale" in given else [])
+        if unused:
+            raise ParameterError(f"{unused[0]} applies to a run, and --at-rest without "
+                                 f"--video runs none")
 
 
 def cmd_render(args) -> int:
@@ -62,6 +84,7 @@ def cmd_render(args) -> int:
         raise ParameterError(f"--out {args.out!r}: the name must end in .png")
     if args.at_rest and not args.out:
         raise ParameterError("--at-rest applies to the still (--out)")
+    _check_used(args)
     if not args.scale > 0:
         raise ParameterError(f"--scale must be > 0, got {args.scale}")
     if not 1 <= args.fps <= 100:

@@ -19,7 +19,7 @@ import argparse
 from dataclasses import dataclass
 
 from onewheel_mj.cli.args import read_json_file
-from onewheel_mj.errors import ParameterError
+from onewheel_mj.errors import ParameterError, is_number
 
 CONTROLLER = "controller."
 # The fit's spec settings a fitted rig carries: (section, field) of the spec's JSON, by the
@@ -45,13 +45,16 @@ class FittedRig:
     def changes(self, bandwidth: float) -> tuple[dict, dict]:
         """``(spec changes, controller options)`` at ``bandwidth``: a ``NAME@TABLE``
         parameter only where its table's bandwidth is ``bandwidth``."""
+        from onewheel_mj.spec import resolve
+
         changes, options = {}, {}
         for name, value in self.params.items():
             field, _, table = name.partition("@")
             if table and abs(self.bandwidths.get(table, -1.0) - bandwidth) > 1e-9:
                 continue
-            if field.startswith(CONTROLLER):
-                options[field[len(CONTROLLER):]] = value
+            path = resolve(field)  # a short name: observer_sign is controller.observer_sign
+            if path.startswith(CONTROLLER):
+                options[path[len(CONTROLLER):]] = value
             else:
                 changes[field] = value
         return changes, options
@@ -79,10 +82,33 @@ def fitted_rig(args) -> FittedRig | None:
             and isinstance(data.get("best"), dict)
             and isinstance(data["best"].get("params"), dict)):
         raise ParameterError(f"--rig fitted {path!r} is not the JSON of onewheel fit")
-    bandwidths = {name: float(t["bandwidth"]) for name, t in data.get("tables", {}).items()
-                  if isinstance(t, dict) and "bandwidth" in t}
-    return FittedRig(path, {**fit_settings(data.get("spec")), **data["best"]["params"]},
-                     bandwidths)
+    return FittedRig(path, {**fit_settings(data.get("spec")),
+                            **_params(data["best"]["params"], path)},
+                     _bandwidths(data.get("tables", {}), path))
+
+
+def _params(params: dict, path: str) -> dict:
+    """A fit's best parameters, each a number, a name or a flag (a list or an object there
+    is a file of another shape)."""
+    for name, value in params.items():
+        if not (is_number(value) or isinstance(value, str | bool)):
+            raise ParameterError(f"--rig fitted {path!r}: best parameter {name} = {value!r} "
+                                 f"is not a number or a name")
+    return dict(params)
+
+
+def _bandwidths(tables, path: str) -> dict:
+    """Each fitted table's bandwidth [Hz] (a table without one has none)."""
+    if not isinstance(tables, dict):
+        raise ParameterError(f"--rig fitted {path!r}: its tables are not an object")
+    out = {}
+    for name, table in tables.items():
+        if isinstance(table, dict) and "bandwidth" in table:
+            if not is_number(table["bandwidth"]):
+                raise ParameterError(f"--rig fitted {path!r}: table {name}: bandwidth "
+                                     f"{table['bandwidth']!r} is not a number")
+            out[name] = float(table["bandwidth"])
+    return out
 
 
 def fit_settings(spec: dict | None) -> dict:

@@ -58,7 +58,7 @@ def check_variations(texts, spec: RunSpec, methods: list[str],
             raise ParameterError(f"--vary {v.name}: {v.path} cannot be varied")
         _check_taken(v, methods[0])
         for method in methods:
-            for value in (v.low, v.high):
+            for value in (v.value(0.0), v.value(1.0)):  # an integer field's as integers
                 try:
                     check(_apply(for_method(spec, method, options), [v], {v.name: value}))
                 except ParameterError as exc:
@@ -164,7 +164,7 @@ class MonteCarlo(Study):
                                  label="[calibration] ", jobs=jobs).road_rms
         base = spec.replace(road_rms=road_rms)
         rng = np.random.default_rng(plan.sample_seed)
-        draws = [{v.name: v.value(u) for v, u in zip(variations, rng.random(len(variations)),
+        draws = [{v.name: v.sample(u) for v, u in zip(variations, rng.random(len(variations)),
                                                      strict=True)} for _ in range(plan.samples)]
         nominal = _evaluate(base, variations, [None], plan.methods, seeds, plan.options,
                             progress, jobs)[0]

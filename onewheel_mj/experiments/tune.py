@@ -36,7 +36,7 @@ from onewheel_mj.experiments.batch import (
 from onewheel_mj.experiments.calibration import calibrate
 from onewheel_mj.experiments.fit.optimize import OPTIMIZERS, minimise
 from onewheel_mj.experiments.fit.ranges import Unknown, current_value, parse_unknown
-from onewheel_mj.experiments.fit.search import Search
+from onewheel_mj.experiments.fit.search import Search, saved_records
 from onewheel_mj.experiments.study import Study, StudyResult, register
 from onewheel_mj.metrics import RMS_KEYS
 from onewheel_mj.runner import check
@@ -196,9 +196,12 @@ class Tune(Study):
         base = for_method(spec.replace(bandwidth=bandwidth), method, options)
         unknowns = check_params(method, params, base)
         paper = {u.name: current_value(base, u.path) for u in unknowns}
-        return TunePlan(spec, base, method, unknowns, paper, bandwidth, robustness_bandwidth,
+        plan = TunePlan(spec, base, method, unknowns, paper, bandwidth, robustness_bandwidth,
                         seeds, budget, optimizer, state, calibrate_amplitude, on_update,
                         objective)
+        if state:  # a bad or foreign state file is refused before the calibration runs
+            saved_records(state, STATE_KIND, state_config(plan, base), unknown=("spec",))
+        return plan
 
     def execute(self, plan: TunePlan, progress: Progress | None = None, jobs: int = 1,
                 keep_runs: bool = False) -> StudyResult:
@@ -218,16 +221,26 @@ class Tune(Study):
         return StudyResult(self, result, {}, plan.seeds)
 
 
+STATE_KIND = "onewheel-mj/tune-state"
+
+
+def state_config(plan: TunePlan, base: RunSpec) -> dict:
+    """What a tuning's state file is written for, ``base`` the spec at the calibrated
+    amplitude (before the calibration: all of it but the spec can be checked)."""
+    config = {"method": plan.method, "params": {u.name: u.bounds() for u in plan.unknowns},
+              "bandwidth": plan.bandwidth, "seeds": plan.seeds, "spec": base.to_dict(),
+              "optimizer": plan.optimizer}
+    if plan.objective != "J":  # a J state file of before the objectives is J's still
+        config["objective"] = plan.objective
+    return config
+
+
 def _search(plan: TunePlan, base: RunSpec, road_rms: float, spec_of, progress,
             jobs: int) -> dict:
     """The budgeted search from the paper's values; the result without its robustness."""
     say = progress or (lambda message: None)
     unknowns, seeds, objective = plan.unknowns, plan.seeds, plan.objective
-    config = {"method": plan.method, "params": {u.name: u.bounds() for u in unknowns},
-              "bandwidth": plan.bandwidth, "seeds": seeds, "spec": base.to_dict(),
-              "optimizer": plan.optimizer}
-    if objective != "J":  # a J state file of before the objectives is J's still
-        config["objective"] = objective
+    config = state_config(plan, base)
 
     def evaluate(candidates):
         out = []
@@ -254,7 +267,7 @@ def _search(plan: TunePlan, base: RunSpec, road_rms: float, spec_of, progress,
                 "road_rms": road_rms, "spec": base.to_dict()}
 
     search = Search(evaluate, _scorer(objective), plan.budget, config, plan.state, report,
-                    what=objective, kind="onewheel-mj/tune-state")
+                    what=objective, kind=STATE_KIND)
     search([plan.paper])  # the paper's parameters: the first evaluation and the start
     minimise(search, unknowns, plan.optimizer, start=plan.paper)
     return _result(search, result_base(), plan.paper, unknowns, objective)

@@ -48,6 +48,7 @@ ALIASES = {
     "solver": "model.solver",
     "callbacks": "model.callbacks",
     "g_d": "controller.g_d",
+    "observer_sign": "controller.observer_sign",
 }
 
 

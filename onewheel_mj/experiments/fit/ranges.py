@@ -64,6 +64,15 @@ class Unknown:
             value = min(round(value, 12), self.high)
         return int(round(value)) if self.integer else value
 
+    def sample(self, unit: float):
+        """The value a uniform draw ``unit`` in [0, 1) stands for: :meth:`value`, except
+        that an integer field takes each integer of its bounds with equal chance (rounding
+        would give the two ends half a chance each)."""
+        if not (self.integer and self.choices is None):
+            return self.value(unit)
+        low, high = int(self.low), int(self.high)
+        return min(low + int(float(unit) * (high - low + 1)), high)
+
     def unit(self, value) -> float:
         """The [0, 1] coordinate of ``value`` (the middle of a choice's interval)."""
         if self.choices is not None:
@@ -191,11 +200,12 @@ def parse_variation(text: str, spec: RunSpec, what: str = "--vary") -> Unknown:
     where = f"{what} {name}"
     match = _PLUSMINUS.match(value)
     step = grid_step(spec, path)
+    current = current_value(spec, path)
+    integer = isinstance(current, int) and not isinstance(current, bool)
     if not match:
         low, high = parse_range(value, where)
-        return Unknown(name, path, low, high, step=step)
+        return _variation(name, path, low, high, step, integer, where)
     amount, unit = match.groups()
-    current = current_value(spec, path)
     if not (isinstance(current, int | float) and not isinstance(current, bool)):
         raise ParameterError(f"{where}: +- needs a numeric field with a nominal value; "
                              f"{path} has {current!r}")
@@ -205,4 +215,15 @@ def parse_variation(text: str, spec: RunSpec, what: str = "--vary") -> Unknown:
         half = _number(amount, unit, where)
     if half < 0:
         raise ParameterError(f"{where}: {value!r}: the half-width must be >= 0")
-    return Unknown(name, path, float(current) - half, float(current) + half, step=step)
+    return _variation(name, path, float(current) - half, float(current) + half, step,
+                      integer, where)
+
+
+def _variation(name: str, path: str, low: float, high: float, step: float | None,
+               integer: bool, where: str) -> Unknown:
+    """A variation's range; a field holding an integer (a Butterworth order) needs integer
+    bounds, and is sampled over its integers."""
+    if integer and (low != int(low) or high != int(high)):
+        raise ParameterError(f"{where}: {path} holds an integer; give integer bounds "
+                             f"(got {low:g}..{high:g})")
+    return Unknown(name, path, low, high, step=step, integer=integer)

@@ -72,24 +72,9 @@ class Search:
         self.requests = 0
         self.replayed = 0  # evaluations answered from a saved state (or a shared memo)
         self.evaluated = 0  # evaluations run in this process
-        if self.state and self.state.exists():
-            self._load()
-
-    def _load(self) -> None:
-        try:
-            data = json.loads(self.state.read_text())
-        except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise ParameterError(f"--state {str(self.state)!r} cannot be read: {exc}") from None
-        if not isinstance(data, dict) or data.get("schema") != self.kind:
-            raise ParameterError(f"--state {str(self.state)!r} is not a {self.kind} file")
-        if data.get("config") != self.config:
-            saved = data.get("config") or {}
-            differ = sorted(k for k in set(saved) | set(self.config)
-                            if saved.get(k) != self.config.get(k))
-            raise ParameterError(f"--state {str(self.state)!r} was written for another search "
-                                 f"(differs in: {', '.join(differ)}); use another file")
-        for record in data.get("history", []):
-            self.memo[_key(record["params"])] = record
+        if self.state:
+            for record in saved_records(self.state, self.kind, self.config):
+                self.memo[_key(record["params"])] = record
 
     def save(self) -> None:
         if self.state:
@@ -142,6 +127,38 @@ class Search:
                                   f"{_score(best) if best else math.inf:.4g}")
             scores.append(_score(self.seen[key]))
         return scores
+
+
+def saved_records(state: str | Path, kind: str, config: dict,
+                  unknown: tuple[str, ...] = ()) -> list[dict]:
+    """The records of the state file ``state`` (none if it does not exist), checked before
+    any run: a ParameterError naming the file unless it is readable JSON of ``kind`` with a
+    list of records that each have their ``params``, written for ``config`` (its keys in
+    ``unknown`` aside: not known yet, checked later)."""
+    path, where = Path(state), f"--state {str(state)!r}"
+    if not path.exists():
+        return []
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{where} cannot be read: {exc}") from None
+    if not isinstance(data, dict) or data.get("schema") != kind:
+        raise ParameterError(f"{where} is not a {kind} file")
+    history = data.get("history", [])
+    if not isinstance(history, list):
+        raise ParameterError(f"{where}: its history is not a list of evaluations")
+    for i, record in enumerate(history, start=1):
+        if not (isinstance(record, dict) and isinstance(record.get("params"), dict)):
+            raise ParameterError(f"{where}: evaluation {i} has no params (a dict of the "
+                                 f"unknowns' values)")
+    config = _clean(config)
+    saved = data.get("config") if isinstance(data.get("config"), dict) else {}
+    differ = sorted(k for k in set(saved) | set(config)
+                    if saved.get(k) != config.get(k) and k not in unknown)
+    if differ or not isinstance(data.get("config"), dict):
+        raise ParameterError(f"{where} was written for another search (differs in: "
+                             f"{', '.join(differ)}); use another file")
+    return history
 
 
 def _score(record: dict) -> float:

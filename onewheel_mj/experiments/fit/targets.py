@@ -15,11 +15,10 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from onewheel_mj.errors import ParameterError
+from onewheel_mj.errors import ParameterError, is_number
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.paper import TABLES
 
@@ -64,8 +63,7 @@ def _check_cells(tables: dict[str, TargetTable], where: str) -> dict[str, Target
                 if signal not in RESULT_KEYS:
                     raise ParameterError(f"{where}: table {table.name}, {method}: unknown "
                                          f"signal {signal!r}; known: {', '.join(RESULT_KEYS)}")
-                if not (isinstance(value, int | float) and math.isfinite(value)
-                        and value >= 0):
+                if not (is_number(value) and value >= 0):  # JSON true is not 1
                     raise ParameterError(f"{where}: table {table.name}, {method} {signal}: "
                                          f"{value!r} is not a number >= 0")
     return tables
@@ -77,7 +75,7 @@ def load_targets(path: str | Path) -> dict[str, TargetTable]:
     path = Path(path)
     where = f"--targets {str(path)!r}"
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8-sig")  # a byte-order mark (Excel's) is not data
     except OSError as exc:
         raise ParameterError(f"{where}: {exc.strerror}") from None
     except UnicodeDecodeError:
@@ -100,7 +98,7 @@ def load_targets(path: str | Path) -> dict[str, TargetTable]:
         if not isinstance(cells, dict) or not all(isinstance(c, dict) for c in cells.values()):
             raise ParameterError(f"{where}: table {name}: cells must be {{method: {{signal: "
                                  f"value}}}}")
-        if not isinstance(table["bandwidth"], int | float):
+        if not is_number(table["bandwidth"]):
             raise ParameterError(f"{where}: table {name}: bandwidth {table['bandwidth']!r} is "
                                  f"not a number")
         tables[str(name)] = TargetTable(str(name), float(table["bandwidth"]),
