@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from onewheel_mj.jsonio import write_json
+from onewheel_mj.outputs import write_json
 
 KEEP = ("schema", "version", "unknowns", "fit_on", "best", "tables", "best_by_table",
         "signals", "methods", "floor", "ratios", "seeds", "budget", "optimizer", "spec",
