@@ -76,6 +76,7 @@ nav:
   - Fit, tune and Monte Carlo:
       - fitting.md
       - The December 2026 fit: fit-2026-12.md
+      - "The December 2026 fit, round two: 1,000 candidates": fit-2026-12-round2.md
   - Contact and Coulomb effects: contact.md
   - dm-control tasks and Gymnasium: tasks.md
   - Tasks manual: tasks-manual.md
