@@ -239,8 +239,9 @@ def test_quiet_prints_no_progress_and_no_status(command, tmp_path, monkeypatch, 
 
 def test_every_command_with_quiet_is_covered():
     """A new subcommand with --quiet needs cheap arguments above; replay replays a file and
-    is tested in test_rerun."""
-    assert set(_commands_with("--quiet")) - set(CHEAP_ARGS) <= {"replay"}
+    is tested in test_rerun; train writes a policy file, not --json, needs the rl extra and
+    is tested in test_train."""
+    assert set(_commands_with("--quiet")) - set(CHEAP_ARGS) <= {"replay", "train"}
 
 
 @pytest.mark.parametrize("command", _subcommands())

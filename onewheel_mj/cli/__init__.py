@@ -7,7 +7,8 @@ A-D against Table 2), ``sweep`` (sensitivity of A-D to any spec field),
 (frequency responses per method), ``plot`` (a study's figures from its JSON), ``render``
 (a picture or video of the rig), ``replay`` (open a Rerun recording), ``fit`` (declared
 unknowns against RMS tables), ``tune`` (a method's parameters against J), ``montecarlo``
-(J over sampled rigs), ``sensitivity`` (which unknowns move which cells, before a fit).
+(J over sampled rigs), ``sensitivity`` (which unknowns move which cells, before a fit),
+``train`` (a learned controller to a policy file).
 ``onewheel SUBCOMMAND --help`` lists the options.
 Each subcommand lives in its own module here (:mod:`.run`, :mod:`.studies`,
 :mod:`.compare`); their shared option groups and input checks in :mod:`.args`.
@@ -45,6 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
     from onewheel_mj.cli import fit as fit_cli
     from onewheel_mj.cli import montecarlo as montecarlo_cli
     from onewheel_mj.cli import sensitivity as sensitivity_cli
+    from onewheel_mj.cli import train as train_cli
     from onewheel_mj.cli import tune as tune_cli
 
     parser = argparse.ArgumentParser(
@@ -67,6 +69,7 @@ def build_parser() -> argparse.ArgumentParser:
     tune_cli.add_subcommand(sub)
     montecarlo_cli.add_subcommand(sub)
     sensitivity_cli.add_subcommand(sub)
+    train_cli.add_subcommand(sub)
     return parser
 
 
