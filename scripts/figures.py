@@ -75,6 +75,26 @@ def rig(out: Path) -> None:
     _onewheel("render", "--out", str(out), "--method", "D", "--width", "800", "--height", "600")
 
 
+@figure("img/rerun-viewer.png", "the Rerun viewer on a 4 s Method D run (onewheel run "
+        "--rerun-save), captured headless: rerun FILE --screenshot-to under Xvfb "
+        "(needs xvfb-run and Mesa's Vulkan: apt-get install xvfb mesa-vulkan-drivers)")
+def rerun_viewer(out: Path) -> None:
+    import shutil
+
+    if shutil.which("xvfb-run") is None:
+        raise SystemExit("img/rerun-viewer.png needs xvfb-run: apt-get install xvfb "
+                         "mesa-vulkan-drivers")
+    viewer = Path(sys.executable).with_name("rerun")
+    with tempfile.TemporaryDirectory() as tmp:
+        recording = Path(tmp) / "run.rrd"
+        _onewheel("run", "--method", "D", "--duration", "4", "--quiet",
+                  "--rerun-save", str(recording))
+        subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", str(viewer),
+                        str(recording), "--window-size", "1600x1000", "--screenshot-to",
+                        str(out)], check=True, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL, timeout=300)
+
+
 @figure("img/reproduce-table2-psd.png", "Fig. 6 of the committed reproduce result "
         "(docs/results/reproduce.json): body-acceleration PSD at 5 Hz, A-D, 16 seeds")
 def reproduce_psd(out: Path) -> None:
