@@ -293,7 +293,20 @@ class BatchedRig:
         returns the rigs that became invalid (index, record), which are not stepped again.
         ``saturated``: the voltages are already within the range (the engine's, which it
         records): not clipped again."""
-        if self.needs_callbacks:  # without them the valve and the extra spring vanish
+        voltages = self._valve_input(voltages, saturated)
+        k = self.sample
+        failed = (self._advance_everyone(voltages, k) if self._everyone
+                  else self._advance_active(voltages, k))
+        self.sample = k + 1
+        invalid = self._invalid(k + 1)
+        return failed + invalid if failed else invalid
+
+    def _valve_input(self, voltages: np.ndarray, saturated: bool) -> np.ndarray:
+        """The voltages the valves hold for the next sample: saturated to the valve range
+        (unless ``saturated``: already within it) and through the backlash, whose memory is
+        the voltage held now; checks that the callbacks are installed (without them the
+        valve and the extra spring vanish)."""
+        if self.needs_callbacks:
             require_installed()
         if not saturated:
             voltages = np.minimum(np.maximum(voltages, self._min_voltage), self.max_voltage)
@@ -301,12 +314,7 @@ class BatchedRig:
             held = self._ctrl[:, self._cyl]
             voltages = np.minimum(np.maximum(held, voltages - self._backlash),
                                   voltages + self._backlash)
-        k = self.sample
-        failed = (self._advance_everyone(voltages, k) if self._everyone
-                  else self._advance_active(voltages, k))
-        self.sample = k + 1
-        invalid = self._invalid(k + 1)
-        return failed + invalid if failed else invalid
+        return voltages
 
     def _advance_everyone(self, volts: np.ndarray, k: int) -> list[tuple[int, Divergence]]:
         """Sample ``k`` for every rig: the inputs written through views of the control

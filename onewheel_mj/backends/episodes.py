@@ -16,7 +16,6 @@ import numpy as np
 
 from onewheel_mj.backends.base import Divergence
 from onewheel_mj.backends.batched import BatchedRig
-from onewheel_mj.callbacks import require_installed
 from onewheel_mj.excitation import Excitation
 
 _NO_STAGE = mujoco.mjtStage.mjSTAGE_NONE
@@ -97,14 +96,7 @@ class EpisodeRigs(BatchedRig):
             return []
         if np.any(self.samples[self.active] >= self.n_samples):
             raise RuntimeError("a rig has run its whole episode: restart it first")
-        if self.needs_callbacks:
-            require_installed()
-        if not saturated:
-            voltages = np.minimum(np.maximum(voltages, self._min_voltage), self.max_voltage)
-        if self._backlash is not None:  # the held voltage is the play's memory
-            held = self._ctrl[:, self._cyl]
-            voltages = np.minimum(np.maximum(held, voltages - self._backlash),
-                                  voltages + self._backlash)
+        voltages = self._valve_input(voltages, saturated)
         k = self.samples
         moving = self.active.copy()
         failed = (self._advance_everyone(voltages, k) if self._everyone
