@@ -121,12 +121,11 @@ class Reproduce(Study):
 
     name = "reproduce"
     resumable = True
+    marker_keys = ("calibration", "meta")
     report = "onewheel_mj.report.tables:reproduce_report"
     document = "onewheel_mj.report.documents:reproduce_document"
     figures = "onewheel_mj.report.plots:reproduce_figures"
 
-    def recognises(self, data: dict) -> bool:
-        return super().recognises(data) or ("calibration" in data and "meta" in data)
 
     def plan(self, spec: RunSpec | None = None, bandwidths=(5.0, 2.5),
              seeds: int | list[int] = DEFAULT_SEEDS, methods=PAPER_METHODS,

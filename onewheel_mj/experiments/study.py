@@ -93,6 +93,9 @@ class Study:
         ``"module:function"``: ``report(data) -> str``, ``document(data) -> dict``,
         ``figures(directory, data, fmt) -> list`` (from the JSON data alone: ``onewheel
         plot`` redraws them); ``figures`` may be ``""`` (no figures from the JSON).
+    marker_keys : tuple of str
+        Keys that, all present, mark a document of this study without a ``schema`` field
+        (written before documents had one); empty: the schema alone.
     """
 
     name: ClassVar[str] = ""
@@ -100,6 +103,7 @@ class Study:
     document: ClassVar[str] = ""
     figures: ClassVar[str] = ""
     resumable: ClassVar[bool] = False  # execute(..., state=PATH) keeps its finished runs
+    marker_keys: ClassVar[tuple[str, ...]] = ()
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """A resumable subclass's own :meth:`execute` is wrapped to take ``state``."""
@@ -120,7 +124,9 @@ class Study:
 
     def recognises(self, data: dict) -> bool:
         """Whether ``data`` (a ``--json`` output) is this study's."""
-        return data.get("schema") == f"onewheel-mj/{self.name}"
+        if data.get("schema") == f"onewheel-mj/{self.name}":
+            return True
+        return bool(self.marker_keys) and all(key in data for key in self.marker_keys)
 
     def presentation(self, what: str) -> Callable:
         """The function named by :attr:`report`, :attr:`document` or :attr:`figures`."""

@@ -118,12 +118,11 @@ class Sweep(Study):
 
     name = "sweep"
     resumable = True
+    marker_keys = ("rows", "param")
     report = "onewheel_mj.report.tables:format_sweep"
     document = "onewheel_mj.report.documents:sweep_document"
     figures = "onewheel_mj.report.sweep_plots:write_figures"
 
-    def recognises(self, data: dict) -> bool:
-        return super().recognises(data) or ("rows" in data and "param" in data)
 
     def plan(self, spec: RunSpec | None = None, param: str = "", values=(),
              methods=("A", "B", "C", "D"), seeds: int | list[int] = 8,

@@ -113,12 +113,11 @@ class Compare(Study):
 
     name = "compare"
     resumable = True
+    marker_keys = ("variants", "ranking")
     report = "onewheel_mj.report.compare_tables:format_compare"
     document = "onewheel_mj.report.documents:compare_document"
     figures = "onewheel_mj.report.compare_plots:drawn_figures"
 
-    def recognises(self, data: dict) -> bool:
-        return super().recognises(data) or ("variants" in data and "ranking" in data)
 
     def plan(self, spec: RunSpec | None = None, methods=DEFAULT_METHODS, levels=DEFAULT_LEVELS,
              mu: float = DEFAULT_MU, preloads=None, seeds: int | list[int] = DEFAULT_SEEDS,
