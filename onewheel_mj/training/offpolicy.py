@@ -114,6 +114,18 @@ def _polyak(target, online):
     return jax.tree_util.tree_map(lambda t, o: (1 - TAU) * t + TAU * o, target, online)
 
 
+def _critic_update(state, obs, action, target, opt):
+    """One gradient step of the twin critics towards ``target`` (SAC's and TD3's):
+    (loss, critic, critic optimiser state)."""
+    def critic_loss(critic):
+        q1, q2 = _q(critic, obs, action)
+        return jnp.mean((q1 - target) ** 2 + (q2 - target) ** 2)
+
+    c_loss, grads = jax.value_and_grad(critic_loss)(state["critic"])
+    updates, critic_opt = opt.update(grads, state["critic_opt"])
+    return c_loss, optax.apply_updates(state["critic"], updates), critic_opt
+
+
 def _sac_step(state, batch, noise, gamma, opt):
     obs, action, reward, next_obs, done = batch
     k_next, k_now = noise[0], noise[1]
@@ -123,13 +135,7 @@ def _sac_step(state, batch, noise, gamma, opt):
     target = jax.lax.stop_gradient(
         reward + gamma * (1 - done) * (jnp.minimum(q1t, q2t) - alpha * next_logp))
 
-    def critic_loss(critic):
-        q1, q2 = _q(critic, obs, action)
-        return jnp.mean((q1 - target) ** 2 + (q2 - target) ** 2)
-
-    c_loss, grads = jax.value_and_grad(critic_loss)(state["critic"])
-    updates, critic_opt = opt.update(grads, state["critic_opt"])
-    critic = optax.apply_updates(state["critic"], updates)
+    c_loss, critic, critic_opt = _critic_update(state, obs, action, target, opt)
 
     def actor_loss(actor):
         new_action, logp = _sac_policy(actor, obs, k_now)
@@ -158,13 +164,7 @@ def _td3_step(state, batch, noise, gamma, opt):
     q1t, q2t = _q(state["critic_target"], next_obs, next_action)
     target = jax.lax.stop_gradient(reward + gamma * (1 - done) * jnp.minimum(q1t, q2t))
 
-    def critic_loss(critic):
-        q1, q2 = _q(critic, obs, action)
-        return jnp.mean((q1 - target) ** 2 + (q2 - target) ** 2)
-
-    c_loss, grads = jax.value_and_grad(critic_loss)(state["critic"])
-    updates, critic_opt = opt.update(grads, state["critic_opt"])
-    critic = optax.apply_updates(state["critic"], updates)
+    c_loss, critic, critic_opt = _critic_update(state, obs, action, target, opt)
 
     def actor_loss(actor):
         return -jnp.mean(_q(critic, obs, jnp.tanh(nn.mlp_apply(actor, obs)))[0])
