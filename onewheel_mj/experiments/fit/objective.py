@@ -88,28 +88,25 @@ def run_candidates(base: RunSpec, targets: dict[str, TargetTable], unknowns: lis
     :func:`run_groups` call for the whole batch (a batched engine gets every run at once; a
     candidate that diverges costs only its own runs, the others keep theirs). A single
     candidate that diverges raises :class:`StudyFailed` instead."""
-    layout, groups = [], {}
+    pairs = [(name, method) for name, table in targets.items() for method in table.methods]
+    groups = {}
     for i, params in enumerate(candidates):
-        groups[i] = []
-        for name, table in targets.items():
-            for method in table.methods:
-                spec = table_spec(base, table, method, params, unknowns, options)
-                layout.append((i, name, method))
-                groups[i].extend(spec.replace(seed=s) for s in seeds)
+        specs = [table_spec(base, targets[name], method, params, unknowns, options)
+                 for name, method in pairs]
+        groups[i] = [spec.replace(seed=s) for spec in specs for s in seeds]
     outcomes = run_groups(groups, progress, "", jobs)
     if len(candidates) == 1 and isinstance(outcomes[0], StudyFailed):
         raise outcomes[0]
-    out = [{"error": str(outcomes[i])} if isinstance(outcomes[i], StudyFailed)
-           else {"cells": {name: {} for name in targets}} for i in range(len(candidates))]
-    n, position = len(seeds), dict.fromkeys(groups, 0)
-    for i, name, method in layout:
-        if "error" in out[i]:
+    out, n = [], len(seeds)
+    for i in range(len(candidates)):
+        if isinstance(outcomes[i], StudyFailed):
+            out.append({"error": str(outcomes[i])})
             continue
-        k = position[i]
-        position[i] += 1
-        runs = outcomes[i][k * n:(k + 1) * n]
-        out[i]["cells"][name][method] = {key: [r.rms[key] for r in runs]
-                                         for key in runs[0].rms}
+        cells: dict = {name: {} for name in targets}
+        for k, (name, method) in enumerate(pairs):
+            runs = outcomes[i][k * n:(k + 1) * n]
+            cells[name][method] = {key: [r.rms[key] for r in runs] for key in runs[0].rms}
+        out.append({"cells": cells})
     return out
 
 
