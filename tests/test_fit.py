@@ -317,6 +317,61 @@ def test_the_commands_run_with_their_default_jobs_and_write_every_output(tmp_pat
     assert "written" not in err  # --quiet: no status line (the report is on stderr: --json -)
 
 
+def test_fixed_sigmas_do_not_forgive_a_candidate_that_hunts_on_one_seed():
+    """Eight seeds: a steady candidate (values within 2 % of the target) and one that hunts
+    on one seed (a value 20 times the others). With its own seed spread the hunting cell's
+    relative sigma is 0.70 and its chi^2 3.0 (log ratio 1.21); with the reference's robust
+    sigmas (one outlier of eight does not move a median) its chi^2 is over 1,000. The
+    steady candidate's stays under 1."""
+    import math
+
+    from onewheel_mj.experiments.fit import objective
+
+    targets = {"t": TargetTable("t", 5.0, {"A": {"body_acc": 1.0}})}
+    cells = objective.cells(targets, ["t"], ("body_acc",))
+    steady = [1.0, 1.01, 0.99, 1.02, 0.98, 1.0, 1.01, 0.99]
+    hunting = steady[:7] + [20.0]
+
+    def record(values):
+        return {"cells": {"t": {"A": {"body_acc": values}}}}
+
+    assert objective.robust_relative_se(hunting) == pytest.approx(
+        objective.robust_relative_se(steady), rel=0.6)  # MAD: the outlier hardly counts
+    sigmas = objective.fixed_sigmas(record(steady), targets, cells)
+    assert sigmas[cells[0]] == pytest.approx(
+        math.hypot(0.02, objective.robust_relative_se(steady)))
+    own = objective.misfit(record(hunting), targets, cells)
+    fixed = objective.misfit(record(hunting), targets, cells, sigmas=sigmas)
+    assert own < 5.0 < 1000.0 < fixed
+    assert objective.misfit(record(steady), targets, cells, sigmas=sigmas) < 1.0
+
+
+def test_fit_with_fixed_sigmas_runs_its_reference_once_and_resumes_without_it(
+        synthetic, tmp_path):
+    """--sigma fixed (the default): the document names the reference candidate (the middle
+    of the bounds) and each cell's sigma (at least the floor); a second fit on the same state
+    runs nothing, the reference included, and gives the same sigmas and history."""
+    kwargs = dict(seeds=[0, 1], signals=("body_acc", "susp_defl"), budget=4,
+                  state=tmp_path / "fit.state")
+    first = fit(SHORT, ["actuator.dead_time=5..40ms"], synthetic, **kwargs)
+    assert first["sigma"] == "fixed"
+    reference = first["reference"]["params"]
+    assert reference["actuator.dead_time"] == pytest.approx(0.0225, abs=0.001)  # on the grid
+    sigmas = first["reference"]["sigmas"]["syn"]
+    assert set(sigmas) == {"A", "B"} and all(
+        s >= 0.02 for m in sigmas.values() for s in m.values())
+    saved = json.loads((tmp_path / "fit.state").read_text())["history"]
+    assert reference in [r["params"] for r in saved]
+    again = fit(SHORT, ["actuator.dead_time=5..40ms"], synthetic, **kwargs)
+    assert again["evaluations"]["run"] == 0
+    assert again["reference"] == first["reference"] and again["history"] == first["history"]
+
+
+def test_fit_refuses_an_unknown_sigma():
+    with pytest.raises(ParameterError, match="--sigma 'own'"):
+        fit(SHORT, ["actuator.dead_time=5..40ms"], sigma="own")
+
+
 def test_cma_resumes_from_the_state_file_on_the_path_of_an_uninterrupted_run(
         synthetic, tmp_path):
     """CMA-ES (one unknown: cma's padded second coordinate) stopped at 8 evaluations and
@@ -324,7 +379,8 @@ def test_cma_resumes_from_the_state_file_on_the_path_of_an_uninterrupted_run(
     the saved 8 are answered from the file, and the optimiser's own random state does not
     depend on which evaluations ran."""
     pytest.importorskip("cma", reason="the fit extra (pip install 'onewheel-mj[fit]')")
-    kwargs = dict(seeds=[0, 1], signals=("body_acc", "susp_defl"), optimizer="cma")
+    kwargs = dict(seeds=[0, 1], signals=("body_acc", "susp_defl"), optimizer="cma",
+                  sigma="candidate")  # no reference candidate in the state (tested below)
     state = tmp_path / "cma.state"
     first = fit(SHORT, ["actuator.dead_time=5..40ms"], synthetic, budget=8, state=state,
                 **kwargs)
@@ -370,8 +426,10 @@ def test_fit_posterior_reports_an_interval_and_draws_a_corner_plot(synthetic, tm
     from onewheel_mj.report import fit_plots
     from onewheel_mj.report.fit_tables import format_fit
 
-    assert "posterior (emcee on a Gaussian-process surrogate of 12 evaluations" in format_fit(
-        result)
+    points = result["uncertainty"]["posterior"]["surrogate"]["points"]
+    assert 10 <= points <= 12  # the finite evaluations with chi^2 > 0 (the truth's is 0)
+    assert (f"posterior (emcee on a Gaussian-process surrogate of {points} evaluations"
+            in format_fit(result))
     written = fit_plots.fit_figures(tmp_path, result)
     assert (tmp_path / "fit_posterior.png") in written
     assert (tmp_path / "fit_posterior.png").stat().st_size > 0

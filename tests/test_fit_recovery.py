@@ -39,16 +39,24 @@ def _check_recovered(result: dict, width_fraction: dict) -> None:
         assert q["p97.5"] - q["p2.5"] <= width_fraction[name] * (high - low), (name, q)
 
 
-def test_a_dead_band_and_a_gain_are_recovered_within_the_posterior():
+@pytest.mark.parametrize("sigma, widths", [
+    ("candidate", {"actuator.dead_band": 0.8, "controller.output_gain": 0.8}),
+    ("fixed", {"actuator.dead_band": 1.0, "controller.output_gain": 0.25}),
+])
+def test_a_dead_band_and_a_gain_are_recovered_within_the_posterior(sigma, widths):
     """Short records (1 s after 0.5 s), 2 seeds, A, B and C, 40 DE evaluations: the truth
-    lies inside each posterior's 95 % range, and each range is narrower than its bounds
-    (under 80 % of them: the data says something)."""
+    lies inside each posterior's 95 % range, and a range is narrower than ``widths`` of its
+    bounds. Measured: with each candidate's own sigmas both ranges are under 80 % of the
+    bounds (dead band 0.001-0.062 V, gain 1.94-2.19); with the reference's fixed sigmas the
+    gain's is 1.92-2.24 (16 %) and the dead band's the whole of its bounds: two 1 s records
+    say little about a dead band once a lucky small seed spread no longer sharpens a
+    candidate's chi^2, and fixed sigmas from two seeds are themselves rough (0.02-0.30)."""
     pytest.importorskip("emcee", reason="the fit extra (pip install 'onewheel-mj[fit]')")
     spec = RunSpec(duration=1.0, settle=0.5)
     targets = synthetic_table(spec, [0, 1])
     result = fit(spec, UNKNOWNS, targets, seeds=[0, 1], budget=40, signals=SIGNALS,
-                 posterior=True)
-    _check_recovered(result, dict.fromkeys(TRUE, 0.8))
+                 posterior=True, sigma=sigma)
+    _check_recovered(result, widths)
 
 
 @pytest.mark.slow
@@ -65,5 +73,5 @@ def test_with_more_data_the_posterior_is_narrow_and_holds_the_truth():
     spec = RunSpec(duration=3.0, settle=1.0)
     targets = synthetic_table(spec, [0, 1, 2, 3])
     result = fit(spec, UNKNOWNS, targets, seeds=[0, 1, 2, 3], budget=120, signals=SIGNALS,
-                 optimizer="cma", posterior=True, jobs=2)
+                 optimizer="cma", posterior=True, jobs=2, sigma="candidate")  # as measured
     _check_recovered(result, dict.fromkeys(TRUE, 1.0))

@@ -46,6 +46,10 @@ def add_subcommand(sub) -> None:
                    help="a posterior of the numeric unknowns: emcee on a Gaussian-process "
                         "surrogate of the misfit over the evaluations, with a corner plot "
                         "(the fit extra)")
+    p.add_argument("--sigma", choices=("fixed", "candidate"), default="fixed",
+                   help="the cells' sigmas: a reference candidate's (every unknown at the "
+                        "middle of its bounds, run once before the search; default), or each "
+                        "candidate's own seed spread, which forgives a candidate that hunts")
     add_state(p, "the fit's")
     add_outputs(p, "the misfit convergence, residual heat map and profiles")
     p.set_defaults(func=cmd_fit)
@@ -65,6 +69,6 @@ def cmd_fit(args) -> int:
                       optimizer=args.optimizer, cross_validate=args.cross_validate,
                       options=options, state=state, rng_seed=args.rng_seed,
                       ratios=args.ratios, profile_budget=args.profile_budget,
-                      posterior=args.posterior)
+                      posterior=args.posterior, sigma=args.sigma)
     write_study(args, study.execute(plan, Progress(not args.quiet), args.jobs))
     return 0

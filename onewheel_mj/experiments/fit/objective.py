@@ -9,6 +9,14 @@ relative model-error floor, so that no cell with little seed noise dominates. Th
 chi^2 = sum r^2 / sigma^2 over the chosen cells. Cells whose target is 0 (the passive
 method's force) are left out: their log ratio does not exist.
 
+``sigmas`` fixes every cell's sigma instead (``fit --sigma fixed``, the default): a
+candidate's own seed spread forgives it when it hunts (a limit cycle on one seed of eight
+makes a large mean and a larger standard error), so its residuals would count for little.
+:func:`fixed_sigmas` takes them from one reference candidate, every unknown at the middle of
+its bounds, before the search: sqrt(floor^2 + s^2), s the cell's robust relative standard
+error over the seeds (1.4826 times the median absolute deviation, over sqrt(n) and the
+median), which one or two hunting seeds of eight do not move.
+
 With ``ratios`` the cells of every method but A are its ratios to A instead (the paper's
 claims are in them): per seed, the method's value over A's on the same excitation, their
 mean and its standard error against the target's ratio. A's own cells stay absolute (they
@@ -28,6 +36,8 @@ from onewheel_mj.spec import RunSpec
 
 DEFAULT_SIGNALS = ("body_acc", "body_vel", "body_disp", "susp_defl", "force")
 DEFAULT_FLOOR = 0.02  # relative; a 2 % model error per cell
+SIGMAS = ("fixed", "candidate")  # the cells' sigmas: of a reference candidate, or each own
+MAD_TO_SD = 1.4826  # the normal distribution's standard deviation over its median abs. dev.
 
 
 def takes(method: str, option: str) -> bool:
@@ -120,33 +130,69 @@ def cell_stats(values, index=None) -> tuple[float, float]:
     return float(v.mean()), se
 
 
+def cell_values(record: dict, targets: dict[str, TargetTable], cell: tuple,
+                ratios: bool = False) -> tuple[np.ndarray, float]:
+    """A cell's per-seed values in ``record`` and its target (``ratios``: the active methods'
+    cells as ratios to A's on the same seeds, see the module docstring)."""
+    name, method, signal = cell
+    values = np.asarray(record["cells"][name][method][signal], dtype=float)
+    target = targets[name].cells[method][signal]
+    passive = targets[name].cells["A"].get(signal)
+    if ratios and method != "A" and passive:
+        values = values / np.asarray(record["cells"][name]["A"][signal], dtype=float)
+        target = target / passive
+    return values, target
+
+
 def residuals(record: dict, targets: dict[str, TargetTable], chosen: list[tuple],
-              floor: float = DEFAULT_FLOOR, index=None,
-              ratios: bool = False) -> dict[tuple, tuple[float, float]]:
-    """Each cell's (log ratio, sigma) for one candidate's record (``ratios``: see the
-    module docstring)."""
+              floor: float = DEFAULT_FLOOR, index=None, ratios: bool = False,
+              sigmas: dict | None = None) -> dict[tuple, tuple[float, float]]:
+    """Each cell's (log ratio, sigma) for one candidate's record (``ratios``, ``sigmas``:
+    see the module docstring; ``sigmas`` maps a cell to its fixed sigma)."""
     out = {}
-    for name, method, signal in chosen:
-        values = record["cells"][name][method][signal]
-        target = targets[name].cells[method][signal]
-        passive = targets[name].cells["A"].get(signal)
-        if ratios and method != "A" and passive:
-            values = (np.asarray(values, dtype=float)
-                      / np.asarray(record["cells"][name]["A"][signal], dtype=float))
-            target = target / passive
+    for cell in chosen:
+        values, target = cell_values(record, targets, cell, ratios)
         mean, se = cell_stats(values, index)
         if mean <= 0:
-            out[(name, method, signal)] = (math.inf, 1.0)
+            out[cell] = (math.inf, 1.0)
             continue
-        out[(name, method, signal)] = (math.log(mean / target),
-                                       math.sqrt((se / mean) ** 2 + floor ** 2))
+        sigma = sigmas[cell] if sigmas is not None else math.sqrt((se / mean) ** 2
+                                                                  + floor ** 2)
+        out[cell] = (math.log(mean / target), sigma)
     return out
 
 
 def misfit(record: dict, targets: dict[str, TargetTable], chosen: list[tuple],
-           floor: float = DEFAULT_FLOOR, index=None, ratios: bool = False) -> float:
+           floor: float = DEFAULT_FLOOR, index=None, ratios: bool = False,
+           sigmas: dict | None = None) -> float:
     """chi^2 of the chosen cells (inf for a failed candidate)."""
     if "error" in record:
         return math.inf
     return float(sum((r / s) ** 2 for r, s in
-                     residuals(record, targets, chosen, floor, index, ratios).values()))
+                     residuals(record, targets, chosen, floor, index, ratios,
+                               sigmas).values()))
+
+
+def reference_params(unknowns: list[Unknown]) -> dict:
+    """The reference candidate of :func:`fixed_sigmas`: every unknown at the middle of its
+    bounds (the middle choice of a list)."""
+    return {u.name: u.value(0.5) for u in unknowns}
+
+
+def robust_relative_se(values) -> float:
+    """The relative standard error of the mean of ``values`` from their median absolute
+    deviation (0 for fewer than 2 values or a median <= 0)."""
+    v = np.asarray(values, dtype=float)
+    median = float(np.median(v)) if len(v) else 0.0
+    if len(v) < 2 or median <= 0:
+        return 0.0
+    mad = float(np.median(np.abs(v - median)))
+    return MAD_TO_SD * mad / math.sqrt(len(v)) / median
+
+
+def fixed_sigmas(record: dict, targets: dict[str, TargetTable], chosen: list[tuple],
+                 floor: float = DEFAULT_FLOOR, ratios: bool = False) -> dict[tuple, float]:
+    """Per cell sqrt(floor^2 + s^2), s the robust relative standard error
+    (:func:`robust_relative_se`) of the reference candidate's ``record``."""
+    return {cell: math.sqrt(floor ** 2 + robust_relative_se(
+        cell_values(record, targets, cell, ratios)[0]) ** 2) for cell in chosen}

@@ -78,6 +78,19 @@ def minimise(search: Search, unknowns: list[Unknown], optimizer: str = "de",
             raise
 
 
+def check_optimizer(optimizer: str) -> None:
+    """``optimizer`` is known and its package importable (``cma``: the fit extra), before
+    any run: a ParameterError otherwise."""
+    if optimizer not in OPTIMIZERS:
+        raise ParameterError(f"--optimizer {optimizer!r}; choose from {', '.join(OPTIMIZERS)}")
+    if optimizer == "cma":
+        try:
+            import cma  # noqa: F401
+        except ImportError:
+            raise ParameterError("--optimizer cma needs the cma package: "
+                                 "pip install 'onewheel-mj[fit]'") from None
+
+
 def cma_population(n_unknowns: int) -> int:
     """CMA-ES's population: its default 4 + 3 ln n, at least 8 (a batch worth running)."""
     return max(8, 4 + int(3 * math.log(max(n_unknowns, 1))))

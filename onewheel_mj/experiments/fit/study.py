@@ -14,14 +14,15 @@ import math
 from dataclasses import dataclass
 
 from onewheel_mj.errors import ParameterError, is_number
-from onewheel_mj.experiments.batch import Progress, check_seeds
+from onewheel_mj.experiments.batch import Progress, StudyFailed, check_seeds
 from onewheel_mj.experiments.fit import objective, uncertainty
 from onewheel_mj.experiments.fit import profile as prof
-from onewheel_mj.experiments.fit.optimize import OPTIMIZERS, minimise
+from onewheel_mj.experiments.fit.optimize import check_optimizer, minimise
 from onewheel_mj.experiments.fit.ranges import Unknown, parse_unknown
 from onewheel_mj.experiments.fit.search import Search
 from onewheel_mj.experiments.fit.targets import TargetTable, paper_targets, targets_to_dict
 from onewheel_mj.experiments.study import Study, StudyResult, register
+from onewheel_mj.jsonio import _clean
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.runner import check
 from onewheel_mj.spec import RunSpec
@@ -101,6 +102,7 @@ def fit(
     ratios: bool = False,
     profile_budget: int = 0,
     posterior: bool = False,
+    sigma: str = "fixed",
 ) -> dict:
     """Fit ``unknowns`` to the target tables; return the JSON-ready result (:class:`Fit`'s
     plan and execute).
@@ -125,6 +127,10 @@ def fit(
         (:mod:`.profile`; 0: the profile over the search's evaluations). The main fit only.
     posterior : a posterior of the numeric unknowns on a surrogate of the misfit
         (:func:`.uncertainty.posterior`; the fit extra). The main fit only.
+    sigma : {"fixed", "candidate"}
+        The cells' sigmas: those of a reference candidate, every unknown at the middle of
+        its bounds, fixed before the search (default), or each candidate's own seed spread
+        (which forgives a candidate that hunts; :mod:`.objective`).
     state : path of a state file: resumed from if it exists, written after each batch.
 
     Returns
@@ -140,7 +146,8 @@ def fit(
                       seeds=seeds, budget=budget, signals=signals, methods=methods,
                       floor=floor, optimizer=optimizer, cross_validate=cross_validate,
                       options=options, state=state, rng_seed=rng_seed, resamples=resamples,
-                      ratios=ratios, profile_budget=profile_budget, posterior=posterior)
+                      ratios=ratios, profile_budget=profile_budget, posterior=posterior,
+                      sigma=sigma)
     return study.execute(plan, progress, jobs).data
 
 
@@ -168,6 +175,7 @@ class FitPlan:
     ratios: bool
     profile_budget: int
     posterior: bool
+    sigma: str
     chosen: dict
 
     def config(self) -> dict:
@@ -205,13 +213,16 @@ class Fit(Study):
              floor: float = objective.DEFAULT_FLOOR, optimizer: str = "de",
              cross_validate: bool = False, options: dict | None = None, state=None,
              rng_seed: int = 0, resamples: int = 200, ratios: bool = False,
-             profile_budget: int = 0, posterior: bool = False) -> FitPlan:
+             profile_budget: int = 0, posterior: bool = False,
+             sigma: str = "fixed") -> FitPlan:
         spec = spec or RunSpec()
         tables, fit_on, targets = _check_tables(targets or paper_targets(), tables, fit_on)
         seeds = check_seeds(seeds)
         check_cells(targets, signals, methods, floor)
         check_options(targets, methods, options)
         _check_search(optimizer, budget, posterior)
+        if sigma not in objective.SIGMAS:
+            raise ParameterError(f"--sigma {sigma!r}; choose from {', '.join(objective.SIGMAS)}")
         unknowns = check_unknowns(unknowns, spec, targets, options)
         prof.check_per_bin(profile_budget, unknowns)
         chosen = {name: objective.cells(targets, [name], signals, methods) for name in tables}
@@ -221,7 +232,7 @@ class Fit(Study):
                                      f"the chosen signals and methods")
         return FitPlan(spec, unknowns, targets, tables, fit_on, seeds, budget, signals,
                        methods, floor, optimizer, cross_validate, options, state, rng_seed,
-                       resamples, ratios, profile_budget, posterior, chosen)
+                       resamples, ratios, profile_budget, posterior, sigma, chosen)
 
     def execute(self, plan: FitPlan, progress: Progress | None = None, jobs: int = 1,
                 keep_runs: bool = False) -> StudyResult:
@@ -232,9 +243,48 @@ class Fit(Study):
                                             plan.seeds, candidates, plan.options, None, jobs)
 
         memo: dict = {}
-        fits = {" ".join(on): _fit_on(plan, on, i == 0, evaluate, config, memo, progress)
+        reference, sigmas = _reference(plan, evaluate, config, memo, progress)
+
+        def chi2(record, cells, index=None):
+            return objective.misfit(record, plan.targets, cells, plan.floor, index,
+                                    plan.ratios, sigmas)
+
+        fits = {" ".join(on): _fit_on(plan, on, i == 0, evaluate, config, memo, progress,
+                                      chi2)
                 for i, on in enumerate(plan.fits())}
-        return StudyResult(self, _document(plan, fits), {}, plan.seeds)
+        return StudyResult(self, _document(plan, fits, reference, sigmas), {}, plan.seeds)
+
+
+STATE_KIND = "onewheel-mj/fit-state"
+
+
+def _reference(plan: FitPlan, evaluate, config: dict, memo: dict,
+               progress: Progress | None) -> tuple[dict | None, dict | None]:
+    """With ``--sigma fixed``, the reference candidate's parameters and the cells' sigmas
+    from its runs (:func:`.objective.fixed_sigmas`), run once before the search (or taken
+    from the state file, into ``memo``); (None, None) with ``--sigma candidate``."""
+    if plan.sigma != "fixed":
+        return None, None
+    from onewheel_mj.experiments.fit.search import _key, saved_records
+
+    if plan.state:
+        for record in saved_records(plan.state, STATE_KIND, _clean(config)):
+            memo[_key(record["params"])] = record
+    params = objective.reference_params(plan.unknowns)
+    key = _key(params)
+    if key not in memo:
+        if progress:
+            progress("[fit] the reference candidate (every unknown at the middle of its "
+                     "bounds), for the cells' sigmas")
+        try:
+            record = evaluate([params])[0]
+        except StudyFailed as exc:
+            raise StudyFailed(f"--sigma fixed: the reference candidate {params} failed "
+                              f"({exc}); narrow the bounds or use --sigma candidate") from None
+        memo[key] = {"params": params, **record}
+    chosen = [c for name in plan.tables for c in plan.chosen[name]]
+    return params, objective.fixed_sigmas(memo[key], plan.targets, chosen, plan.floor,
+                                          plan.ratios)
 
 
 def _check_tables(targets: dict[str, TargetTable], tables, fit_on):
@@ -274,8 +324,7 @@ def check_options(targets: dict[str, TargetTable], methods, options: dict | None
 
 
 def _check_search(optimizer: str, budget, posterior: bool) -> None:
-    if optimizer not in OPTIMIZERS:
-        raise ParameterError(f"--optimizer {optimizer!r}; choose from {', '.join(OPTIMIZERS)}")
+    check_optimizer(optimizer)
     if not (isinstance(budget, int) and budget >= 1):
         raise ParameterError(f"--budget must be an integer >= 1, got {budget!r}")
     if posterior:
@@ -283,39 +332,43 @@ def _check_search(optimizer: str, budget, posterior: bool) -> None:
 
 
 def _fit_on(plan: FitPlan, on: list[str], main: bool, evaluate, config: dict, memo: dict,
-            progress: Progress | None) -> dict:
+            progress: Progress | None, chi2) -> dict:
     """One search fitted on the tables ``on`` (the ``main`` one resumes from the state file
-    and has the profile and posterior), sharing ``memo``'s evaluations; its summary."""
+    and has the profile and posterior), sharing ``memo``'s evaluations; its summary.
+    ``chi2(record, cells, index=None)`` is the misfit of ``cells``."""
     use = [c for name in on for c in plan.chosen[name]]
 
     def score(record):
-        return objective.misfit(record, plan.targets, use, plan.floor, ratios=plan.ratios)
+        return chi2(record, use)
 
     label = f"[fit on {' '.join(on)}] "
     search = Search(evaluate, score, plan.budget, config, plan.state if main else None,
                     (lambda m: progress(label + m)) if progress else None,
-                    kind="onewheel-mj/fit-state", memo=memo)
+                    kind=STATE_KIND, memo=memo)
     minimise(search, plan.unknowns, plan.optimizer, seed=plan.rng_seed)
     extra = ([], {})
     if main and plan.profile_budget and search.best is not None:
         extra = prof.profile_search(
-            lambda b: Search(evaluate, score, b, config, None, None,
-                             kind="onewheel-mj/fit-state", memo=memo),
+            lambda b: Search(evaluate, score, b, config, None, None, kind=STATE_KIND,
+                             memo=memo),
             plan.unknowns, search.best["params"], plan.profile_budget, plan.rng_seed,
             save=search.save)
-    return _summary(search, plan.unknowns, plan.targets, plan.chosen, use, on, plan.floor,
-                    len(plan.seeds), plan.resamples, plan.rng_seed, plan.ratios, extra,
+    return _summary(search, plan.unknowns, plan.targets, plan.chosen, use, on, chi2,
+                    len(plan.seeds), plan.resamples, plan.rng_seed, extra,
                     plan.posterior and main)
 
 
-def _document(plan: FitPlan, fits: dict) -> dict:
-    """The JSON-ready result: the main fit's summary with the inputs, and the
-    cross-validation's fits."""
+def _document(plan: FitPlan, fits: dict, reference: dict | None,
+              sigmas: dict | None) -> dict:
+    """The JSON-ready result: the main fit's summary with the inputs (with ``--sigma fixed``
+    the reference candidate and the cells' sigmas), and the cross-validation's fits."""
     main = fits[" ".join(plan.fit_on)]
     out = {"schema": SCHEMA, "version": VERSION,
            "unknowns": {u.name: u.bounds() for u in plan.unknowns}, "fit_on": plan.fit_on,
            **main, "signals": list(plan.signals), "methods": plan.methods, "floor": plan.floor,
-           "ratios": plan.ratios,
+           "ratios": plan.ratios, "sigma": plan.sigma,
+           **({"reference": {"params": reference, "sigmas": _nested(sigmas)}}
+              if sigmas is not None else {}),
            "seeds": plan.seeds, "budget": plan.budget, "optimizer": plan.optimizer,
            "spec": plan.spec.to_dict(), "options": plan.options or {}}
     if plan.cross_validate:
@@ -324,11 +377,19 @@ def _document(plan: FitPlan, fits: dict) -> dict:
     return out
 
 
-def _summary(search: Search, unknowns, targets, chosen, use, on, floor, n_seeds, resamples,
-             rng_seed, ratios, extra=((), {}), posterior=False) -> dict:
+def _nested(sigmas: dict) -> dict:
+    """``{(table, method, signal): sigma}`` as ``{table: {method: {signal: sigma}}}``."""
+    out: dict = {}
+    for (name, method, signal), sigma in sigmas.items():
+        out.setdefault(name, {}).setdefault(method, {})[signal] = sigma
+    return out
+
+
+def _summary(search: Search, unknowns, targets, chosen, use, on, chi2, n_seeds, resamples,
+             rng_seed, extra=((), {}), posterior=False) -> dict:
     best = search.best
     history = [{"params": r["params"], "misfit": r["score"],
-                "misfit_by_table": _by_table(r, targets, chosen, floor, ratios)}
+                "misfit_by_table": _by_table(r, targets, chosen, chi2)}
                for r in search.history]
     if best is None:
         return {"best": None, "history": history, "tables": {}, "uncertainty": {},
@@ -340,44 +401,40 @@ def _summary(search: Search, unknowns, targets, chosen, use, on, floor, n_seeds,
         profile["unknowns"].update(prof.summarise(points, unknowns, profile["threshold"]))
         profile["evaluations"] = len(records)
     boot = uncertainty.bootstrap(
-        search.history, unknowns, lambda r, index: objective.misfit(r, targets, use, floor,
-                                                                    index, ratios),
-        n_seeds, resamples, rng_seed)
+        search.history, unknowns, lambda r, index: chi2(r, use, index), n_seeds, resamples,
+        rng_seed)
     return {
         "best": {"params": best["params"], "misfit": best["score"], "cells": len(use),
-                 "dof": dof, "misfit_by_table": _by_table(best, targets, chosen, floor,
-                                                          ratios)},
+                 "dof": dof, "misfit_by_table": _by_table(best, targets, chosen, chi2)},
         "uncertainty": {"profile": profile, "bootstrap": boot,
                         "identified": uncertainty.identified(profile, boot, unknowns),
                         **({"posterior": uncertainty.posterior(
                             search.history + records, unknowns, dof, rng_seed)}
                            if posterior else {})},
         "tables": _tables_of(best, targets, on),
-        "best_by_table": _best_by_table(search.history, targets, chosen, floor, ratios),
+        "best_by_table": _best_by_table(search.history, targets, chosen, chi2),
         "history": history,
         "evaluations": {"run": search.evaluated, "from_state": search.replayed},
     }
 
 
-def _best_by_table(history, targets, chosen, floor, ratios) -> dict:
+def _best_by_table(history, targets, chosen, chi2) -> dict:
     """For each table alone, the evaluated candidate that fits it best and its misfit on
     every table: a cross-validation over the evaluations made (no extra runs; a search of
     its own, ``cross_validate``, may find a better candidate)."""
     out = {}
     for name in targets:
-        scored = [(objective.misfit(r, targets, chosen[name], floor, ratios=ratios), r)
-                  for r in history if "cells" in r]
+        scored = [(chi2(r, chosen[name]), r) for r in history if "cells" in r]
         if not scored:
             continue
         _, record = min(scored, key=lambda pair: pair[0])
         out[name] = {"params": record["params"],
-                     "misfit_by_table": _by_table(record, targets, chosen, floor, ratios)}
+                     "misfit_by_table": _by_table(record, targets, chosen, chi2)}
     return out
 
 
-def _by_table(record, targets, chosen, floor, ratios) -> dict:
-    return {name: objective.misfit(record, targets, chosen[name], floor, ratios=ratios)
-            for name in targets}
+def _by_table(record, targets, chosen, chi2) -> dict:
+    return {name: chi2(record, chosen[name]) for name in targets}
 
 
 def _tables_of(record: dict, targets: dict[str, TargetTable], on: list[str]) -> dict:
