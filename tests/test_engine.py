@@ -167,7 +167,9 @@ def test_a_controller_output_that_is_not_finite_stops_only_its_rig(monkeypatch):
 def test_batches_are_contiguous_at_most_the_cap_and_at_least_one_per_job():
     specs = list(range(600))
     assert [len(b) for b in plan_batches(specs, 1)] == [200, 200, 200]
-    assert [len(b) for b in plan_batches(specs[:10], 4)] == [3, 3, 3, 1]
+    assert [len(b) for b in plan_batches(specs[:10], 4)] == [3, 3, 2, 2]
+    assert [len(b) for b in plan_batches(specs[:513], 2)] == [129, 128, 128, 128]  # 2 rounds
+    assert [len(b) for b in plan_batches(specs[:600], 2)] == [150] * 4
     assert sum(plan_batches(specs[:10], 4), []) == list(range(10))
     assert plan_batches(specs[:1], 8) == [[0]]
 

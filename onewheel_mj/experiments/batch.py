@@ -64,14 +64,20 @@ MAX_BATCH = 256
 
 
 def plan_batches(specs: list[RunSpec], jobs: int) -> list[list[int]]:
-    """The specs' indices split into batches: contiguous runs of at most :data:`MAX_BATCH`,
-    at least ``jobs`` of them when there are that many specs (one per worker)."""
+    """The specs' indices split into contiguous batches of at most :data:`MAX_BATCH` and
+    sizes that differ by at most one: at least ``jobs`` batches when there are that many
+    specs (one per worker), and with ``jobs > 1`` a whole multiple of ``jobs``, so that no
+    worker idles through the last round (768 runs, a fit's CMA-ES generation, on 2 workers
+    were 3 batches of 256: one worker ran the third alone, 23 % of the pool idle)."""
     n = len(specs)
     if n == 0:
         return []
     count = max(min(jobs, n), -(-n // MAX_BATCH))
-    size = -(-n // count)
-    return [list(range(i, min(i + size, n))) for i in range(0, n, size)]
+    if jobs > 1:
+        count = min(n, -(-count // jobs) * jobs)
+    size, extra = divmod(n, count)
+    starts = [k * size + min(k, extra) for k in range(count + 1)]
+    return [list(range(starts[k], starts[k + 1])) for k in range(count)]
 
 
 def run_batch_of(specs: list[RunSpec]) -> list[RunResult]:
