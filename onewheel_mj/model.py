@@ -189,6 +189,12 @@ def build_model(spec: RunSpec | None = None, /, *, rig: RigParams | None = None,
             compiled = mj_spec.compile()
     else:
         compiled = mj_spec.compile()
+    if compiled.npair == 0 and not (compiled.geom_contype | compiled.geom_conaffinity).any():
+        # Nothing can collide (every friction mode but contact: its bushings and pairs are
+        # gone): MuJoCo's collision stage finds no contact in every RK4 stage of every step.
+        # Skipping it gives the same numbers, bit for bit, 8 % sooner (bare mj_step at 5 ms
+        # with Coulomb friction: 14.3 against 13.1 us).
+        compiled.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
     write_tag(compiled, rig, model)
     return compiled
 
