@@ -11,18 +11,28 @@ all cases alike; the ratios are what to read, not the seconds):
   ratios to the MuJoCo run of the same method.
 * ``compare``: the default ``onewheel compare`` (A-D, every variant, ``--jobs`` workers),
   each repeat in a fresh process with the ODE implementation set, alternating the two;
-  medians of wall time and their ratio.
+  medians of wall time and their ratio. With ``--baseline REF`` a third arm runs the
+  compare of the code at git commit REF (a temporary ``git worktree`` of this checkout,
+  imported through PYTHONPATH in this environment), in turn with the others: issue 20's
+  "2.5x faster than today's" against the code of the day it was filed (``4dde7a3^``, the
+  commit before the compiled ODE), not against today's code with scipy's stepper, which
+  has every other speed-up since. Each arm's CPU seconds (the process and its workers)
+  are reported beside the wall time: they hardly depend on the machine's load.
 
 Usage::
 
     python scripts/bench_ode.py                  # runs x5, compare x1 (several minutes)
     python scripts/bench_ode.py --repeats 3 --compare-repeats 0
+    python scripts/bench_ode.py --repeats 1 --compare-repeats 3 --baseline '4dde7a3^'
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -82,33 +92,77 @@ def bench_runs(repeats: int) -> dict:
     return out
 
 
-def bench_compare(repeats: int, jobs: int) -> dict:
-    """Wall seconds of the default compare, compiled and scipy ODE, alternating."""
-    times: dict[str, list[float]] = {"compiled": [], "scipy": []}
+@contextlib.contextmanager
+def worktree(ref: str | None):
+    """A temporary git worktree of this checkout at ``ref`` (None: nothing), removed after."""
+    if ref is None:
+        yield None
+        return
+    root = Path(__file__).resolve().parent.parent
     with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "baseline"
+        subprocess.run(["git", "-C", str(root), "worktree", "add", "--detach", "-q", str(path),
+                        ref], check=True)
+        try:
+            yield path
+        finally:
+            subprocess.run(["git", "-C", str(root), "worktree", "remove", "--force",
+                            str(path)], check=False)
+
+
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def bench_compare(repeats: int, jobs: int, baseline: str | None = None) -> dict:
+    """Wall and CPU seconds of the default compare: compiled and scipy ODE (and the code at
+    git commit ``baseline``), each repeat in a rotated order; medians and speed-ups."""
+    arms = ["compiled", "scipy"] + (["baseline"] if baseline else [])
+    wall: dict[str, list[float]] = {arm: [] for arm in arms}
+    cpu: dict[str, list[float]] = {arm: [] for arm in arms}
+    with worktree(baseline) as base, tempfile.TemporaryDirectory() as tmp:
         for r in range(repeats):
-            for impl in (("compiled", "scipy") if r % 2 == 0 else ("scipy", "compiled")):
-                out = Path(tmp) / f"compare_{impl}_{r}.json"
-                command = [sys.executable, "-c", COMPARE_CHILD, impl, "compare", "--quiet",
-                           "--jobs", str(jobs), "--json", str(out)]
-                start = time.perf_counter()
-                subprocess.run(command, check=True, stdout=subprocess.DEVNULL, cwd=tmp)
-                times[impl].append(time.perf_counter() - start)
-    medians = {impl: statistics.median(values) for impl, values in times.items()}
-    return {"median_s": medians, "speedup": medians["scipy"] / medians["compiled"],
-            "repeats": repeats, "jobs": jobs}
+            for arm in arms[r % len(arms):] + arms[:r % len(arms)]:
+                out = Path(tmp) / f"compare_{arm}_{r}.json"
+                args = ["compare", "--quiet", "--jobs", str(jobs), "--json", str(out)]
+                env = dict(os.environ)
+                if arm == "baseline":
+                    env["PYTHONPATH"] = str(base)
+                    command = [sys.executable, "-c", "import sys\nfrom onewheel_mj.cli import "
+                               "main\nsys.exit(main(sys.argv[1:]))\n", *args]
+                else:
+                    command = [sys.executable, "-c", COMPARE_CHILD, arm, *args]
+                start, cpu0 = time.perf_counter(), _children_cpu()
+                subprocess.run(command, check=True, stdout=subprocess.DEVNULL, cwd=tmp, env=env)
+                wall[arm].append(time.perf_counter() - start)
+                cpu[arm].append(_children_cpu() - cpu0)
+    medians = {arm: statistics.median(values) for arm, values in wall.items()}
+    cpus = {arm: statistics.median(values) for arm, values in cpu.items()}
+    out = {"median_s": medians, "median_cpu_s": cpus,
+           "speedup": medians["scipy"] / medians["compiled"],
+           "cpu_speedup": cpus["scipy"] / cpus["compiled"], "repeats": repeats, "jobs": jobs}
+    if baseline:
+        out.update(baseline=baseline,
+                   speedup_vs_baseline=medians["baseline"] / medians["compiled"],
+                   cpu_speedup_vs_baseline=cpus["baseline"] / cpus["compiled"])
+    return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--repeats", type=int, default=5, help="repeats of each run case")
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="repeats of each run case (0: skip)")
     parser.add_argument("--compare-repeats", type=int, default=1,
                         help="repeats of each compare (0: skip)")
     parser.add_argument("--jobs", type=int, default=2, help="compare's worker processes")
+    parser.add_argument("--baseline", metavar="REF",
+                        help="also time the compare of the code at git commit REF (issue 20: "
+                             "'4dde7a3^', before the compiled ODE)")
     args = parser.parse_args()
-    if args.repeats < 1 or args.compare_repeats < 0 or args.jobs < 1:
-        raise SystemExit("--repeats and --jobs must be >= 1, --compare-repeats >= 0")
-    report = {"runs": bench_runs(args.repeats)}
+    if args.repeats < 0 or args.compare_repeats < 0 or args.jobs < 1:
+        raise SystemExit("--jobs must be >= 1, --repeats and --compare-repeats >= 0")
+    report = {"runs": bench_runs(args.repeats)} if args.repeats else {"runs": {}}
     for method, rows in report["runs"].items():
         print(f"Method {method} (12 s run, median of {args.repeats}):")
         for label, row in rows.items():
@@ -118,7 +172,13 @@ def main() -> None:
         c = report["compare"]
         print(f"compare (default, --jobs {args.jobs}, median of {args.compare_repeats}): "
               f"compiled {c['median_s']['compiled']:.1f} s, scipy {c['median_s']['scipy']:.1f} s, "
-              f"{c['speedup']:.2f}x faster")
+              f"{c['speedup']:.2f}x faster (CPU {c['cpu_speedup']:.2f}x)")
+        if args.baseline:
+            print(f"  against {args.baseline}: {c['median_s']['baseline']:.1f} s, "
+                  f"{c['speedup_vs_baseline']:.2f}x faster (CPU "
+                  f"{c['median_cpu_s']['baseline']:.1f} s against "
+                  f"{c['median_cpu_s']['compiled']:.1f} s, "
+                  f"{c['cpu_speedup_vs_baseline']:.2f}x)")
     print(json.dumps(report, indent=1))
 
 

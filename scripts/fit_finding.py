@@ -1,7 +1,8 @@
 """Which cells of the target tables no evaluated candidate reaches (issue 19's finding).
 
     python scripts/fit_finding.py FIT.state [--screen SENSITIVITY.json] [--markdown]
-                                  [--sigma candidate|fixed] [--rig-out RIG.json --command C]
+                                  [--sigma fixed|median|candidate]
+                                  [--rig-out RIG.json --command C]
 
 Reads a fit's state file (every evaluated candidate's per-seed cells) and prints, per
 cell of the paper's Tables 2 and 3 (absolute cells; B/A, C/A, D/A of z1'' on the same
@@ -12,11 +13,13 @@ paper value lies outside that range is *not reached* by any candidate evaluated.
 --screen, the two unknowns of largest Morris mu* on that cell (and their signed mu: the
 direction of the move over the bounds) from ``onewheel sensitivity --json``.
 
-``--sigma fixed`` ranks the candidates by a chi^2 whose cell sigmas are the same for every
-candidate: sqrt(floor^2 + s^2), s the median over the candidates of the cell's relative
-standard error. The fit's own chi^2 (``candidate``) weighs each candidate's cells by its
-own seed spread, so a candidate that hunts on one seed of eight (a limit cycle: a large
-mean and a larger spread) is forgiven its residuals; the fixed sigmas do not forgive it.
+``--sigma`` chooses the cells' sigmas of the ranking. ``fixed`` (the default) is the fit's
+own since ``fit --sigma fixed``: the reference candidate's, which such a state holds.
+``median`` is the same for every candidate too, sqrt(floor^2 + s^2) with s the median over
+the candidates of the cell's relative standard error: for a state made before ``--sigma``
+(or with ``--sigma candidate``), whose own chi^2 (``candidate``) weighs each candidate's
+cells by its own seed spread, so that a candidate that hunts on one seed of eight (a limit
+cycle: a large mean and a larger spread) is forgiven its residuals.
 
 ``--rig-out`` writes the best candidate of that ranking as a rig file that ``--rig fitted``
 reads (the fit's spec, the candidate's parameters and chi^2, the tables' bandwidths), with
@@ -32,7 +35,9 @@ import math
 import numpy as np
 
 from onewheel_mj.experiments.fit import objective
+from onewheel_mj.experiments.fit.ranges import unknowns_from_bounds
 from onewheel_mj.experiments.fit.targets import paper_targets
+from onewheel_mj.spec import RunSpec
 
 SIGNALS = ("body_acc", "body_vel", "body_disp", "susp_defl", "force")
 
@@ -56,7 +61,7 @@ def target_of(targets, table: str, method: str, signal: str, ratio) -> float:
     return cells[method][signal] / (cells[method][ratio] if ratio else 1.0)
 
 
-def fixed_sigmas(history, targets, chosen, floor: float = objective.DEFAULT_FLOOR) -> dict:
+def median_sigmas(history, targets, chosen, floor: float = objective.DEFAULT_FLOOR) -> dict:
     """Per cell sqrt(floor^2 + s^2), s the median relative standard error over candidates."""
     out = {}
     for cell in chosen:
@@ -69,20 +74,14 @@ def fixed_sigmas(history, targets, chosen, floor: float = objective.DEFAULT_FLOO
     return out
 
 
-def fixed_misfit(record, targets, chosen, sigmas) -> float:
-    """chi^2 with the candidate-independent sigmas of :func:`fixed_sigmas`."""
-    residuals = objective.residuals(record, targets, chosen)
-    return float(sum((r / sigmas[cell]) ** 2 for cell, (r, _) in residuals.items()))
-
-
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("state")
     p.add_argument("--screen")
     p.add_argument("--markdown", action="store_true")
-    p.add_argument("--sigma", choices=("candidate", "fixed"), default="candidate",
-                   help="cell sigmas: each candidate's own seed spread (the fit's chi^2) or "
-                        "the same for every candidate")
+    p.add_argument("--sigma", choices=("fixed", "median", "candidate"), default="fixed",
+                   help="cell sigmas: the fit's reference candidate's (default), the median "
+                        "over the candidates, or each candidate's own seed spread")
     p.add_argument("--rig-out", metavar="RIG.json")
     p.add_argument("--command", default="", help="with --rig-out: what made the state")
     args = p.parse_args()
@@ -90,11 +89,18 @@ def main() -> None:
     history = [r for r in state["history"] if "cells" in r]
     targets = paper_targets()
     chosen = objective.cells(targets, list(targets), SIGNALS)
-    if args.sigma == "fixed":
-        sigmas = fixed_sigmas(history, targets, chosen)
-        scored = [(fixed_misfit(r, targets, chosen, sigmas), r) for r in history]
-    else:
-        scored = [(objective.misfit(r, targets, chosen), r) for r in history]
+    sigmas = None
+    if args.sigma == "median":
+        sigmas = median_sigmas(history, targets, chosen)
+    elif args.sigma == "fixed":
+        spec = RunSpec.from_dict(state["config"]["spec"])
+        reference = objective.reference_record(
+            history, unknowns_from_bounds(state["config"]["unknowns"], spec))
+        if reference is None:
+            raise SystemExit(f"{args.state} holds no reference candidate (a fit made before "
+                             f"--sigma or with --sigma candidate): use --sigma median")
+        sigmas = objective.fixed_sigmas(reference, targets, chosen)
+    scored = [(objective.misfit(r, targets, chosen, sigmas=sigmas), r) for r in history]
     chi2, best = min(scored, key=lambda pair: pair[0])
     dof = len(chosen) - sum(isinstance(v, float) for v in best["params"].values())
     screen = json.load(open(args.screen))["morris"]["indices"] if args.screen else {}

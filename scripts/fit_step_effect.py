@@ -3,6 +3,7 @@
 may serve for screening if its effect on the misfit is measured and stated").
 
     python scripts/fit_step_effect.py FIT.state [--best 8] [--spread 8] [--timestep 0.0005]
+                                      [--sigma fixed|candidate]
 
 Reads a fit's state file (its spec, unknowns, seeds and every evaluated candidate's per-seed
 cells, computed at the fit's step), re-runs the ``--best`` lowest-chi^2 candidates and
@@ -10,7 +11,9 @@ cells, computed at the fit's step), re-runs the ``--best`` lowest-chi^2 candidat
 divides every dead time on a 2.5 ms or 1 ms grid), on the same seeds, and prints for each
 candidate chi^2 at both steps, their difference and the largest change of a cell in units of
 its sigma, then the Spearman rank correlation of chi^2 over the re-run candidates. Writes a
-JSON with ``--json``.
+JSON with ``--json``. chi^2 is the fit's: ``--sigma fixed`` (the default) weighs the cells
+with the reference candidate's sigmas, which the state holds (a fit made with ``fit --sigma
+fixed``); ``--sigma candidate`` with each candidate's own, as fits before ``--sigma`` did.
 """
 
 from __future__ import annotations
@@ -27,24 +30,11 @@ import numpy as np
 from scipy.stats import spearmanr
 
 from onewheel_mj.experiments.fit import objective
-from onewheel_mj.experiments.fit.ranges import Unknown
+from onewheel_mj.experiments.fit.ranges import unknowns_from_bounds
 from onewheel_mj.experiments.fit.targets import load_targets
 from onewheel_mj.spec import RunSpec
 
 SIGNALS = ("body_acc", "body_vel", "body_disp", "susp_defl", "force")
-
-
-def _unknowns(config: dict, spec: RunSpec) -> list[Unknown]:
-    from onewheel_mj.experiments.fit.ranges import parse_unknown
-
-    out = []
-    for name, bounds in config["unknowns"].items():
-        if all(isinstance(b, int | float) for b in bounds) and len(bounds) == 2:
-            text = f"{name}={bounds[0]!r}..{bounds[1]!r}"
-        else:
-            text = f"{name}={','.join(str(b) for b in bounds)}"
-        out.append(parse_unknown(text, spec))
-    return out
 
 
 def _pick(scored: list, best: int, spread: int) -> list:
@@ -65,6 +55,7 @@ def main() -> int:
     p.add_argument("--timestep", type=float, default=5e-4)
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--json", metavar="PATH")
+    p.add_argument("--sigma", choices=("fixed", "candidate"), default="fixed")
     args = p.parse_args()
     state = json.load(open(args.state))
     config = state["config"]
@@ -73,22 +64,29 @@ def main() -> int:
         path = Path(tmp) / "targets.json"
         path.write_text(json.dumps(config["targets"]))
         targets = load_targets(path)
-    unknowns = _unknowns(config, base)
+    unknowns = unknowns_from_bounds(config["unknowns"], base)
     seeds = list(config["seeds"])
     chosen = objective.cells(targets, list(config["tables"]), SIGNALS)
     history = [r for r in state["history"] if "cells" in r]
-    scored = [(objective.misfit(r, targets, chosen), r) for r in history]
+    sigmas = None
+    if args.sigma == "fixed":
+        reference = objective.reference_record(history, unknowns)
+        if reference is None:
+            raise SystemExit(f"{args.state} holds no reference candidate (a fit made with "
+                             f"--sigma candidate or before --sigma): use --sigma candidate")
+        sigmas = objective.fixed_sigmas(reference, targets, chosen)
+    scored = [(objective.misfit(r, targets, chosen, sigmas=sigmas), r) for r in history]
     picked = _pick(scored, args.best, args.spread)
     fine = replace(base, model=replace(base.model, timestep=args.timestep))
     records = objective.run_candidates(fine, targets, unknowns, seeds,
                                        [r["params"] for _, r in picked], None, None, args.jobs)
     rows = []
     for (chi2_coarse, coarse), rec in zip(picked, records, strict=True):
-        chi2_fine = objective.misfit(rec, targets, chosen)
+        chi2_fine = objective.misfit(rec, targets, chosen, sigmas=sigmas)
         worst = 0.0
         if "error" not in rec:
-            rc = objective.residuals(coarse, targets, chosen)
-            rf = objective.residuals(rec, targets, chosen)
+            rc = objective.residuals(coarse, targets, chosen, sigmas=sigmas)
+            rf = objective.residuals(rec, targets, chosen, sigmas=sigmas)
             worst = max(abs(rc[k][0] - rf[k][0]) / rf[k][1] for k in rf)
         rows.append({"params": coarse["params"], "chi2_screen": chi2_coarse,
                      "chi2_fine": chi2_fine, "largest_cell_shift_sigma": worst})
@@ -105,7 +103,8 @@ def main() -> int:
         with atomic_file(args.json) as tmp:
             tmp.write_text(json.dumps({"state": args.state,
                                        "screen_timestep": base.model.timestep,
-                                       "fine_timestep": args.timestep, "rows": rows,
+                                       "fine_timestep": args.timestep, "sigma": args.sigma,
+                                       "rows": rows,
                                        "spearman": rho}, indent=2))
     return 0
 

@@ -179,6 +179,16 @@ def reference_params(unknowns: list[Unknown]) -> dict:
     return {u.name: u.value(0.5) for u in unknowns}
 
 
+def reference_record(history: list[dict], unknowns: list[Unknown]) -> dict | None:
+    """The reference candidate's record among a saved fit's evaluations (a state file's
+    history), or None (a fit made with ``--sigma candidate`` or before ``--sigma``)."""
+    want = reference_params(unknowns)
+    for record in history:
+        if "cells" in record and record.get("params") == want:
+            return record
+    return None
+
+
 def robust_relative_se(values) -> float:
     """The relative standard error of the mean of ``values`` from their median absolute
     deviation (0 for fewer than 2 values or a median <= 0)."""

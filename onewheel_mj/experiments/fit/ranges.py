@@ -227,3 +227,17 @@ def _variation(name: str, path: str, low: float, high: float, step: float | None
         raise ParameterError(f"{where}: {path} holds an integer; give integer bounds "
                              f"(got {low:g}..{high:g})")
     return Unknown(name, path, low, high, step=step, integer=integer)
+
+
+def unknowns_from_bounds(bounds: dict, spec: RunSpec) -> list[Unknown]:
+    """The unknowns of a fit's JSON or state (``{name: [low, high] or [choices...]}``, as
+    :meth:`Unknown.bounds` writes them), parsed again against ``spec``."""
+    out = []
+    for name, values in bounds.items():
+        if len(values) == 2 and all(isinstance(b, int | float) and not isinstance(b, bool)
+                                    for b in values):
+            text = f"{name}={values[0]!r}..{values[1]!r}"
+        else:
+            text = f"{name}={','.join(str(b) for b in values)}"
+        out.append(parse_unknown(text, spec))
+    return out
