@@ -364,6 +364,80 @@ def test_bad_command_line_exits_2_with_one_line_before_any_work(argv, named, tmp
     assert os.listdir(tmp_path) == []
 
 
+# Generated from the parser: every option of every subcommand that takes a typed value or a
+# choice, given a value of the wrong kind ("x", or a choice that is not one), and every float
+# option given "nan", which argparse takes and the command must refuse. Each command line
+# has the options its subcommand requires, so the bad value is what is refused.
+REQUIRED = {"sweep": ["--param", "g_d", "--values", "1"], "render": ["--out", "r.png"],
+            "tune": ["--method", "B"], "montecarlo": ["--method", "B", "--vary",
+                                                      "body_mass=+-5%"],
+            "replay": ["r.rrd"], "plot": ["r.json"]}
+NAN_FREE = ("replay", "plot")  # their file is read first (and missing here)
+
+
+def _generated_cases() -> list[tuple[list[str], str]]:
+    import argparse
+
+    from onewheel_mj.cli import build_parser
+
+    parser = build_parser()
+    subcommands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    cases = []
+    for name, sub in subcommands.choices.items():
+        base = REQUIRED.get(name, [])
+        for action in sub._actions:
+            if not action.option_strings or action.nargs == 0:
+                continue
+            option = max(action.option_strings, key=len)
+            if action.choices is not None:
+                cases.append(([name, option, "bogus-choice", *base], option))
+                continue
+            if action.type is None:
+                continue
+            try:
+                action.type("x")
+            except Exception:  # noqa: BLE001 (what argparse turns into its usage error)
+                cases.append(([name, option, "x", *base], option))
+            if action.type is float and name not in NAN_FREE:
+                cases.append(([name, option, "nan", *base], option))
+    return cases
+
+
+GENERATED_CASES = _generated_cases()
+
+
+@pytest.mark.parametrize(("argv", "option"), GENERATED_CASES,
+                         ids=[" ".join(c[0][:3]) for c in GENERATED_CASES])
+def test_every_typed_option_refuses_a_value_of_the_wrong_kind(argv, option, tmp_path,
+                                                              monkeypatch):
+    """Exit 2, no traceback, one error line that names the option (as --name or name; a
+    deprecated alias's warning may come before it), nothing written and no work started."""
+    monkeypatch.chdir(tmp_path)
+    _forbid_work(monkeypatch)
+    code, out, err = _run_cli(argv)
+    lines = [line for line in err.strip().splitlines() if "warning:" not in line]
+    assert code == 2, (code, err)
+    assert "Traceback" not in err
+    key = option.lstrip("-")
+    assert key in lines[-1] or key.replace("-", "_") in lines[-1], lines
+    assert len([line for line in lines if line.startswith("onewheel")]) == 1, lines
+    assert os.listdir(tmp_path) == []
+
+
+def test_the_generated_table_covers_every_subcommand():
+    """Every subcommand but replay (a path and flags, no typed value) has generated cases,
+    and the generated table is larger than the hand-written one."""
+    import argparse
+
+    from onewheel_mj.cli import build_parser
+
+    parser = build_parser()
+    subcommands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    covered = {argv[0] for argv, _ in GENERATED_CASES}
+    assert covered == set(subcommands.choices) - {"replay"}
+    assert len(GENERATED_CASES) > len(CLI_CASES)
+
+
 def _tiny(**kwargs):
     return onewheel_mj.run(duration=0.1, settle=0.0, **kwargs)
 
@@ -510,7 +584,7 @@ def test_a_closed_environment_says_so_on_step_and_reset():
 
 if __name__ == "__main__":  # docs/reliability.md's counts
     print(f"{len(CLI_CASES)} command lines, {len(FILE_CASES)} files and {len(API_CASES)} API "
-          f"calls")
+          f"calls; {len(GENERATED_CASES)} command lines generated from the parser")
 
 
 def test_jobs_above_the_cores_are_cut_to_them_with_one_line(capsys):

@@ -45,9 +45,16 @@ DEFAULT_AMPLITUDE = "kept"  # the paper's protocol for Table 3
 GIVEN = object()  # the amplitude protocol "given": no calibration
 
 
-def check_bandwidths(bandwidths) -> list[float]:
-    """The bandwidths as floats, each checked as the random excitation checks it."""
-    return [float(RandomExcitation(bandwidth=bw).bandwidth) for bw in bandwidths]
+def check_bandwidths(bandwidths, what: str = "--bandwidths") -> list[float]:
+    """The bandwidths as floats, each checked as the random excitation checks it (a
+    ParameterError naming ``what``, the option that gave them)."""
+    out = []
+    for bw in bandwidths:
+        try:
+            out.append(float(RandomExcitation(bandwidth=bw).bandwidth))
+        except ParameterError as exc:
+            raise ParameterError(f"{what} {bw!r}: {exc}") from None
+    return out
 
 
 def reproduce(
@@ -135,7 +142,7 @@ class Reproduce(Study):
         if amplitude not in AMPLITUDE_PROTOCOLS:
             raise ParameterError(f"amplitude protocol {amplitude!r}; choose from "
                                  f"{', '.join(AMPLITUDE_PROTOCOLS)}")
-        bandwidths = check_bandwidths(bandwidths)
+        bandwidths = check_bandwidths(bandwidths, "bandwidths")
         seeds = check_seeds(seeds)
         methods, options = check_methods(spec, methods, options, build=False)
         changes_at = {float(bw): dict(c) for bw, c in (changes_at or {}).items()}

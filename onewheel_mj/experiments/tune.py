@@ -186,9 +186,10 @@ class Tune(Study):
 
         objective = check_objective(objective)
         spec = spec or RunSpec()
-        bandwidth = check_bandwidths([bandwidth])[0]
+        bandwidth = check_bandwidths([bandwidth], "--bandwidth")[0]
         if robustness_bandwidth is not None:
-            robustness_bandwidth = check_bandwidths([robustness_bandwidth])[0]
+            robustness_bandwidth = check_bandwidths([robustness_bandwidth],
+                                                    "--robustness-bandwidth")[0]
         seeds = check_seeds(seeds)
         if optimizer not in OPTIMIZERS:
             raise ParameterError(f"--optimizer {optimizer!r}; choose from "

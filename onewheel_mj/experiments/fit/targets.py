@@ -50,7 +50,7 @@ def _check_cells(tables: dict[str, TargetTable], where: str) -> dict[str, Target
         raise ParameterError(f"{where}: no tables")
     for table in tables.values():
         try:
-            check_bandwidths([table.bandwidth])
+            check_bandwidths([table.bandwidth], "bandwidth")
         except ParameterError as exc:
             raise ParameterError(f"{where}: table {table.name}: {exc}") from None
         if "A" not in table.cells:
