@@ -81,6 +81,9 @@ class FrictionConfig:
 
     mode: ClassVar[str]
     backends: ClassVar[tuple[str, ...]] = ("mujoco",)
+    # The coarsest physics step the ``auto`` timestep may take in this mode (None: no limit
+    # of the mode's own; onewheel_mj.spec.model.physics_step).
+    max_auto_step: ClassVar[float | None] = None
 
     def __new__(cls, *args, **kwargs):
         if cls is FrictionConfig:
@@ -290,6 +293,9 @@ class ContactFriction(FrictionConfig):
     coefficient ``mu``: real MuJoCo contacts, sliding friction ``2 mu preload`` per mass."""
 
     mode: ClassVar[str] = "contact"
+    # The pairs' solref time constant (2 ms, the MJCF) must be at least two steps, or
+    # MuJoCo raises it to two steps and the contacts soften with the step: 1 ms at most.
+    max_auto_step: ClassVar[float | None] = 1e-3
     mu: float = DEFAULT_MU  # bushing-pole friction coefficient
     preload: float = 0.0  # N, normal force per bushing
 

@@ -85,7 +85,8 @@ def build_spec(rig: RigParams, settings: ModelSettings) -> mujoco.MjSpec:
     p = rig
     act = p.actuator
     spec = _template(type(settings.friction))
-    spec.option.timestep = settings.timestep
+    h = settings.step(act.dead_time)
+    spec.option.timestep = h
     spec.option.integrator = INTEGRATOR_ENUMS[settings.integrator]
     for key, value in settings.solver:
         if key in SOLVER_ENUMS:
@@ -107,7 +108,7 @@ def build_spec(rig: RigParams, settings: ModelSettings) -> mujoco.MjSpec:
         # constraint (MuJoCo wants timeconst >= 2 timesteps).
         susp.limited = mujoco.mjtLimited.mjLIMITED_TRUE
         susp.range = np.array([-settings.susp_travel, settings.susp_travel])
-        susp.solref_limit = np.array([max(STOP_TIMECONST, 2 * settings.timestep), 1.0])
+        susp.solref_limit = np.array([max(STOP_TIMECONST, 2 * h), 1.0])
 
     if settings.spring == "native" and p.susp_extra_stiffness > 0:
         extra = spec.add_tendon()
@@ -124,8 +125,8 @@ def build_spec(rig: RigParams, settings: ModelSettings) -> mujoco.MjSpec:
     # accumulated rounding; at exactly t - dead_time it picks the sample one step too old about
     # half the time after ~0.5 s (measured: 18964 of 40000 steps). Half a step of margin makes it
     # select the sample pushed exactly dead_time ago, every step.
-    cyl.delay = act.dead_time - 0.5 * settings.timestep if act.dead_time > 0 else 0.0
-    cyl.nsample = int(round(act.dead_time / settings.timestep)) + 2 if act.dead_time > 0 else 0
+    cyl.delay = act.dead_time - 0.5 * h if act.dead_time > 0 else 0.0
+    cyl.nsample = int(round(act.dead_time / h)) + 2 if act.dead_time > 0 else 0
     if settings.actuator == "bare":
         cyl.dyntype = mujoco.mjtDyn.mjDYN_NONE
         cyl.actdim = 0
@@ -182,7 +183,7 @@ def build_model(spec: RunSpec | None = None, /, *, rig: RigParams | None = None,
     if not isinstance(rig, RigParams) or not isinstance(model, ModelSettings):
         raise TypeError(f"build_model takes a RunSpec, or a RigParams and a ModelSettings; got "
                         f"{type(rig).__name__} and {type(model).__name__}")
-    validate_timestep(model.timestep, rig.actuator.dead_time)
+    validate_timestep(model.timestep, rig.actuator.dead_time, model.friction.max_auto_step)
     mj_spec = build_spec(rig, model)
     if python_installed():
         with suspended():

@@ -331,7 +331,8 @@ def run_meta(spec: RunSpec, method: str, excitation: str, callbacks_impl: str | 
         "road_rms": getattr(spec.excitation, "road_rms", None),
         "settle": spec.settle,
         "duration": spec.duration,
-        "timestep": spec.model.timestep if spec.backend == "mujoco" else None,
+        "timestep": (spec.model.step(spec.rig.actuator.dead_time) if spec.backend == "mujoco"
+                     else None),
         "callbacks": callbacks_impl,
     }
 

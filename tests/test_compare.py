@@ -49,18 +49,19 @@ def by_name(result: dict, method: str = "A") -> dict:
 
 
 def test_frictionless_rig_and_contact_at_zero_preload_match_the_3dof_ode_at_the_default_step():
-    """2e-5 of RMS z1 for the frictionless rig, 2e-4 with the contact bushings at zero
-    preload (measured 7.0e-6 and 6.0e-5 under the default RK4 at 1 ms): about three times
-    the measured error, which is deterministic; the margin is for arithmetic reordered by
-    another numpy or compiler, not for noise. The spring's kinks at +-a, not the step, set
-    this floor (RK4 at 0.5 ms measures 2.1e-6, not 16 times less)."""
+    """4e-4 of RMS z1 for the frictionless rig, 2e-4 with the contact bushings at zero
+    preload (measured 1.35e-4 under the default RK4 at the auto step, 5/3 ms here, and
+    6.0e-5 at contact's auto step, 1 ms): about three times the measured error, which is
+    deterministic; the margin is for arithmetic reordered by another numpy or compiler, not
+    for noise. At 1 ms the rig measured 7.0e-6, where the spring's kinks at +-a, not the
+    step, set the floor (RK4 at 0.5 ms measures 2.1e-6, not 16 times less)."""
     result = compare(RunSpec(), ["A"], variants=rows("ode3", "mujoco none", "mujoco contact 0N"),
                      seeds=[0])
     e = by_name(result)
     print(f"\nz1 difference from the ODE: rig {e['mujoco none']['diff_vs_ode3']['body_disp']:.2e}"
           f", contact 0 N {e['mujoco contact 0N']['diff_vs_ode3']['body_disp']:.2e}")
     assert e["ode3"]["diff_vs_ode3"] == {"body_disp": 0.0, "body_acc": 0.0}
-    assert e["mujoco none"]["diff_vs_ode3"]["body_disp"] < 2e-5
+    assert e["mujoco none"]["diff_vs_ode3"]["body_disp"] < 4e-4
     # Bushings touching the poles without preload add almost no friction: with the faded-in
     # excitation, 3 of 1000 samples show a contact force on the body (peak 1.31 N, RMS
     # 0.047 N on seed 0), against 10 N for the lightest study level.
@@ -71,6 +72,7 @@ def test_frictionless_rig_and_contact_at_zero_preload_match_the_3dof_ode_at_the_
 @pytest.mark.parametrize("setting,bound", [
     (dict(integrator="implicitfast", timestep=5e-4), 0.0085),   # measured 0.741 %
     (dict(integrator="implicitfast", timestep=2.5e-4), 0.0043),  # measured 0.370 %
+    (dict(integrator="RK4", timestep=1e-3), 2e-5),               # measured 7.0e-6
     (dict(integrator="RK4", timestep=5e-4), 6e-6),               # measured 2.1e-6
 ])
 def test_frictionless_rig_matches_the_3dof_ode_at_other_integrators_and_steps(setting, bound):

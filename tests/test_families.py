@@ -239,6 +239,8 @@ FAMILIES = {
 
 
 def _run(backend: str, act: ActuatorParams, **kwargs) -> dict:
+    if backend == "mujoco":  # the step these tolerances were measured at, not the default's
+        kwargs = {"timestep": 1e-3, **kwargs}
     result = onewheel_mj.run(method="D", backend=backend, seed=0, settle=1.0, duration=4.0,
                              params=RigParams(actuator=act), **kwargs)
     assert result.diverged is None

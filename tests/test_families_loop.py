@@ -23,6 +23,7 @@ from onewheel_mj.spec import CONTROL_DT, RunSpec
 from onewheel_mj.vibrator import foh_lag, through_vibrator
 
 RUN = dict(seed=0, settle=1.0, duration=4.0)
+MJ_STEP = dict(timestep=1e-3)  # the MuJoCo step the agreement tolerances were measured at
 
 
 def _relative(a: np.ndarray, b: np.ndarray) -> float:
@@ -137,9 +138,9 @@ def test_the_control_period_agrees_mujoco_with_the_ode_on_the_batch_and_alone():
     1.5e-5 and 7e-6), and the batch the one-rig loop (Python callbacks) bit for bit."""
     rig = RigParams(control_period=0.03)
     ode = onewheel_mj.run(method="D", backend="ode", params=rig, **RUN)
-    mj = onewheel_mj.run(method="D", backend="mujoco", params=rig, **RUN)
+    mj = onewheel_mj.run(method="D", backend="mujoco", params=rig, **RUN, **MJ_STEP)
     alone = onewheel_mj.run(method="D", backend="mujoco", params=rig, callbacks_impl="python",
-                            **RUN)
+                            **RUN, **MJ_STEP)
     assert ode.diverged is None and mj.diverged is None
     assert _relative(mj.series["body_disp"], ode.series["body_disp"]) < 1e-4
     assert _relative(mj.series["force"], ode.series["force"]) < 1e-4
@@ -209,9 +210,9 @@ def test_the_sensor_chain_agrees_mujoco_with_the_ode_in_closed_loop():
     ODE's RMS z1 and force (measured 1e-5), the batch the one-rig loop bit for bit."""
     rig = RigParams(sensor_cutoff=15.0, sensor_delay=1)
     ode = onewheel_mj.run(method="D", backend="ode", params=rig, **RUN)
-    mj = onewheel_mj.run(method="D", backend="mujoco", params=rig, **RUN)
+    mj = onewheel_mj.run(method="D", backend="mujoco", params=rig, **RUN, **MJ_STEP)
     alone = onewheel_mj.run(method="D", backend="mujoco", params=rig, callbacks_impl="python",
-                            **RUN)
+                            **RUN, **MJ_STEP)
     assert ode.diverged is None and mj.diverged is None
     assert _relative(mj.series["body_disp"], ode.series["body_disp"]) < 1e-4
     assert _relative(mj.series["force"], ode.series["force"]) < 1e-4
@@ -268,7 +269,7 @@ def test_the_vibrator_lag_agrees_mujoco_with_the_ode_and_changes_the_road():
     7e-6 and 4e-6); the recorded road is the lagged force / K (it differs from fe / K)."""
     rig = RigParams(vibrator_freq=20.0, vibrator_damping=0.3)
     ode = onewheel_mj.run(method="D", backend="ode", params=rig, **RUN)
-    mj = onewheel_mj.run(method="D", backend="mujoco", params=rig, **RUN)
+    mj = onewheel_mj.run(method="D", backend="mujoco", params=rig, **RUN, **MJ_STEP)
     assert ode.diverged is None and mj.diverged is None
     assert _relative(mj.series["body_disp"], ode.series["body_disp"]) < 1e-4
     assert _relative(mj.series["force"], ode.series["force"]) < 1e-4

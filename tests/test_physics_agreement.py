@@ -314,9 +314,12 @@ def test_closed_loop_method_d_differs_from_the_ode_by_first_order_integration_er
 def test_rk4_closed_loop_is_fourth_order(method):
     """Error ratio > 10 from 1 ms to 0.5 ms (measured 17 for C, 15 for D; 2^4 = 16): the
     exact delay keeps RK4 4th order with the valve in the loop (before, 1.41 % of RMS z1 for
-    D at 0.5 ms and first order); at 1 ms, the default, it is far inside the 0.5 % target
-    (measured 0.018 % C, 0.011 % D)."""
-    assert (ModelSettings().integrator, ModelSettings().timestep) == ("RK4", 1e-3)  # the default
+    D at 0.5 ms and first order); at 1 ms, the former default, it is far inside the 0.5 %
+    target (measured 0.018 % C, 0.011 % D). The default is RK4 at the auto step, 5/3 ms for
+    the paper's 35 ms dead time (docs/verification.md: 0.095 % for C there)."""
+    settings = ModelSettings()
+    assert (settings.integrator, settings.timestep) == ("RK4", "auto")  # the default
+    assert settings.step(0.035) == pytest.approx(0.01 / 6, rel=1e-12)
     ode = agreement_run("ode", method)
     coarse, fine = (relative_rms_difference(
         agreement_run("mujoco", method, h, integrator="RK4", callbacks_impl="compiled"), ode)

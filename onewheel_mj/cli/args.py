@@ -143,10 +143,23 @@ def add_rig_options(p: argparse.ArgumentParser, backend: bool = True,
     add_model_options(p)
 
 
+def timestep_value(text: str) -> float | str:
+    """``--timestep``: ``auto`` or a number of seconds."""
+    if text == "auto":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not 'auto' or a number of seconds: {text!r}") \
+            from None
+
+
 def add_model_options(p: argparse.ArgumentParser) -> None:
     """``--timestep``, ``--integrator``, ``--callbacks`` (MuJoCo) and ``--set`` (the rig)."""
-    p.add_argument("--timestep", type=float, default=_MODEL.timestep,
-                   help=f"MuJoCo physics step [s], dividing 10 ms (default: {_MODEL.timestep})")
+    p.add_argument("--timestep", type=timestep_value, default=_MODEL.timestep,
+                   help="MuJoCo physics step [s], dividing 10 ms, or 'auto' (the default): "
+                        "the coarsest 10 ms / n up to 5/3 ms that the valve's dead time is a "
+                        "whole number of (5/3 ms for the paper's 35 ms)")
     p.add_argument("--integrator", default=_MODEL.integrator, choices=INTEGRATORS,
                    help="MuJoCo integrator: RK4 (4th order, default) or implicitfast / Euler "
                         "(1st order: less accurate at the same step; docs/verification.md)")

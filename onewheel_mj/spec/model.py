@@ -8,6 +8,7 @@ time in whole physics steps, the friction mode's parameters) are the run spec's
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from onewheel_mj.friction import FrictionConfig, NoFriction
@@ -15,7 +16,13 @@ from onewheel_mj.params import ParameterError
 from onewheel_mj.spec.common import CONTROL_DT, build, choice, is_number, json_object
 
 MIN_TIMESTEP = 1e-4  # s; the MJCF's history buffer is sized for it
-MAX_TIMESTEP = 5e-3  # s; above 1 ms for screening only (docs/verification.md, the frontier)
+MAX_TIMESTEP = 5e-3  # s; above 5/3 ms for screening only (docs/verification.md, the frontier)
+AUTO = "auto"  # the default step: the coarsest 10 ms / n, n >= 6, that the dead time fills
+# 5/3 ms: the coarsest step of the frontier (docs/verification.md) that keeps every method
+# within 0.1 % of RMS z1 against the ODE and moves no reproduce cell by 0.1 seed standard
+# error; 2.5 ms fails the first.
+MAX_AUTO_TIMESTEP = CONTROL_DT / 6
+AUTO_FINEST_N = 10  # the auto step's finest: 1 ms, the default before it
 # MuJoCo's integrators by name (onewheel_mj.model maps each to its mjtIntegrator).
 INTEGRATORS = ("implicitfast", "RK4", "Euler")
 SPRINGS = ("callback", "native")
@@ -68,9 +75,37 @@ def check_timestep(timestep: float) -> None:
                              f"into whole steps")
 
 
-def validate_timestep(timestep: float, dead_time: float) -> None:
+def physics_step(timestep: float | str, dead_time: float,
+                 max_step: float | None = None) -> float:
+    """The physics step of a rig with valve dead time ``dead_time``: ``timestep``, or for
+    ``"auto"`` (the default) the coarsest 10 ms / n, n = 6..10 (5/3 ms down to 1 ms, the
+    former default), of which the dead time is a whole number, and at most ``max_step`` (a
+    friction mode's own limit: contact's 1 ms): 5/3 ms for the paper's 35 ms or 20 ms,
+    1.25 ms for 12.5 or 22.5 ms, 1 ms for 12, 21 or 32 ms. A dead time that none of them
+    divides is refused, as it was at the former 1 ms default: give the timestep."""
+    if timestep != AUTO:
+        return timestep
+    if not (is_number(dead_time) and dead_time >= 0):
+        raise ParameterError(f"actuator.dead_time must be a finite number >= 0, got "
+                             f"{dead_time!r}")
+    coarsest = MAX_AUTO_TIMESTEP if max_step is None else min(MAX_AUTO_TIMESTEP, max_step)
+    for n in range(math.ceil(CONTROL_DT / coarsest - 1e-9), AUTO_FINEST_N + 1):
+        ratio = dead_time / (CONTROL_DT / n)
+        if abs(ratio - round(ratio)) <= 1e-6:
+            return CONTROL_DT / n
+    raise ParameterError(f"actuator.dead_time {dead_time!r} s must be a whole number of "
+                         f"timesteps: with the auto timestep, of 10 ms / n for n = "
+                         f"{math.ceil(CONTROL_DT / coarsest - 1e-9)}..{AUTO_FINEST_N}; give "
+                         f"--timestep (e.g. 0.0001)")
+
+
+def validate_timestep(timestep: float | str, dead_time: float,
+                      max_step: float | None = None) -> None:
     """:func:`check_timestep`, and the valve's dead time must be a whole number of physics
-    steps (the rig's: checked where the rig is known, by the run spec and the model builder)."""
+    steps (the rig's: checked where the rig is known, by the run spec and the model builder).
+    ``"auto"`` is resolved first (:func:`physics_step`; ``max_step``: the friction mode's
+    limit)."""
+    timestep = physics_step(timestep, dead_time, max_step)
     check_timestep(timestep)
     ratio = dead_time / timestep
     if abs(ratio - round(ratio)) > 1e-6:
@@ -91,9 +126,10 @@ class ModelSettings:
     """
 
     friction: FrictionConfig = NoFriction()
-    # RK4 at 1 ms: 0.011-0.018 % of RMS z1 off the ODE in closed loop; implicitfast at
-    # 0.5 ms: 2.0-2.1 % (onewheel_mj.model, scripts/convergence_physics.py).
-    timestep: float = 1e-3
+    # "auto": 5/3 ms for the paper's 35 ms dead time (physics_step), RK4 there 0.015-0.095 %
+    # of RMS z1 off the ODE in closed loop (at 1 ms 0.001-0.018 %; implicitfast at 0.5 ms:
+    # 2.0-2.1 %; docs/verification.md, scripts/frontier_physics.py).
+    timestep: float | str = AUTO
     integrator: str = "RK4"
     # MuJoCo solver options, e.g. {"impratio": 100}; stored as sorted (name, value) pairs so
     # that the settings stay hashable.
@@ -105,12 +141,18 @@ class ModelSettings:
     # the paper's rig (its travel is not given).
     susp_travel: float | None = None
 
+    def step(self, dead_time: float) -> float:
+        """The physics step for a valve dead time (:func:`physics_step`, with the friction
+        mode's own limit)."""
+        return physics_step(self.timestep, dead_time, self.friction.max_auto_step)
+
     def __post_init__(self) -> None:
         if not isinstance(self.friction, FrictionConfig):
             raise ParameterError(f"model.friction must be a FrictionConfig, got "
                                  f"{type(self.friction).__name__}")
         object.__setattr__(self, "solver", check_solver(self.solver))
-        check_timestep(self.timestep)
+        if self.timestep != AUTO:
+            check_timestep(self.timestep)
         choice("integrator", self.integrator, INTEGRATORS)
         choice("spring implementation", self.spring, SPRINGS)
         choice("actuator implementation", self.actuator, ACTUATORS)

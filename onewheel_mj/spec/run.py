@@ -106,7 +106,8 @@ class RunSpec:
         check_run_length(self.settle + self.duration, "settle + duration")
         object.__setattr__(self, "seed", check_seed(self.seed))
         if self.backend == "mujoco":
-            validate_timestep(self.model.timestep, self.rig.actuator.dead_time)
+            validate_timestep(self.model.timestep, self.rig.actuator.dead_time,
+                              self.model.friction.max_auto_step)
             self.model.friction.check_params(self.rig)
         else:
             friction = self.model.friction

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from onewheel_mj.errors import ParameterError
 from onewheel_mj.params import SAMPLE_PERIOD
 from onewheel_mj.spec import RunSpec, resolve
+from onewheel_mj.spec.model import AUTO, MAX_AUTO_TIMESTEP
 
 UNIT_SCALES = {"ms": 1e-3, "mm": 1e-3, "s": 1.0, "m": 1.0, "Hz": 1.0, "N": 1.0}
 _NUMBER = r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?"
@@ -182,10 +183,11 @@ def parse_unknown(text: str, spec: RunSpec, what: str = "--unknowns") -> Unknown
 
 def grid_step(spec: RunSpec, path: str) -> float | None:
     """The spacing a field's values must keep: the MuJoCo dead time is a whole number of
-    physics steps (a delay buffer), so it moves on the timestep's grid; the control period
-    is a whole number of 10 ms samples."""
+    physics steps (a delay buffer), so it moves on the timestep's grid (with the ``auto``
+    step, on the 5/3 ms grid of its coarsest step, so that candidates from a low bound on it
+    all run at that step); the control period is a whole number of 10 ms samples."""
     if path == "rig.actuator.dead_time" and spec.backend == "mujoco":
-        return spec.model.timestep
+        return MAX_AUTO_TIMESTEP if spec.model.timestep == AUTO else spec.model.timestep
     if path == "rig.control_period":  # whole samples of the loop (docs/model.md §9.7)
         return SAMPLE_PERIOD
     return None
