@@ -4,7 +4,7 @@
 Everything is measured in one process, with the cases interleaved (every
 repeat runs each case once, in a rotated order) and the median reported, so a
 shared, noisy machine shifts all cases alike. Cases, all at the same timestep
-and integrator (default: the rig's, RK4 at 1 ms; ``--integrator implicitfast
+and integrator (default: the rig's, RK4 at the auto step, 5/3 ms; ``--integrator implicitfast
 --timestep 0.0005`` for the 1st-order integrator) and driven the way the runner
 drives them (valve voltage and vibrator force changed every 10 ms control step):
 
@@ -21,8 +21,8 @@ drives them (valve voltage and vibrator force changed every 10 ms control step):
   10 ms) with compiled and Python callbacks, simulated steps per wall second
   of its simulation loop;
 * ``step cost``: the cost per simulated second of the (integrator, step)
-  pairs in :data:`STEP_CHOICES` (the default RK4 at 1 ms and implicitfast at
-  0.5 ms), as a bare compiled ``mj_step`` loop and through the runner with
+  pairs in :data:`STEP_CHOICES` (RK4 at 5/3 ms, the default, and at 1 ms, and
+  implicitfast at 0.5 ms), as a bare compiled ``mj_step`` loop and through the runner with
   Method D (closed loop), as ratios to implicitfast at 0.5 ms in the same run.
 
 Also reports the cost of importing numba and of the first ``callbacks()``
@@ -49,9 +49,10 @@ from onewheel_mj.spec import ModelSettings
 
 CONTROL_DT = 0.01
 DEFAULT_OPTIONS = ModelSettings()
+DEFAULT_STEP = DEFAULT_OPTIONS.step(0.035)  # "auto" at the paper's dead time: 5/3 ms
 # (integrator, timestep) pairs whose cost per simulated second is compared; the first is the
 # reference of the ratios (the 1st-order integrator at half the default step).
-STEP_CHOICES = (("implicitfast", 5e-4), ("RK4", 1e-3), ("RK4", 5e-4))
+STEP_CHOICES = (("implicitfast", 5e-4), ("RK4", DEFAULT_STEP), ("RK4", 1e-3), ("RK4", 5e-4))
 
 
 def _first_call_costs() -> dict[str, float]:
@@ -260,8 +261,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="physics steps per measurement (default 40000; quick 10000)")
     parser.add_argument("--repeats", type=int, default=None,
                         help="interleaved repeats per case (default 7; quick 3)")
-    parser.add_argument("--timestep", type=float, default=DEFAULT_OPTIONS.timestep,
-                        help=f"physics timestep [s] (default {DEFAULT_OPTIONS.timestep}, the "
+    parser.add_argument("--timestep", type=float, default=DEFAULT_STEP,
+                        help=f"physics timestep [s] (default {DEFAULT_STEP:.6g}, the "
                              f"rig's default)")
     parser.add_argument("--integrator", default=DEFAULT_OPTIONS.integrator,
                         help=f"MuJoCo integrator of the cases (default "

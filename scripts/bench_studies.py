@@ -72,7 +72,8 @@ def interleaved(cases: dict, repeats: int) -> dict[str, float]:
 
 def _steps(spec) -> int:
     """Physics steps of one run of ``spec``."""
-    return (spec.n_settle + spec.n_record) * int(round(CONTROL_DT / spec.model.timestep))
+    step = spec.model.step(spec.rig.actuator.dead_time)
+    return (spec.n_settle + spec.n_record) * int(round(CONTROL_DT / step))
 
 
 def bare_step(spec):

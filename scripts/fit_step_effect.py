@@ -77,6 +77,7 @@ def main() -> int:
         sigmas = objective.fixed_sigmas(reference, targets, chosen)
     scored = [(objective.misfit(r, targets, chosen, sigmas=sigmas), r) for r in history]
     picked = _pick(scored, args.best, args.spread)
+    screen_step = base.model.step(base.rig.actuator.dead_time)  # the state's ("auto" resolved)
     fine = replace(base, model=replace(base.model, timestep=args.timestep))
     records = objective.run_candidates(fine, targets, unknowns, seeds,
                                        [r["params"] for _, r in picked], None, None, args.jobs)
@@ -90,7 +91,7 @@ def main() -> int:
             worst = max(abs(rc[k][0] - rf[k][0]) / rf[k][1] for k in rf)
         rows.append({"params": coarse["params"], "chi2_screen": chi2_coarse,
                      "chi2_fine": chi2_fine, "largest_cell_shift_sigma": worst})
-        print(f"chi2 {chi2_coarse:10.1f} at {base.model.timestep * 1e3:g} ms, "
+        print(f"chi2 {chi2_coarse:10.1f} at {screen_step * 1e3:g} ms, "
               f"{chi2_fine:10.1f} at {args.timestep * 1e3:g} ms "
               f"(diff {chi2_fine - chi2_coarse:+8.1f}); largest cell shift {worst:.2f} sigma",
               flush=True)
@@ -102,7 +103,7 @@ def main() -> int:
 
         with atomic_file(args.json) as tmp:
             tmp.write_text(json.dumps({"state": args.state,
-                                       "screen_timestep": base.model.timestep,
+                                       "screen_timestep": screen_step,
                                        "fine_timestep": args.timestep, "sigma": args.sigma,
                                        "rows": rows,
                                        "spearman": rho}, indent=2))
