@@ -45,14 +45,19 @@ def main() -> None:
     wall0, cpu0 = time.perf_counter(), _cpu()
     objective.run_candidates(spec, targets, unknowns, list(range(args.seeds)), candidates,
                              None, None, args.jobs)
-    wall, cpu = time.perf_counter() - wall0, _cpu() - cpu0
+    wall = time.perf_counter() - wall0
+    from onewheel_mj.experiments import executors
+
+    for key in list(executors._pools):  # the kept workers' CPU counts once they are reaped
+        executors._pools.pop(key).shutdown(wait=True)
+    cpu = _cpu() - cpu0
     n = args.candidates
     print(f"{n} candidates x {args.seeds} seeds x 8 runs at {args.timestep * 1e3:g} ms, "
           f"friction {args.friction_level:g} N, jobs {args.jobs}: wall "
           f"{wall / n:.1f} s, CPU {cpu / n:.1f} s per candidate; load {load0[0]:.1f} -> "
           f"{os.getloadavg()[0]:.1f}")
     print(f"1,000 candidates at this CPU cost on 2 free cores: {1000 * cpu / n / 2 / 60:.0f} "
-          f"min (target 30)")
+          f"min; at this wall time: {1000 * wall / n / 60:.0f} min (target 30)")
 
 
 def _cpu() -> float:
