@@ -14,7 +14,8 @@ paper value lies outside that range is *not reached* by any candidate evaluated.
 direction of the move over the bounds) from ``onewheel sensitivity --json``.
 
 ``--sigma`` chooses the cells' sigmas of the ranking. ``fixed`` (the default) is the fit's
-own since ``fit --sigma fixed``: the reference candidate's, which such a state holds.
+own since ``fit --sigma fixed``: its pilot's, which such a state holds (``--sigma-pilot``:
+the pilot's size; 1 for the round-three fit, made when the pilot was the reference alone).
 ``median`` is the same for every candidate too, sqrt(floor^2 + s^2) with s the median over
 the candidates of the cell's relative standard error: for a state made before ``--sigma``
 (or with ``--sigma candidate``), whose own chi^2 (``candidate``) weighs each candidate's
@@ -80,8 +81,11 @@ def main() -> None:
     p.add_argument("--screen")
     p.add_argument("--markdown", action="store_true")
     p.add_argument("--sigma", choices=("fixed", "median", "candidate"), default="fixed",
-                   help="cell sigmas: the fit's reference candidate's (default), the median "
-                        "over the candidates, or each candidate's own seed spread")
+                   help="cell sigmas: the fit's pilot's (default), the median over the "
+                        "candidates, or each candidate's own seed spread")
+    p.add_argument("--sigma-pilot", type=int, default=objective.DEFAULT_PILOT, metavar="K",
+                   help="with --sigma fixed: the fit's --sigma-pilot (1 for a fit made "
+                        "before it existed, whose pilot was the reference alone)")
     p.add_argument("--rig-out", metavar="RIG.json")
     p.add_argument("--command", default="", help="with --rig-out: what made the state")
     args = p.parse_args()
@@ -94,12 +98,14 @@ def main() -> None:
         sigmas = median_sigmas(history, targets, chosen)
     elif args.sigma == "fixed":
         spec = RunSpec.from_dict(state["config"]["spec"])
-        reference = objective.reference_record(
-            history, unknowns_from_bounds(state["config"]["unknowns"], spec))
-        if reference is None:
-            raise SystemExit(f"{args.state} holds no reference candidate (a fit made before "
-                             f"--sigma or with --sigma candidate): use --sigma median")
-        sigmas = objective.fixed_sigmas(reference, targets, chosen)
+        pilot = objective.pilot_records(
+            history, unknowns_from_bounds(state["config"]["unknowns"], spec),
+            args.sigma_pilot, state["config"].get("rng_seed", 0))
+        if not pilot:
+            raise SystemExit(f"{args.state} holds no pilot of {args.sigma_pilot} (a fit made "
+                             f"before --sigma, with --sigma candidate or another "
+                             f"--sigma-pilot): use --sigma median or --sigma-pilot")
+        sigmas = objective.fixed_sigmas(pilot, targets, chosen)
     scored = [(objective.misfit(r, targets, chosen, sigmas=sigmas), r) for r in history]
     chi2, best = min(scored, key=lambda pair: pair[0])
     dof = len(chosen) - sum(isinstance(v, float) for v in best["params"].values())

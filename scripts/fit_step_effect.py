@@ -12,8 +12,10 @@ divides every dead time on a 2.5 ms or 1 ms grid), on the same seeds, and prints
 candidate chi^2 at both steps, their difference and the largest change of a cell in units of
 its sigma, then the Spearman rank correlation of chi^2 over the re-run candidates. Writes a
 JSON with ``--json``. chi^2 is the fit's: ``--sigma fixed`` (the default) weighs the cells
-with the reference candidate's sigmas, which the state holds (a fit made with ``fit --sigma
-fixed``); ``--sigma candidate`` with each candidate's own, as fits before ``--sigma`` did.
+with the pilot's sigmas, which the state holds (a fit made with ``fit --sigma
+fixed``; ``--sigma-pilot`` its pilot's size, 1 for a fit made before the option, whose pilot
+was the reference alone); ``--sigma candidate`` with each candidate's own, as fits before
+``--sigma`` did.
 """
 
 from __future__ import annotations
@@ -56,6 +58,8 @@ def main() -> int:
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--json", metavar="PATH")
     p.add_argument("--sigma", choices=("fixed", "candidate"), default="fixed")
+    p.add_argument("--sigma-pilot", type=int, default=objective.DEFAULT_PILOT, metavar="K",
+                   help="the fit's --sigma-pilot (1 for fits made before it existed)")
     args = p.parse_args()
     state = json.load(open(args.state))
     config = state["config"]
@@ -70,11 +74,13 @@ def main() -> int:
     history = [r for r in state["history"] if "cells" in r]
     sigmas = None
     if args.sigma == "fixed":
-        reference = objective.reference_record(history, unknowns)
-        if reference is None:
-            raise SystemExit(f"{args.state} holds no reference candidate (a fit made with "
-                             f"--sigma candidate or before --sigma): use --sigma candidate")
-        sigmas = objective.fixed_sigmas(reference, targets, chosen)
+        pilot = objective.pilot_records(history, unknowns, args.sigma_pilot,
+                                        config.get("rng_seed", 0))
+        if not pilot:
+            raise SystemExit(f"{args.state} holds no pilot of {args.sigma_pilot} (a fit made "
+                             f"with --sigma candidate, before --sigma, or with another "
+                             f"--sigma-pilot): use --sigma candidate or --sigma-pilot")
+        sigmas = objective.fixed_sigmas(pilot, targets, chosen)
     scored = [(objective.misfit(r, targets, chosen, sigmas=sigmas), r) for r in history]
     picked = _pick(scored, args.best, args.spread)
     screen_step = base.model.step(base.rig.actuator.dead_time)  # the state's ("auto" resolved)

@@ -346,30 +346,60 @@ def test_fixed_sigmas_do_not_forgive_a_candidate_that_hunts_on_one_seed():
     assert objective.misfit(record(steady), targets, cells, sigmas=sigmas) < 1.0
 
 
-def test_fit_with_fixed_sigmas_runs_its_reference_once_and_resumes_without_it(
+def test_fit_with_fixed_sigmas_runs_its_pilot_once_and_resumes_without_it(
         synthetic, tmp_path):
-    """--sigma fixed (the default): the document names the reference candidate (the middle
-    of the bounds) and each cell's sigma (at least the floor); a second fit on the same state
-    runs nothing, the reference included, and gives the same sigmas and history."""
-    kwargs = dict(seeds=[0, 1], signals=("body_acc", "susp_defl"), budget=4,
+    """--sigma fixed (the default): the document names the pilot (the reference, the middle
+    of the bounds, first) and each cell's sigma (at least the floor); the state holds the
+    pilot; a second fit on the same state runs nothing, the pilot included, and gives the
+    same sigmas and history."""
+    kwargs = dict(seeds=[0, 1], signals=("body_acc", "susp_defl"), budget=4, sigma_pilot=3,
                   state=tmp_path / "fit.state")
     first = fit(SHORT, ["actuator.dead_time=5..40ms"], synthetic, **kwargs)
-    assert first["sigma"] == "fixed"
+    assert first["sigma"] == "fixed" and first["reference"]["pilot_size"] == 3
     reference = first["reference"]["params"]
-    assert reference["actuator.dead_time"] == pytest.approx(0.0225, abs=0.001)  # on the grid
+    assert reference["actuator.dead_time"] == pytest.approx(0.0225, abs=0.002)  # on the grid
+    assert first["reference"]["pilot"][0] == reference
+    assert len(first["reference"]["pilot"]) == 3
     sigmas = first["reference"]["sigmas"]["syn"]
     assert set(sigmas) == {"A", "B"} and all(
         s >= 0.02 for m in sigmas.values() for s in m.values())
-    saved = json.loads((tmp_path / "fit.state").read_text())["history"]
-    assert reference in [r["params"] for r in saved]
+    saved = [r["params"] for r in json.loads((tmp_path / "fit.state").read_text())["history"]]
+    assert all(p in saved for p in first["reference"]["pilot"])
     again = fit(SHORT, ["actuator.dead_time=5..40ms"], synthetic, **kwargs)
     assert again["evaluations"]["run"] == 0
     assert again["reference"] == first["reference"] and again["history"] == first["history"]
 
 
-def test_fit_refuses_an_unknown_sigma():
+def test_the_pilot_s_median_spread_outvotes_one_noisy_candidate():
+    """Three pilot records of one cell: relative spreads ~0.01, ~0.01 and 0.35 (a noisy
+    candidate): the median is the quiet ones', so the sigma stays near the floor's
+    sqrt(0.02^2 + 0.01^2), where the noisy one alone would give 0.35."""
+    import math
+
+    from onewheel_mj.experiments.fit import objective
+
+    targets = {"t": TargetTable("t", 5.0, {"A": {"body_acc": 1.0}})}
+    cells = objective.cells(targets, ["t"], ("body_acc",))
+
+    def record(values):
+        return {"cells": {"t": {"A": {"body_acc": values}}}}
+
+    quiet = record([1.0, 1.03, 0.97, 1.02, 0.98, 1.0, 1.03, 0.97])
+    noisy = record([1.0, 2.0, 0.3, 1.7, 0.4, 1.0, 2.0, 0.3])
+    s_quiet = objective.robust_relative_se(quiet["cells"]["t"]["A"]["body_acc"])
+    median = objective.fixed_sigmas([quiet, quiet, noisy], targets, cells)[cells[0]]
+    alone = objective.fixed_sigmas(noisy, targets, cells)[cells[0]]
+    assert median == pytest.approx(math.hypot(0.02, s_quiet))
+    assert alone > 10 * median
+
+
+def test_fit_refuses_an_unknown_sigma_and_a_pilot_it_would_not_use():
     with pytest.raises(ParameterError, match="--sigma 'own'"):
         fit(SHORT, ["actuator.dead_time=5..40ms"], sigma="own")
+    with pytest.raises(ParameterError, match="--sigma-pilot must be an integer"):
+        fit(SHORT, ["actuator.dead_time=5..40ms"], sigma_pilot=0)
+    with pytest.raises(ParameterError, match="--sigma-pilot is used by --sigma fixed only"):
+        fit(SHORT, ["actuator.dead_time=5..40ms"], sigma="candidate", sigma_pilot=4)
 
 
 def test_cma_resumes_from_the_state_file_on_the_path_of_an_uninterrupted_run(

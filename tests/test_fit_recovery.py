@@ -47,10 +47,10 @@ def test_a_dead_band_and_a_gain_are_recovered_within_the_posterior(sigma, widths
     """Short records (1 s after 0.5 s), 2 seeds, A, B and C, 40 DE evaluations: the truth
     lies inside each posterior's 95 % range, and a range is narrower than ``widths`` of its
     bounds. Measured: with each candidate's own sigmas both ranges are under 80 % of the
-    bounds (dead band 0.001-0.062 V, gain 1.94-2.19); with the reference's fixed sigmas the
-    gain's is 1.92-2.24 (16 %) and the dead band's the whole of its bounds: two 1 s records
-    say little about a dead band once a lucky small seed spread no longer sharpens a
-    candidate's chi^2, and fixed sigmas from two seeds are themselves rough (0.02-0.30)."""
+    bounds (dead band 0.001-0.062 V, gain 1.94-2.19); with the pilot's fixed sigmas the
+    gain's is 1.92-2.14 (11 %) and the dead band's 0.002-0.14 V (93 % of its bounds): two
+    1 s records say little about a dead band once a lucky small seed spread no longer
+    sharpens a candidate's chi^2, and sigmas from two seeds are themselves rough."""
     pytest.importorskip("emcee", reason="the fit extra (pip install 'onewheel-mj[fit]')")
     spec = RunSpec(duration=1.0, settle=0.5)
     targets = synthetic_table(spec, [0, 1])

@@ -14,7 +14,7 @@ from onewheel_mj.cli.fitting import (
 
 # The study's defaults (as in onewheel_mj.experiments.fit; not imported, so that the parser
 # does not load MuJoCo).
-DEFAULT_SEEDS, DEFAULT_BUDGET = 8, 60
+DEFAULT_SEEDS, DEFAULT_BUDGET, DEFAULT_PILOT = 8, 60, 16
 
 
 def add_subcommand(sub) -> None:
@@ -47,9 +47,13 @@ def add_subcommand(sub) -> None:
                         "surrogate of the misfit over the evaluations, with a corner plot "
                         "(the fit extra)")
     p.add_argument("--sigma", choices=("fixed", "candidate"), default="fixed",
-                   help="the cells' sigmas: a reference candidate's (every unknown at the "
-                        "middle of its bounds, run once before the search; default), or each "
+                   help="the cells' sigmas: a pilot's median seed spread (--sigma-pilot "
+                        "candidates run once before the search; default), or each "
                         "candidate's own seed spread, which forgives a candidate that hunts")
+    p.add_argument("--sigma-pilot", type=int, default=DEFAULT_PILOT, metavar="K",
+                   help=f"--sigma fixed: the pilot's candidates, whose median seed spread "
+                        f"sets the sigmas (the middle of the bounds and a Latin hypercube; "
+                        f"default {DEFAULT_PILOT})")
     add_state(p, "the fit's")
     add_outputs(p, "the misfit convergence, residual heat map and profiles")
     p.set_defaults(func=cmd_fit)
@@ -69,6 +73,7 @@ def cmd_fit(args) -> int:
                       optimizer=args.optimizer, cross_validate=args.cross_validate,
                       options=options, state=state, rng_seed=args.rng_seed,
                       ratios=args.ratios, profile_budget=args.profile_budget,
-                      posterior=args.posterior, sigma=args.sigma)
+                      posterior=args.posterior, sigma=args.sigma,
+                      sigma_pilot=args.sigma_pilot)
     write_study(args, study.execute(plan, Progress(not args.quiet), args.jobs))
     return 0

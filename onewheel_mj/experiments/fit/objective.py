@@ -12,10 +12,13 @@ method's force) are left out: their log ratio does not exist.
 ``sigmas`` fixes every cell's sigma instead (``fit --sigma fixed``, the default): a
 candidate's own seed spread forgives it when it hunts (a limit cycle on one seed of eight
 makes a large mean and a larger standard error), so its residuals would count for little.
-:func:`fixed_sigmas` takes them from one reference candidate, every unknown at the middle of
-its bounds, before the search: sqrt(floor^2 + s^2), s the cell's robust relative standard
-error over the seeds (1.4826 times the median absolute deviation, over sqrt(n) and the
-median), which one or two hunting seeds of eight do not move.
+:func:`fixed_sigmas` takes them from a pilot run before the search: the reference candidate
+(every unknown at the middle of its bounds) and 15 more from a seeded Latin hypercube
+(``--sigma-pilot``). Per cell sqrt(floor^2 + s^2), s the median over the pilot of the cell's
+robust relative standard error over the seeds (1.4826 times the median absolute deviation,
+over sqrt(n) and the median), which one or two hunting seeds of eight do not move, nor a
+few pilot candidates whose cell is unusually noisy (one reference alone weighed Table 3's
+forces at a thirtieth: its seed spread there was 0.35, the median candidate's 0.05).
 
 With ``ratios`` the cells of every method but A are its ratios to A instead (the paper's
 claims are in them): per seed, the method's value over A's on the same excitation, their
@@ -173,20 +176,42 @@ def misfit(record: dict, targets: dict[str, TargetTable], chosen: list[tuple],
                                sigmas).values()))
 
 
+DEFAULT_PILOT = 16  # candidates whose median seed spread sets the fixed sigmas
+
+
 def reference_params(unknowns: list[Unknown]) -> dict:
-    """The reference candidate of :func:`fixed_sigmas`: every unknown at the middle of its
+    """The pilot's first candidate (:func:`pilot_params`): every unknown at the middle of its
     bounds (the middle choice of a list)."""
     return {u.name: u.value(0.5) for u in unknowns}
 
 
-def reference_record(history: list[dict], unknowns: list[Unknown]) -> dict | None:
-    """The reference candidate's record among a saved fit's evaluations (a state file's
-    history), or None (a fit made with ``--sigma candidate`` or before ``--sigma``)."""
-    want = reference_params(unknowns)
-    for record in history:
-        if "cells" in record and record.get("params") == want:
-            return record
-    return None
+def pilot_params(unknowns: list[Unknown], size: int = DEFAULT_PILOT,
+                 seed: int = 0) -> list[dict]:
+    """The pilot of :func:`fixed_sigmas`: the reference candidate and ``size - 1`` more from a
+    Latin hypercube over the bounds, seeded (the same unknowns, size and seed give the same
+    pilot, so a state file's pilot is found again)."""
+    from scipy.stats import qmc
+
+    out = [reference_params(unknowns)]
+    if size > 1:
+        units = qmc.LatinHypercube(d=len(unknowns), seed=seed + 7919).random(size - 1)
+        out += [{u.name: u.value(x) for u, x in zip(unknowns, row, strict=True)}
+                for row in units]
+    return out
+
+
+def pilot_records(history: list[dict], unknowns: list[Unknown], size: int = DEFAULT_PILOT,
+                  seed: int = 0) -> list[dict]:
+    """The pilot's finished records (a failed candidate has no cells) among a saved fit's
+    evaluations (a state file's history); empty unless every pilot candidate is there (a
+    fit made with ``--sigma candidate``, before ``--sigma`` or with another pilot size)."""
+    from onewheel_mj.experiments.fit.search import _key
+
+    by_params = {_key(r["params"]): r for r in history}
+    keys = [_key(p) for p in pilot_params(unknowns, size, seed)]
+    if not all(k in by_params for k in keys):
+        return []
+    return [by_params[k] for k in keys if "cells" in by_params[k]]
 
 
 def robust_relative_se(values) -> float:
@@ -200,9 +225,13 @@ def robust_relative_se(values) -> float:
     return MAD_TO_SD * mad / math.sqrt(len(v)) / median
 
 
-def fixed_sigmas(record: dict, targets: dict[str, TargetTable], chosen: list[tuple],
-                 floor: float = DEFAULT_FLOOR, ratios: bool = False) -> dict[tuple, float]:
-    """Per cell sqrt(floor^2 + s^2), s the robust relative standard error
-    (:func:`robust_relative_se`) of the reference candidate's ``record``."""
-    return {cell: math.sqrt(floor ** 2 + robust_relative_se(
-        cell_values(record, targets, cell, ratios)[0]) ** 2) for cell in chosen}
+def fixed_sigmas(records: dict | list[dict], targets: dict[str, TargetTable],
+                 chosen: list[tuple], floor: float = DEFAULT_FLOOR,
+                 ratios: bool = False) -> dict[tuple, float]:
+    """Per cell sqrt(floor^2 + s^2), s the median over the pilot's ``records`` (one record:
+    itself) of the cell's robust relative standard error (:func:`robust_relative_se`)."""
+    records = [records] if isinstance(records, dict) else list(records)
+    if not records:
+        raise ValueError("fixed_sigmas needs at least one finished record")
+    return {cell: math.sqrt(floor ** 2 + float(np.median([robust_relative_se(
+        cell_values(r, targets, cell, ratios)[0]) for r in records])) ** 2) for cell in chosen}

@@ -103,6 +103,7 @@ def fit(
     profile_budget: int = 0,
     posterior: bool = False,
     sigma: str = "fixed",
+    sigma_pilot: int = objective.DEFAULT_PILOT,
 ) -> dict:
     """Fit ``unknowns`` to the target tables; return the JSON-ready result (:class:`Fit`'s
     plan and execute).
@@ -128,9 +129,10 @@ def fit(
     posterior : a posterior of the numeric unknowns on a surrogate of the misfit
         (:func:`.uncertainty.posterior`; the fit extra). The main fit only.
     sigma : {"fixed", "candidate"}
-        The cells' sigmas: those of a reference candidate, every unknown at the middle of
-        its bounds, fixed before the search (default), or each candidate's own seed spread
-        (which forgives a candidate that hunts; :mod:`.objective`).
+        The cells' sigmas: the median seed spread of a pilot of ``sigma_pilot`` candidates
+        (the middle of the bounds and a seeded Latin hypercube), fixed before the search
+        (default), or each candidate's own seed spread (which forgives a candidate that
+        hunts; :mod:`.objective`).
     state : path of a state file: resumed from if it exists, written after each batch.
 
     Returns
@@ -147,7 +149,7 @@ def fit(
                       floor=floor, optimizer=optimizer, cross_validate=cross_validate,
                       options=options, state=state, rng_seed=rng_seed, resamples=resamples,
                       ratios=ratios, profile_budget=profile_budget, posterior=posterior,
-                      sigma=sigma)
+                      sigma=sigma, sigma_pilot=sigma_pilot)
     return study.execute(plan, progress, jobs).data
 
 
@@ -176,6 +178,7 @@ class FitPlan:
     profile_budget: int
     posterior: bool
     sigma: str
+    sigma_pilot: int
     chosen: dict
 
     def config(self) -> dict:
@@ -214,7 +217,8 @@ class Fit(Study):
              cross_validate: bool = False, options: dict | None = None, state=None,
              rng_seed: int = 0, resamples: int = 200, ratios: bool = False,
              profile_budget: int = 0, posterior: bool = False,
-             sigma: str = "fixed") -> FitPlan:
+             sigma: str = "fixed",
+             sigma_pilot: int = objective.DEFAULT_PILOT) -> FitPlan:
         spec = spec or RunSpec()
         tables, fit_on, targets = _check_tables(targets or paper_targets(), tables, fit_on)
         seeds = check_seeds(seeds)
@@ -223,6 +227,12 @@ class Fit(Study):
         _check_search(optimizer, budget, posterior)
         if sigma not in objective.SIGMAS:
             raise ParameterError(f"--sigma {sigma!r}; choose from {', '.join(objective.SIGMAS)}")
+        if not (isinstance(sigma_pilot, int) and not isinstance(sigma_pilot, bool)
+                and 1 <= sigma_pilot <= 1000):
+            raise ParameterError(f"--sigma-pilot must be an integer in 1..1000, got "
+                                 f"{sigma_pilot!r}")
+        if sigma != "fixed" and sigma_pilot != objective.DEFAULT_PILOT:
+            raise ParameterError("--sigma-pilot is used by --sigma fixed only")
         unknowns = check_unknowns(unknowns, spec, targets, options)
         prof.check_per_bin(profile_budget, unknowns)
         chosen = {name: objective.cells(targets, [name], signals, methods) for name in tables}
@@ -232,7 +242,8 @@ class Fit(Study):
                                      f"the chosen signals and methods")
         return FitPlan(spec, unknowns, targets, tables, fit_on, seeds, budget, signals,
                        methods, floor, optimizer, cross_validate, options, state, rng_seed,
-                       resamples, ratios, profile_budget, posterior, sigma, chosen)
+                       resamples, ratios, profile_budget, posterior, sigma, sigma_pilot,
+                       chosen)
 
     def execute(self, plan: FitPlan, progress: Progress | None = None, jobs: int = 1,
                 keep_runs: bool = False) -> StudyResult:
@@ -259,10 +270,11 @@ STATE_KIND = "onewheel-mj/fit-state"
 
 
 def _reference(plan: FitPlan, evaluate, config: dict, memo: dict,
-               progress: Progress | None) -> tuple[dict | None, dict | None]:
-    """With ``--sigma fixed``, the reference candidate's parameters and the cells' sigmas
-    from its runs (:func:`.objective.fixed_sigmas`), run once before the search (or taken
-    from the state file, into ``memo``); (None, None) with ``--sigma candidate``."""
+               progress: Progress | None) -> tuple[list | None, dict | None]:
+    """With ``--sigma fixed``, the pilot's candidates and the cells' sigmas from their runs
+    (:func:`.objective.fixed_sigmas`), run once before the search in one batch (those the
+    state file holds are taken from it, into ``memo``); (None, None) with ``--sigma
+    candidate``."""
     if plan.sigma != "fixed":
         return None, None
     from onewheel_mj.experiments.fit.search import _key, saved_records
@@ -270,21 +282,22 @@ def _reference(plan: FitPlan, evaluate, config: dict, memo: dict,
     if plan.state:
         for record in saved_records(plan.state, STATE_KIND, _clean(config)):
             memo[_key(record["params"])] = record
-    params = objective.reference_params(plan.unknowns)
-    key = _key(params)
-    if key not in memo:
+    pilot = objective.pilot_params(plan.unknowns, plan.sigma_pilot, plan.rng_seed)
+    todo = list({_key(p): p for p in pilot if _key(p) not in memo}.values())
+    if todo:
         if progress:
-            progress("[fit] the reference candidate (every unknown at the middle of its "
-                     "bounds), for the cells' sigmas")
-        try:
-            record = evaluate([params])[0]
-        except StudyFailed as exc:
-            raise StudyFailed(f"--sigma fixed: the reference candidate {params} failed "
-                              f"({exc}); narrow the bounds or use --sigma candidate") from None
-        memo[key] = {"params": params, **record}
+            progress(f"[fit] the sigmas' pilot: {len(todo)} candidate(s) (the middle of the "
+                     f"bounds and a Latin hypercube), before the search")
+        for params, record in zip(todo, evaluate(todo), strict=True):
+            memo[_key(params)] = {"params": params, **record}
+    finished = [memo[_key(p)] for p in pilot if "cells" in memo[_key(p)]]
+    if not finished:
+        raise StudyFailed(f"--sigma fixed: every candidate of the pilot failed (first: "
+                          f"{memo[_key(pilot[0])].get('error')}); narrow the bounds or use "
+                          f"--sigma candidate")
     chosen = [c for name in plan.tables for c in plan.chosen[name]]
-    return params, objective.fixed_sigmas(memo[key], plan.targets, chosen, plan.floor,
-                                          plan.ratios)
+    return pilot, objective.fixed_sigmas(finished, plan.targets, chosen, plan.floor,
+                                         plan.ratios)
 
 
 def _check_tables(targets: dict[str, TargetTable], tables, fit_on):
@@ -358,16 +371,18 @@ def _fit_on(plan: FitPlan, on: list[str], main: bool, evaluate, config: dict, me
                     plan.posterior and main)
 
 
-def _document(plan: FitPlan, fits: dict, reference: dict | None,
+def _document(plan: FitPlan, fits: dict, pilot: list | None,
               sigmas: dict | None) -> dict:
     """The JSON-ready result: the main fit's summary with the inputs (with ``--sigma fixed``
-    the reference candidate and the cells' sigmas), and the cross-validation's fits."""
+    the pilot's candidates, the first the reference, and the cells' sigmas), and the
+    cross-validation's fits."""
     main = fits[" ".join(plan.fit_on)]
     out = {"schema": SCHEMA, "version": VERSION,
            "unknowns": {u.name: u.bounds() for u in plan.unknowns}, "fit_on": plan.fit_on,
            **main, "signals": list(plan.signals), "methods": plan.methods, "floor": plan.floor,
            "ratios": plan.ratios, "sigma": plan.sigma,
-           **({"reference": {"params": reference, "sigmas": _nested(sigmas)}}
+           **({"reference": {"params": pilot[0], "pilot": pilot,
+                             "pilot_size": plan.sigma_pilot, "sigmas": _nested(sigmas)}}
               if sigmas is not None else {}),
            "seeds": plan.seeds, "budget": plan.budget, "optimizer": plan.optimizer,
            "spec": plan.spec.to_dict(), "options": plan.options or {}}
