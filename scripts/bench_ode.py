@@ -168,7 +168,7 @@ def main() -> None:
         for label, row in rows.items():
             print(f"  {label:14s} {row['median_s']:7.3f} s  {row['ratio_to_mujoco']:5.2f}x MuJoCo")
     if args.compare_repeats:
-        report["compare"] = bench_compare(args.compare_repeats, args.jobs)
+        report["compare"] = bench_compare(args.compare_repeats, args.jobs, args.baseline)
         c = report["compare"]
         print(f"compare (default, --jobs {args.jobs}, median of {args.compare_repeats}): "
               f"compiled {c['median_s']['compiled']:.1f} s, scipy {c['median_s']['scipy']:.1f} s, "

@@ -197,3 +197,22 @@ def test_the_ray_executor_gives_the_local_numbers_bit_for_bit():
         ray.shutdown()
     for a, b in zip(local, remote, strict=True):
         _same(a, b)
+
+
+@pytest.mark.slow
+def test_a_batch_of_256_rigs_gives_each_rig_its_single_run_bits():
+    """The largest batch a study plans (MAX_BATCH = 256): A-D on 64 seeds, with the body
+    mass spread over the batch (every rig its own model) and Coulomb friction on a quarter
+    of them: each of the 256 results equals the rig run alone, bit for bit."""
+    from onewheel_mj.experiments.batch import MAX_BATCH
+    from onewheel_mj.spec import RunSpec
+
+    base = RunSpec(settle=0.2, duration=0.8)
+    specs = [base.replace(**{"controller.name": "ABCD"[i % 4], "seed": i // 4,
+                             "body_mass": 18.0 + 0.01 * i,
+                             "friction_level": 2.0 if i % 4 == 1 else 0.0})
+             for i in range(MAX_BATCH)]
+    batched = runner.run_batch(specs)
+    assert len(batched) == 256
+    for spec, result in zip(specs, batched, strict=True):
+        _same(result, runner.run(spec))
