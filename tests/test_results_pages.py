@@ -67,13 +67,14 @@ def test_the_reproduce_fit_and_verification_pages_render_their_tables_from_files
 
 
 def test_the_committed_reproduce_result_is_the_run_its_page_describes():
-    """16 seeds, MuJoCo, RK4 at 1 ms, no friction, the paper's protocol (amplitude kept)."""
+    """16 seeds, MuJoCo, RK4 at the auto step, no friction, the paper's protocol (amplitude
+    kept)."""
     study = json.loads((ROOT / results.FILES["reproduce"]).read_text())
     spec = study["meta"]["spec"]
     assert study["schema"] == "onewheel-mj/reproduce"
     assert study["seeds"] == list(range(16))
     assert spec["backend"] == "mujoco" and spec["model"]["integrator"] == "RK4"
-    assert spec["model"]["timestep"] == 0.001
+    assert spec["model"]["timestep"] == "auto"  # the default step (5/3 ms at 35 ms)
     assert spec["model"]["friction"] == {"mode": "none"}
     assert study["meta"]["amplitude"] == "kept" and set(study) >= {"5.0", "2.5"}
 

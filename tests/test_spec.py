@@ -97,9 +97,9 @@ def test_the_dead_time_check_is_given_the_rig_s_dead_time_never_the_control_step
 
     dead_times = []
 
-    def spy(timestep, dead_time):
+    def spy(timestep, dead_time, max_step=None):
         dead_times.append(dead_time)
-        return real(timestep, dead_time)
+        return real(timestep, dead_time, max_step)
 
     real = spec_model.validate_timestep
     monkeypatch.setattr(spec_model, "validate_timestep", spy)
