@@ -35,6 +35,7 @@ import math
 
 import numpy as np
 
+from onewheel_mj.errors import ParameterError
 from onewheel_mj.experiments.fit import objective
 from onewheel_mj.experiments.fit.ranges import unknowns_from_bounds
 from onewheel_mj.experiments.fit.targets import paper_targets
@@ -97,15 +98,14 @@ def main() -> None:
     if args.sigma == "median":
         sigmas = median_sigmas(history, targets, chosen)
     elif args.sigma == "fixed":
-        spec = RunSpec.from_dict(state["config"]["spec"])
-        pilot = objective.pilot_records(
-            history, unknowns_from_bounds(state["config"]["unknowns"], spec),
-            args.sigma_pilot, state["config"].get("rng_seed", 0))
-        if not pilot:
-            raise SystemExit(f"{args.state} holds no pilot of {args.sigma_pilot} (a fit made "
-                             f"before --sigma, with --sigma candidate or another "
-                             f"--sigma-pilot): use --sigma median or --sigma-pilot")
-        sigmas = objective.fixed_sigmas(pilot, targets, chosen)
+        unknowns = unknowns_from_bounds(state["config"]["unknowns"],
+                                        RunSpec.from_dict(state["config"]["spec"]))
+        try:
+            sigmas = objective.saved_pilot_sigmas(history, unknowns, targets, chosen,
+                                                  args.sigma_pilot,
+                                                  state["config"].get("rng_seed", 0), args.state)
+        except ParameterError as exc:
+            raise SystemExit(f"{exc}: use --sigma median or --sigma-pilot") from None
     scored = [(objective.misfit(r, targets, chosen, sigmas=sigmas), r) for r in history]
     chi2, best = min(scored, key=lambda pair: pair[0])
     dof = len(chosen) - sum(isinstance(v, float) for v in best["params"].values())

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import spearmanr
 
+from onewheel_mj.errors import ParameterError
 from onewheel_mj.experiments.fit import objective
 from onewheel_mj.experiments.fit.ranges import unknowns_from_bounds
 from onewheel_mj.experiments.fit.targets import load_targets
@@ -74,13 +75,12 @@ def main() -> int:
     history = [r for r in state["history"] if "cells" in r]
     sigmas = None
     if args.sigma == "fixed":
-        pilot = objective.pilot_records(history, unknowns, args.sigma_pilot,
-                                        config.get("rng_seed", 0))
-        if not pilot:
-            raise SystemExit(f"{args.state} holds no pilot of {args.sigma_pilot} (a fit made "
-                             f"with --sigma candidate, before --sigma, or with another "
-                             f"--sigma-pilot): use --sigma candidate or --sigma-pilot")
-        sigmas = objective.fixed_sigmas(pilot, targets, chosen)
+        try:
+            sigmas = objective.saved_pilot_sigmas(history, unknowns, targets, chosen,
+                                                  args.sigma_pilot, config.get("rng_seed", 0),
+                                                  args.state)
+        except ParameterError as exc:
+            raise SystemExit(f"{exc}: use --sigma candidate or --sigma-pilot") from None
     scored = [(objective.misfit(r, targets, chosen, sigmas=sigmas), r) for r in history]
     picked = _pick(scored, args.best, args.spread)
     screen_step = base.model.step(base.rig.actuator.dead_time)  # the state's ("auto" resolved)

@@ -214,6 +214,20 @@ def pilot_records(history: list[dict], unknowns: list[Unknown], size: int = DEFA
     return [by_params[k] for k in keys if "cells" in by_params[k]]
 
 
+def saved_pilot_sigmas(history: list[dict], unknowns: list[Unknown],
+                       targets: dict[str, TargetTable], chosen: list[tuple], size: int,
+                       seed: int, where: str) -> dict[tuple, float]:
+    """A saved fit's fixed sigmas, from the pilot its history holds (:func:`pilot_records`),
+    or a ParameterError naming ``where`` (the state file) when it holds none of ``size``."""
+    from onewheel_mj.errors import ParameterError
+
+    pilot = pilot_records(history, unknowns, size, seed)
+    if not pilot:
+        raise ParameterError(f"{where} holds no pilot of {size} candidates (a fit made before "
+                             f"--sigma, with --sigma candidate or another --sigma-pilot)")
+    return fixed_sigmas(pilot, targets, chosen)
+
+
 def robust_relative_se(values) -> float:
     """The relative standard error of the mean of ``values`` from their median absolute
     deviation (0 for fewer than 2 values or a median <= 0)."""
