@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -100,7 +101,7 @@ def run_seeds(spec: RunSpec, seeds: list[int], progress: Progress | None = None,
 
 
 def run_specs(specs: list[RunSpec], progress: Progress | None = None,
-              label: str | list[str] = "", jobs: int = 1) -> list[RunResult]:
+              label: str | list[str] = "", jobs: int = 1, keep=None) -> list:
     """``run(spec)`` for each spec, in order, with a progress line per finished run.
 
     The runs go to the batched engine (:func:`onewheel_mj.runner.run_batch`): contiguous
@@ -110,16 +111,33 @@ def run_specs(specs: list[RunSpec], progress: Progress | None = None,
     ``jobs`` and the executor. ``label`` prefixes the progress lines and errors: one for all
     specs, or one per spec.
 
+    ``keep(result)``, if given, is what is kept of each run as it arrives (a study that needs
+    a run's numbers and not its series keeps :class:`RunSummary`: 1,000 runs' series would
+    hold about 150 MB).
+
     Raises :class:`StudyFailed` naming the label, method and seed of the first run (in
     order) that diverged; the other runs of its batch ran to the end.
     """
     labels = [label] * len(specs) if isinstance(label, str) else list(label)
     results = []
     for spec, lab, result in _run_all(specs, progress, labels, jobs):
-        results.append(result)
         if result.diverged:
             raise _failure(spec, lab, result)
+        results.append(result if keep is None else keep(result))
     return results
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """What a study that keeps means only needs of a run: its RMS values and its ride
+    comfort and road holding (computed from the series once, then the series go)."""
+
+    rms: dict
+    comfort: dict
+
+    @classmethod
+    def of(cls, result: RunResult) -> RunSummary:
+        return cls(dict(result.rms), result.comfort)
 
 
 def run_groups(groups: dict, progress: Progress | None = None, label: str | dict = "",

@@ -22,6 +22,7 @@ from onewheel_mj.errors import ParameterError, check_count
 from onewheel_mj.experiments import ride
 from onewheel_mj.experiments.batch import (
     Progress,
+    RunSummary,
     StudyFailed,
     check_seeds,
     for_method,
@@ -195,7 +196,7 @@ def _evaluate(base, variations, draws, methods, seeds, options, progress,
             specs.extend(spec.replace(seed=s) for s in seeds)
             labels.extend([f"[{'nominal' if draw is None else f'sample {k + 1}'}] "] * len(seeds))
     try:
-        runs = run_specs(specs, progress, labels, jobs)
+        runs = run_specs(specs, progress, labels, jobs, keep=RunSummary.of)  # no series
     except StudyFailed as exc:
         if len(draws) == 1:
             return [{"error": str(exc)}]
