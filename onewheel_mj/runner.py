@@ -331,8 +331,7 @@ def run_meta(spec: RunSpec, method: str, excitation: str, callbacks_impl: str | 
         "road_rms": getattr(spec.excitation, "road_rms", None),
         "settle": spec.settle,
         "duration": spec.duration,
-        "timestep": (spec.model.step(spec.rig.actuator.dead_time) if spec.backend == "mujoco"
-                     else None),
+        "timestep": spec.physics_step if spec.backend == "mujoco" else None,
         "callbacks": callbacks_impl,
     }
 

@@ -72,8 +72,7 @@ def interleaved(cases: dict, repeats: int) -> dict[str, float]:
 
 def _steps(spec) -> int:
     """Physics steps of one run of ``spec``."""
-    step = spec.model.step(spec.rig.actuator.dead_time)
-    return (spec.n_settle + spec.n_record) * int(round(CONTROL_DT / step))
+    return (spec.n_settle + spec.n_record) * int(round(CONTROL_DT / spec.physics_step))
 
 
 def bare_step(spec):

@@ -83,7 +83,7 @@ def main() -> int:
             raise SystemExit(f"{exc}: use --sigma candidate or --sigma-pilot") from None
     scored = [(objective.misfit(r, targets, chosen, sigmas=sigmas), r) for r in history]
     picked = _pick(scored, args.best, args.spread)
-    screen_step = base.model.step(base.rig.actuator.dead_time)  # the state's ("auto" resolved)
+    screen_step = base.physics_step  # the state's step ("auto" resolved)
     fine = replace(base, model=replace(base.model, timestep=args.timestep))
     records = objective.run_candidates(fine, targets, unknowns, seeds,
                                        [r["params"] for _, r in picked], None, None, args.jobs)

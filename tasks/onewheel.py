@@ -474,8 +474,7 @@ def _environment(
     try:
         if n_sub_steps is not None and n_sub_steps != physics.substeps:
             raise ParameterError(
-                f"n_sub_steps must be {physics.substeps} (10 ms of "
-                f"{spec.model.step(spec.rig.actuator.dead_time):.6g} s "
+                f"n_sub_steps must be {physics.substeps} (10 ms of {spec.physics_step:.6g} s "
                 f"steps), got {n_sub_steps!r}"
             )
         return RigEnvironment(physics, task, time_limit=time_limit,

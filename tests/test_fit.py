@@ -274,8 +274,9 @@ def test_the_command_line_states_the_studies_defaults():
 
     assert fitting.DEFAULT_UNKNOWNS == study.DEFAULT_UNKNOWNS
     assert fitting.DEFAULT_SIGNALS == objective.DEFAULT_SIGNALS
-    assert (fit_cli.DEFAULT_SEEDS, fit_cli.DEFAULT_BUDGET, fitting.DEFAULT_FLOOR) == (
-        study.DEFAULT_SEEDS, study.DEFAULT_BUDGET, objective.DEFAULT_FLOOR)
+    assert (fit_cli.DEFAULT_SEEDS, fit_cli.DEFAULT_BUDGET, fitting.DEFAULT_FLOOR,
+            fit_cli.DEFAULT_PILOT) == (study.DEFAULT_SEEDS, study.DEFAULT_BUDGET,
+                                       objective.DEFAULT_FLOOR, objective.DEFAULT_PILOT)
     assert (tune_cli.DEFAULT_SEEDS, tune_cli.DEFAULT_BUDGET) == (
         tune_study.DEFAULT_SEEDS, tune_study.DEFAULT_BUDGET)
     assert (mc_cli.DEFAULT_SAMPLES, mc_cli.DEFAULT_SEEDS) == (

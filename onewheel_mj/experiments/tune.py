@@ -34,7 +34,7 @@ from onewheel_mj.experiments.batch import (
     run_specs,
 )
 from onewheel_mj.experiments.calibration import calibrate
-from onewheel_mj.experiments.fit.optimize import OPTIMIZERS, minimise
+from onewheel_mj.experiments.fit.optimize import check_optimizer, minimise
 from onewheel_mj.experiments.fit.ranges import Unknown, current_value, parse_unknown
 from onewheel_mj.experiments.fit.search import Search, saved_records
 from onewheel_mj.experiments.study import Study, StudyResult, register
@@ -191,9 +191,7 @@ class Tune(Study):
             robustness_bandwidth = check_bandwidths([robustness_bandwidth],
                                                     "--robustness-bandwidth")[0]
         seeds = check_seeds(seeds)
-        if optimizer not in OPTIMIZERS:
-            raise ParameterError(f"--optimizer {optimizer!r}; choose from "
-                                 f"{', '.join(OPTIMIZERS)}")
+        check_optimizer(optimizer)
         base = for_method(spec.replace(bandwidth=bandwidth), method, options)
         unknowns = check_params(method, params, base)
         paper = {u.name: current_value(base, u.path) for u in unknowns}

@@ -133,6 +133,13 @@ class RunSpec:
         return samples(self.duration, "duration")
 
     @property
+    def physics_step(self) -> float:
+        """The MuJoCo physics step of this run [s]: ``model.timestep``, with ``"auto"``
+        resolved for the rig's dead time and the friction mode
+        (:func:`onewheel_mj.spec.model.physics_step`)."""
+        return self.model.step(self.rig.actuator.dead_time)
+
+    @property
     def method(self) -> str:
         """The controller's name."""
         return self.controller.name

@@ -60,7 +60,7 @@ def creep(mode: str, level: float = 10.0, fraction: float = 0.7, seconds: float 
 
     return {
         "mode": mode, "level": level, "force": force, "solver": solver or None,
-        "timestep": spec.model.step(spec.rig.actuator.dead_time), "free_deflection": free,
+        "timestep": spec.physics_step, "free_deflection": free,
         "deflection_fraction": {"0.5": at(0.5) / free, "1": at(1.0) / free,
                                 f"{seconds:g}": float(d[-1]) / free},
         "creep_rate": (at(1.0) - at(0.5)) / 0.5,

@@ -39,7 +39,7 @@ from onewheel_mj.spec import RunSpec
 
 DEFAULT_SIGNALS = ("body_acc", "body_vel", "body_disp", "susp_defl", "force")
 DEFAULT_FLOOR = 0.02  # relative; a 2 % model error per cell
-SIGMAS = ("fixed", "candidate")  # the cells' sigmas: of a reference candidate, or each own
+SIGMAS = ("fixed", "candidate")  # the cells' sigmas: a pilot's (fixed_sigmas), or each own
 MAD_TO_SD = 1.4826  # the normal distribution's standard deviation over its median abs. dev.
 
 

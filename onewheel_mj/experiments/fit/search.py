@@ -73,8 +73,7 @@ class Search:
         self.replayed = 0  # evaluations answered from a saved state (or a shared memo)
         self.evaluated = 0  # evaluations run in this process
         if self.state:
-            for record in saved_records(self.state, self.kind, self.config):
-                self.memo[_key(record["params"])] = record
+            remember(self.memo, self.state, self.kind, self.config)
 
     def save(self) -> None:
         if self.state:
@@ -127,6 +126,13 @@ class Search:
                                   f"{_score(best) if best else math.inf:.4g}")
             scores.append(_score(self.seen[key]))
         return scores
+
+
+def remember(memo: dict, state: str | Path, kind: str, config: dict) -> None:
+    """Put the records of the state file ``state`` (:func:`saved_records`) into ``memo``,
+    by candidate."""
+    for record in saved_records(state, kind, config):
+        memo[_key(record["params"])] = record
 
 
 def saved_records(state: str | Path, kind: str, config: dict,

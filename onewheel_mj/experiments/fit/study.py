@@ -22,7 +22,6 @@ from onewheel_mj.experiments.fit.ranges import Unknown, parse_unknown
 from onewheel_mj.experiments.fit.search import Search
 from onewheel_mj.experiments.fit.targets import TargetTable, paper_targets, targets_to_dict
 from onewheel_mj.experiments.study import Study, StudyResult, register
-from onewheel_mj.jsonio import _clean
 from onewheel_mj.metrics import RESULT_KEYS
 from onewheel_mj.runner import check
 from onewheel_mj.spec import RunSpec
@@ -254,7 +253,7 @@ class Fit(Study):
                                             plan.seeds, candidates, plan.options, None, jobs)
 
         memo: dict = {}
-        reference, sigmas = _reference(plan, evaluate, config, memo, progress)
+        pilot, sigmas = _pilot_sigmas(plan, evaluate, config, memo, progress)
 
         def chi2(record, cells, index=None):
             return objective.misfit(record, plan.targets, cells, plan.floor, index,
@@ -263,25 +262,24 @@ class Fit(Study):
         fits = {" ".join(on): _fit_on(plan, on, i == 0, evaluate, config, memo, progress,
                                       chi2)
                 for i, on in enumerate(plan.fits())}
-        return StudyResult(self, _document(plan, fits, reference, sigmas), {}, plan.seeds)
+        return StudyResult(self, _document(plan, fits, pilot, sigmas), {}, plan.seeds)
 
 
 STATE_KIND = "onewheel-mj/fit-state"
 
 
-def _reference(plan: FitPlan, evaluate, config: dict, memo: dict,
-               progress: Progress | None) -> tuple[list | None, dict | None]:
+def _pilot_sigmas(plan: FitPlan, evaluate, config: dict, memo: dict,
+                  progress: Progress | None) -> tuple[list | None, dict | None]:
     """With ``--sigma fixed``, the pilot's candidates and the cells' sigmas from their runs
     (:func:`.objective.fixed_sigmas`), run once before the search in one batch (those the
     state file holds are taken from it, into ``memo``); (None, None) with ``--sigma
     candidate``."""
     if plan.sigma != "fixed":
         return None, None
-    from onewheel_mj.experiments.fit.search import _key, saved_records
+    from onewheel_mj.experiments.fit.search import _key, remember
 
     if plan.state:
-        for record in saved_records(plan.state, STATE_KIND, _clean(config)):
-            memo[_key(record["params"])] = record
+        remember(memo, plan.state, STATE_KIND, config)
     pilot = objective.pilot_params(plan.unknowns, plan.sigma_pilot, plan.rng_seed)
     todo = list({_key(p): p for p in pilot if _key(p) not in memo}.values())
     if todo:
