@@ -424,6 +424,55 @@ def test_cma_resumes_from_the_state_file_on_the_path_of_an_uninterrupted_run(
     assert fresh["best"]["misfit"] <= first["best"]["misfit"]
 
 
+def test_cma_starts_at_the_start_point_with_its_step(synthetic):
+    """--start with a small --cma-step: CMA-ES's first generation lies around the start (a
+    30 ms dead time; the middle of the bounds is 22.5 ms), within a few steps of it, and
+    the result names where it started."""
+    pytest.importorskip("cma", reason="the fit extra (pip install 'onewheel-mj[fit]')")
+    result = fit(SHORT, ["actuator.dead_time=5..40ms"], synthetic, seeds=[0], budget=8,
+                 signals=("body_acc",), optimizer="cma", sigma="candidate",
+                 start={"actuator.dead_time": 0.030}, cma_step=0.02)
+    dead_times = [r["params"]["actuator.dead_time"] for r in result["history"]]
+    assert dead_times  # the candidates of one 5/3 ms grid point are run once
+    assert all(abs(d - 0.030) <= 4 * 0.02 * 0.035 + 0.002 for d in dead_times), dead_times
+    assert result["start"] == {"actuator.dead_time": 0.030} and result["cma_step"] == 0.02
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"start": {}}, "--start has no value for the unknown actuator.dead_time"),
+    ({"start": {"actuator.dead_time": 0.05}}, r"--start actuator.dead_time=0.05 is outside"),
+    ({"start": {"actuator.dead_time": 0.02, "road_rms": 0.0015}},
+     "--start sets road_rms, not among the --unknowns"),
+    ({"cma_step": 0.1}, "--cma-step is used by --optimizer cma only"),
+    ({"cma_step": 0.0, "optimizer": "cma"}, r"--cma-step must be a number in \(0, 1\]"),
+])
+def test_a_bad_start_or_step_is_refused_before_any_run(kwargs, message):
+    with pytest.raises(ParameterError, match=message):
+        fit(SHORT, ["actuator.dead_time=5..40ms"], **kwargs)
+
+
+def test_fit_starts_from_a_fit_s_json_on_the_command_line(tmp_path, fitted, capsys):
+    """--start FIT.json takes the earlier fit's best parameters; a file that is not a fit's
+    JSON exits 2 in one line naming it."""
+    earlier = tmp_path / "earlier.json"
+    earlier.write_text(json.dumps(fitted))
+    out = tmp_path / "again.json"
+    code = main(["fit", "--unknowns", "actuator.dead_time=5..40ms", "--optimizer",
+                 "nelder-mead", "--budget", "2", "--seeds", "1", "--duration", "1",
+                 "--settle", "0.5", "--signals", "body_acc", "--sigma", "candidate",
+                 "--start", str(earlier), "--json", str(out), "--quiet"])
+    assert code == 0
+    result = json.loads(out.read_text())
+    assert result["start"] == {"actuator.dead_time": fitted["best"]["params"][
+        "actuator.dead_time"]}
+    assert result["history"][0]["params"] == result["start"]  # Nelder-Mead's first vertex
+    bad = tmp_path / "bad.json"
+    bad.write_text("{}")
+    code = main(["fit", "--start", str(bad), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "--start" in err[0] and "bad.json" in err[0]
+
+
 def test_the_minimised_profile_of_one_unknown_holds_the_truth(synthetic):
     """--profile-budget with one unknown: each of the 12 bin centres is run once (nothing to
     minimise), the profile says so, and its interpolated interval holds the true dead time

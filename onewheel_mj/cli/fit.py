@@ -14,7 +14,7 @@ from onewheel_mj.cli.fitting import (
 
 # The study's defaults (as in onewheel_mj.experiments.fit; not imported, so that the parser
 # does not load MuJoCo).
-DEFAULT_SEEDS, DEFAULT_BUDGET, DEFAULT_PILOT = 8, 60, 16
+DEFAULT_SEEDS, DEFAULT_BUDGET, DEFAULT_PILOT, DEFAULT_CMA_STEP = 8, 60, 16, 0.3
 
 
 def add_subcommand(sub) -> None:
@@ -54,17 +54,27 @@ def add_subcommand(sub) -> None:
                    help=f"--sigma fixed: the pilot's candidates, whose median seed spread "
                         f"sets the sigmas (the middle of the bounds and a Latin hypercube; "
                         f"default {DEFAULT_PILOT})")
+    p.add_argument("--start", metavar="FIT.json",
+                   help="start the search at the best parameters of an earlier fit (its JSON "
+                        "or a rig file, a value for every unknown) instead of the middle of "
+                        "the bounds")
+    p.add_argument("--cma-step", type=float, default=DEFAULT_CMA_STEP, metavar="S",
+                   help=f"--optimizer cma: the initial step in units of the bounds (default "
+                        f"{DEFAULT_CMA_STEP}; smaller to refine around --start)")
     add_state(p, "the fit's")
     add_outputs(p, "the misfit convergence, residual heat map and profiles")
     p.set_defaults(func=cmd_fit)
 
 
 def cmd_fit(args) -> int:
+    from onewheel_mj.cli.rig import read_fit
     from onewheel_mj.experiments.batch import Progress
     from onewheel_mj.experiments.study import get
 
     args.seeds = check_study_args(args, args.seeds)
     state = state_path(args)
+    start = (read_fit(args.start, f"--start {args.start!r}")["best"]["params"]
+             if args.start else None)
     spec, targets, options = target_inputs(args)
     study = get("fit")
     plan = study.plan(spec, unknowns=args.unknowns, targets=targets, tables=args.tables,
@@ -74,6 +84,7 @@ def cmd_fit(args) -> int:
                       options=options, state=state, rng_seed=args.rng_seed,
                       ratios=args.ratios, profile_budget=args.profile_budget,
                       posterior=args.posterior, sigma=args.sigma,
-                      sigma_pilot=args.sigma_pilot)
+                      sigma_pilot=args.sigma_pilot, start=start,
+                      cma_step=args.cma_step)
     write_study(args, study.execute(plan, Progress(not args.quiet), args.jobs))
     return 0

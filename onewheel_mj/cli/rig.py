@@ -77,24 +77,25 @@ def fitted_rig(args) -> FittedRig | None:
     if rig[0] == "paper":
         return None
     path = rig[1]
-    data = read_json_file(path, f"--rig fitted {path!r}")
-    if not (isinstance(data, dict) and data.get("schema") == "onewheel-mj/fit"
-            and isinstance(data.get("best"), dict)
-            and isinstance(data["best"].get("params"), dict)):
-        raise ParameterError(f"--rig fitted {path!r} is not the JSON of onewheel fit")
-    return FittedRig(path, {**fit_settings(data.get("spec")),
-                            **_params(data["best"]["params"], path)},
+    data = read_fit(path, f"--rig fitted {path!r}")
+    return FittedRig(path, {**fit_settings(data.get("spec")), **data["best"]["params"]},
                      _bandwidths(data.get("tables", {}), path))
 
 
-def _params(params: dict, path: str) -> dict:
-    """A fit's best parameters, each a number, a name or a flag (a list or an object there
-    is a file of another shape)."""
-    for name, value in params.items():
+def read_fit(path: str, what: str) -> dict:
+    """The JSON of ``onewheel fit`` (or a rig file cut from it) at ``path``, its best
+    parameters each a number, a name or a flag; a ParameterError naming ``what``
+    otherwise."""
+    data = read_json_file(path, what)
+    if not (isinstance(data, dict) and data.get("schema") == "onewheel-mj/fit"
+            and isinstance(data.get("best"), dict)
+            and isinstance(data["best"].get("params"), dict)):
+        raise ParameterError(f"{what} is not the JSON of onewheel fit")
+    for name, value in data["best"]["params"].items():
         if not (is_number(value) or isinstance(value, str | bool)):
-            raise ParameterError(f"--rig fitted {path!r}: best parameter {name} = {value!r} "
+            raise ParameterError(f"{what}: best parameter {name} = {value!r} "
                                  f"is not a number or a name")
-    return dict(params)
+    return data
 
 
 def _bandwidths(tables, path: str) -> dict:

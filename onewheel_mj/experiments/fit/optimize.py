@@ -26,6 +26,7 @@ from onewheel_mj.experiments.fit.ranges import Unknown
 from onewheel_mj.experiments.fit.search import BudgetExhausted, Search
 
 OPTIMIZERS = ("de", "nelder-mead", "cma")
+DEFAULT_CMA_STEP = 0.3  # CMA-ES's initial step in units of the bounds, from the centre
 FAILED = 1e12  # what CMA-ES is told for a failed candidate (it ranks, a finite number does)
 
 
@@ -39,18 +40,23 @@ def population_size(n_unknowns: int, budget: int) -> int:
 
 
 def minimise(search: Search, unknowns: list[Unknown], optimizer: str = "de",
-             start: dict | None = None, seed: int = 0) -> None:
+             start: dict | None = None, seed: int = 0,
+             cma_step: float = DEFAULT_CMA_STEP) -> None:
     """Run ``optimizer`` over ``unknowns`` through ``search`` until its budget is spent (or
-    the optimiser converges); the result is ``search.best``."""
+    the optimiser converges); the result is ``search.best``. ``start`` (a value for every
+    unknown) is CMA-ES's first mean, Nelder-Mead's first vertex and the first member of
+    DE's population; the middle of the bounds without it (DE: a Latin hypercube)."""
     if optimizer not in OPTIMIZERS:
         raise ParameterError(f"--optimizer {optimizer!r}; choose from {', '.join(OPTIMIZERS)}")
     n = len(unknowns)
     try:
         if optimizer == "cma":
-            _cma(search, unknowns, start, seed)
+            _cma(search, unknowns, start, seed, cma_step)
         elif optimizer == "de":
             size = population_size(n, search.budget)
             init = qmc.LatinHypercube(d=n, seed=seed).random(size)
+            if start:
+                init[0] = [u.unit(start[u.name]) for u in unknowns]
 
             def batch(x):  # x: (n, S) in the unit cube
                 return np.array(search(_candidates(unknowns, np.atleast_2d(x.T))))
@@ -96,10 +102,11 @@ def cma_population(n_unknowns: int) -> int:
     return max(8, 4 + int(3 * math.log(max(n_unknowns, 1))))
 
 
-def _cma(search: Search, unknowns: list[Unknown], start: dict | None, seed: int) -> None:
-    """CMA-ES on the unit cube from its centre (or ``start``), step 0.3, until the budget
-    is spent. cma draws from numpy's global generator: it gets a state of its own, swapped
-    in around each ask and tell, so that nothing else drawing from it (or not, when a
+def _cma(search: Search, unknowns: list[Unknown], start: dict | None, seed: int,
+         step: float = DEFAULT_CMA_STEP) -> None:
+    """CMA-ES on the unit cube from its centre (or ``start``), initial step ``step``, until
+    the budget is spent. cma draws from numpy's global generator: it gets a state of its
+    own, swapped in around each ask and tell, so that nothing else drawing from it (or not, when a
     resumed search answers from the memo) moves its path. cma cannot search one
     dimension: a second, ignored coordinate is added."""
     try:
@@ -114,7 +121,7 @@ def _cma(search: Search, unknowns: list[Unknown], start: dict | None, seed: int)
                "maxfevals": 10**9}  # cma's seed 0 would mean "from the clock"
     own = _GlobalRandom()
     with own:
-        es = cma.CMAEvolutionStrategy(x0, 0.3, options)
+        es = cma.CMAEvolutionStrategy(x0, step, options)
     while True:
         with own:
             if es.stop():

@@ -17,7 +17,7 @@ from onewheel_mj.errors import ParameterError, is_number
 from onewheel_mj.experiments.batch import Progress, StudyFailed, check_seeds
 from onewheel_mj.experiments.fit import objective, uncertainty
 from onewheel_mj.experiments.fit import profile as prof
-from onewheel_mj.experiments.fit.optimize import check_optimizer, minimise
+from onewheel_mj.experiments.fit.optimize import DEFAULT_CMA_STEP, check_optimizer, minimise
 from onewheel_mj.experiments.fit.ranges import Unknown, parse_unknown
 from onewheel_mj.experiments.fit.search import Search
 from onewheel_mj.experiments.fit.targets import TargetTable, paper_targets, targets_to_dict
@@ -103,6 +103,8 @@ def fit(
     posterior: bool = False,
     sigma: str = "fixed",
     sigma_pilot: int = objective.DEFAULT_PILOT,
+    start: dict | None = None,
+    cma_step: float = DEFAULT_CMA_STEP,
 ) -> dict:
     """Fit ``unknowns`` to the target tables; return the JSON-ready result (:class:`Fit`'s
     plan and execute).
@@ -133,6 +135,12 @@ def fit(
         (default), or each candidate's own seed spread (which forgives a candidate that
         hunts; :mod:`.objective`).
     state : path of a state file: resumed from if it exists, written after each batch.
+    start : dict, optional
+        ``{unknown name: value}``, a value for every unknown (a fit's best parameters): where
+        the search starts (CMA-ES's mean, Nelder-Mead's first vertex, the first member of
+        DE's population) instead of the middle of the bounds.
+    cma_step : CMA-ES's initial step, in units of the bounds (default 0.3; smaller to
+        refine around ``start``).
 
     Returns
     -------
@@ -148,7 +156,8 @@ def fit(
                       floor=floor, optimizer=optimizer, cross_validate=cross_validate,
                       options=options, state=state, rng_seed=rng_seed, resamples=resamples,
                       ratios=ratios, profile_budget=profile_budget, posterior=posterior,
-                      sigma=sigma, sigma_pilot=sigma_pilot)
+                      sigma=sigma, sigma_pilot=sigma_pilot, start=start,
+                      cma_step=cma_step)
     return study.execute(plan, progress, jobs).data
 
 
@@ -179,6 +188,8 @@ class FitPlan:
     sigma: str
     sigma_pilot: int
     chosen: dict
+    start: dict | None = None
+    cma_step: float = DEFAULT_CMA_STEP
 
     def config(self) -> dict:
         """What a state file must match to be resumed from."""
@@ -186,7 +197,11 @@ class FitPlan:
                 "tables": self.tables, "targets": targets_to_dict(self.targets),
                 "seeds": self.seeds, "spec": self.spec.to_dict(),
                 "options": self.options or {}, "optimizer": self.optimizer,
-                "rng_seed": self.rng_seed}
+                "rng_seed": self.rng_seed,
+                # only when set, so that the states of searches from the centre still resume
+                **({"start": self.start} if self.start is not None else {}),
+                **({"cma_step": self.cma_step} if self.cma_step != DEFAULT_CMA_STEP
+                   else {})}
 
     def fits(self) -> list[list[str]]:
         """The table sets fitted on: ``fit_on`` first, then (cross-validation) each table
@@ -217,7 +232,8 @@ class Fit(Study):
              rng_seed: int = 0, resamples: int = 200, ratios: bool = False,
              profile_budget: int = 0, posterior: bool = False,
              sigma: str = "fixed",
-             sigma_pilot: int = objective.DEFAULT_PILOT) -> FitPlan:
+             sigma_pilot: int = objective.DEFAULT_PILOT, start: dict | None = None,
+             cma_step: float = DEFAULT_CMA_STEP) -> FitPlan:
         spec = spec or RunSpec()
         tables, fit_on, targets = _check_tables(targets or paper_targets(), tables, fit_on)
         seeds = check_seeds(seeds)
@@ -233,6 +249,8 @@ class Fit(Study):
         if sigma != "fixed" and sigma_pilot != objective.DEFAULT_PILOT:
             raise ParameterError("--sigma-pilot is used by --sigma fixed only")
         unknowns = check_unknowns(unknowns, spec, targets, options)
+        start = _check_start(start, unknowns)
+        _check_cma_step(cma_step, optimizer)
         prof.check_per_bin(profile_budget, unknowns)
         chosen = {name: objective.cells(targets, [name], signals, methods) for name in tables}
         for name in fit_on:
@@ -242,7 +260,7 @@ class Fit(Study):
         return FitPlan(spec, unknowns, targets, tables, fit_on, seeds, budget, signals,
                        methods, floor, optimizer, cross_validate, options, state, rng_seed,
                        resamples, ratios, profile_budget, posterior, sigma, sigma_pilot,
-                       chosen)
+                       chosen, start, cma_step)
 
     def execute(self, plan: FitPlan, progress: Progress | None = None, jobs: int = 1,
                 keep_runs: bool = False) -> StudyResult:
@@ -334,6 +352,41 @@ def check_options(targets: dict[str, TargetTable], methods, options: dict | None
                             sorted({m for t in targets.values() for m in t.cells}), options)
 
 
+def _check_start(start: dict | None, unknowns: list[Unknown]) -> dict | None:
+    """``start`` names a value within its bounds (or among its choices) for every unknown,
+    and nothing else: a value for a field that is not an unknown would be silently
+    dropped."""
+    if start is None:
+        return None
+    if not isinstance(start, dict):
+        raise ParameterError(f"--start: the start point must be an object of unknown values, "
+                             f"got {start!r}")
+    names = [u.name for u in unknowns]
+    extra = [name for name in start if name not in names]
+    if extra:
+        raise ParameterError(f"--start sets {', '.join(extra)}, not among the --unknowns "
+                             f"({', '.join(names)}): declare it an unknown or fix it with --set")
+    for u in unknowns:
+        if u.name not in start:
+            raise ParameterError(f"--start has no value for the unknown {u.name}")
+        value = start[u.name]
+        if u.choices is not None:
+            if value not in u.choices:
+                raise ParameterError(f"--start {u.name}={value!r} is not among its choices "
+                                     f"{', '.join(map(str, u.choices))}")
+        elif not (is_number(value) and u.low - 1e-12 <= value <= u.high + 1e-12):
+            raise ParameterError(f"--start {u.name}={value!r} is outside its bounds "
+                                 f"{u.low:g}..{u.high:g}")
+    return {u.name: start[u.name] for u in unknowns}
+
+
+def _check_cma_step(cma_step, optimizer: str) -> None:
+    if not (is_number(cma_step) and 0 < cma_step <= 1):
+        raise ParameterError(f"--cma-step must be a number in (0, 1], got {cma_step!r}")
+    if optimizer != "cma" and cma_step != DEFAULT_CMA_STEP:
+        raise ParameterError("--cma-step is used by --optimizer cma only")
+
+
 def _check_search(optimizer: str, budget, posterior: bool) -> None:
     check_optimizer(optimizer)
     if not (isinstance(budget, int) and budget >= 1):
@@ -356,7 +409,8 @@ def _fit_on(plan: FitPlan, on: list[str], main: bool, evaluate, config: dict, me
     search = Search(evaluate, score, plan.budget, config, plan.state if main else None,
                     (lambda m: progress(label + m)) if progress else None,
                     kind=STATE_KIND, memo=memo)
-    minimise(search, plan.unknowns, plan.optimizer, seed=plan.rng_seed)
+    minimise(search, plan.unknowns, plan.optimizer, start=plan.start, seed=plan.rng_seed,
+             cma_step=plan.cma_step)
     extra = ([], {})
     if main and plan.profile_budget and search.best is not None:
         extra = prof.profile_search(
@@ -383,6 +437,7 @@ def _document(plan: FitPlan, fits: dict, pilot: list | None,
                              "pilot_size": plan.sigma_pilot, "sigmas": _nested(sigmas)}}
               if sigmas is not None else {}),
            "seeds": plan.seeds, "budget": plan.budget, "optimizer": plan.optimizer,
+           "start": plan.start, "cma_step": plan.cma_step if plan.optimizer == "cma" else None,
            "spec": plan.spec.to_dict(), "options": plan.options or {}}
     if plan.cross_validate:
         out["cross_validation"] = {k: {key: v[key] for key in ("best", "uncertainty")}
