@@ -439,7 +439,9 @@ def test_cma_starts_at_the_start_point_with_its_step(synthetic):
 
 
 @pytest.mark.parametrize(("kwargs", "message"), [
-    ({"start": {}}, "--start has no value for the unknown actuator.dead_time"),
+    ({"start": {}, "unknowns": ["actuator.dead_time=5..20ms"]},
+     "--start has no value for the unknown actuator.dead_time, and its nominal 0.035 is "
+     "outside"),
     ({"start": {"actuator.dead_time": 0.05}}, r"--start actuator.dead_time=0.05 is outside"),
     ({"start": {"actuator.dead_time": 0.02, "road_rms": 0.0015}},
      "--start sets road_rms, not among the --unknowns"),
@@ -447,8 +449,20 @@ def test_cma_starts_at_the_start_point_with_its_step(synthetic):
     ({"cma_step": 0.0, "optimizer": "cma"}, r"--cma-step must be a number in \(0, 1\]"),
 ])
 def test_a_bad_start_or_step_is_refused_before_any_run(kwargs, message):
+    unknowns = kwargs.pop("unknowns", ["actuator.dead_time=5..40ms"])
     with pytest.raises(ParameterError, match=message):
-        fit(SHORT, ["actuator.dead_time=5..40ms"], **kwargs)
+        fit(SHORT, unknowns, **kwargs)
+
+
+def test_an_unknown_the_start_does_not_name_starts_at_its_nominal(synthetic):
+    """A restart that adds an unknown: Nelder-Mead's first vertex is the start's dead time
+    and the road RMS of the spec (the calibrated 1.43 mm)."""
+    result = fit(SHORT, ["actuator.dead_time=5..40ms", "road_rms=1..2mm"], synthetic,
+                 seeds=[0], budget=1, signals=("body_acc",), optimizer="nelder-mead",
+                 sigma="candidate", start={"actuator.dead_time": 0.020})
+    assert result["start"] == {"actuator.dead_time": 0.020,
+                               "road_rms": SHORT.excitation.road_rms}
+    assert result["history"][0]["params"] == result["start"]
 
 
 def test_fit_starts_from_a_fit_s_json_on_the_command_line(tmp_path, fitted, capsys):

@@ -18,7 +18,7 @@ from onewheel_mj.experiments.batch import Progress, StudyFailed, check_seeds
 from onewheel_mj.experiments.fit import objective, uncertainty
 from onewheel_mj.experiments.fit import profile as prof
 from onewheel_mj.experiments.fit.optimize import DEFAULT_CMA_STEP, check_optimizer, minimise
-from onewheel_mj.experiments.fit.ranges import Unknown, parse_unknown
+from onewheel_mj.experiments.fit.ranges import Unknown, current_value, parse_unknown
 from onewheel_mj.experiments.fit.search import Search
 from onewheel_mj.experiments.fit.targets import TargetTable, paper_targets, targets_to_dict
 from onewheel_mj.experiments.study import Study, StudyResult, register
@@ -136,9 +136,10 @@ def fit(
         hunts; :mod:`.objective`).
     state : path of a state file: resumed from if it exists, written after each batch.
     start : dict, optional
-        ``{unknown name: value}``, a value for every unknown (a fit's best parameters): where
-        the search starts (CMA-ES's mean, Nelder-Mead's first vertex, the first member of
-        DE's population) instead of the middle of the bounds.
+        ``{unknown name: value}`` (a fit's best parameters): where the search starts
+        (CMA-ES's mean, Nelder-Mead's first vertex, the first member of DE's population)
+        instead of the middle of the bounds; an unknown it does not name starts at its
+        field's value in ``spec``.
     cma_step : CMA-ES's initial step, in units of the bounds (default 0.3; smaller to
         refine around ``start``).
 
@@ -249,7 +250,7 @@ class Fit(Study):
         if sigma != "fixed" and sigma_pilot != objective.DEFAULT_PILOT:
             raise ParameterError("--sigma-pilot is used by --sigma fixed only")
         unknowns = check_unknowns(unknowns, spec, targets, options)
-        start = _check_start(start, unknowns)
+        start = _check_start(start, unknowns, spec)
         _check_cma_step(cma_step, optimizer)
         prof.check_per_bin(profile_budget, unknowns)
         chosen = {name: objective.cells(targets, [name], signals, methods) for name in tables}
@@ -352,10 +353,11 @@ def check_options(targets: dict[str, TargetTable], methods, options: dict | None
                             sorted({m for t in targets.values() for m in t.cells}), options)
 
 
-def _check_start(start: dict | None, unknowns: list[Unknown]) -> dict | None:
-    """``start`` names a value within its bounds (or among its choices) for every unknown,
-    and nothing else: a value for a field that is not an unknown would be silently
-    dropped."""
+def _check_start(start: dict | None, unknowns: list[Unknown], spec: RunSpec) -> dict | None:
+    """``start`` as a value within its bounds (or among its choices) for every unknown: an
+    unknown it does not name starts at its field's value in ``spec`` (a controller option's
+    default), so that a restart may add unknowns. A value for a field that is not an
+    unknown would be silently dropped: refused."""
     if start is None:
         return None
     if not isinstance(start, dict):
@@ -366,18 +368,20 @@ def _check_start(start: dict | None, unknowns: list[Unknown]) -> dict | None:
     if extra:
         raise ParameterError(f"--start sets {', '.join(extra)}, not among the --unknowns "
                              f"({', '.join(names)}): declare it an unknown or fix it with --set")
+    out = {}
     for u in unknowns:
-        if u.name not in start:
-            raise ParameterError(f"--start has no value for the unknown {u.name}")
-        value = start[u.name]
+        given = u.name in start
+        value = start[u.name] if given else current_value(spec, u.path)
+        what = (f"--start {u.name}={value!r}" if given else
+                f"--start has no value for the unknown {u.name}, and its nominal {value!r}")
         if u.choices is not None:
             if value not in u.choices:
-                raise ParameterError(f"--start {u.name}={value!r} is not among its choices "
+                raise ParameterError(f"{what} is not among its choices "
                                      f"{', '.join(map(str, u.choices))}")
         elif not (is_number(value) and u.low - 1e-12 <= value <= u.high + 1e-12):
-            raise ParameterError(f"--start {u.name}={value!r} is outside its bounds "
-                                 f"{u.low:g}..{u.high:g}")
-    return {u.name: start[u.name] for u in unknowns}
+            raise ParameterError(f"{what} is outside its bounds {u.low:g}..{u.high:g}")
+        out[u.name] = value
+    return out
 
 
 def _check_cma_step(cma_step, optimizer: str) -> None:

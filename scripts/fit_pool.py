@@ -1,0 +1,150 @@
+"""Which cells no declared model reaches together: the residuals of the best candidates of
+several fits, pooled (issue 19's finding).
+
+    python scripts/fit_pool.py STATE [STATE ...] [--top N] [--screen SENSITIVITY.json]
+                               [--json OUT.json] [--markdown]
+
+Reads the state files of fits over the same unknowns and targets (gzipped or not), pools
+their evaluations (a candidate evaluated by two fits counts once), and weighs every cell
+with the same sigma: sqrt(floor^2 + s^2), s the median over the pooled candidates of the
+cell's relative standard error over the seeds (``fit_finding.py --sigma median``). It ranks
+the pooled candidates by chi^2 over both tables' cells and prints, per cell, the residual
+(log model - log paper over sigma) of the best candidate and its range over the ``--top``
+best: a cell whose residual keeps one sign and at least 2 sigmas over all of them is
+*missed by every good candidate*, even where some other candidate reaches it
+(``fit_finding.py`` gives the reach of each cell alone). With ``--screen``, the unknowns of
+largest Sobol total index on that cell (and of largest Morris mu* when the screen has no
+Sobol part), from ``onewheel sensitivity --json``.
+
+The chi^2 of a cell is its share of the best's misfit; "persistent" means the good
+candidates trade that cell against others, not that the search did not try.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gzip
+import json
+import math
+
+import numpy as np
+
+from onewheel_mj.experiments.fit import objective
+from onewheel_mj.experiments.fit.search import _key
+from onewheel_mj.experiments.fit.targets import paper_targets
+
+SIGNALS = ("body_acc", "body_vel", "body_disp", "susp_defl", "force")
+PERSISTENT = 2.0  # sigmas
+
+
+def load(path: str) -> dict:
+    opener = gzip.open if path.endswith(".gz") else open
+    with opener(path, "rt") as f:
+        return json.load(f)
+
+
+def pooled(paths: list[str]) -> tuple[list[dict], list[int]]:
+    """The finished evaluations of the states, each candidate once, and each state's count."""
+    seen, out, counts = set(), [], []
+    for path in paths:
+        state = load(path)
+        n = 0
+        for record in state["history"]:
+            if "cells" not in record:
+                continue
+            n += 1
+            key = _key(record["params"])
+            if key not in seen:
+                seen.add(key)
+                out.append(record)
+        counts.append(n)
+    return out, counts
+
+
+def median_sigmas(history, targets, chosen, floor: float = objective.DEFAULT_FLOOR) -> dict:
+    """Per cell sqrt(floor^2 + s^2), s the median relative standard error over candidates."""
+    out = {}
+    for cell in chosen:
+        rel = []
+        for record in history:
+            mean, se = objective.cell_stats(record["cells"][cell[0]][cell[1]][cell[2]])
+            if mean > 0:
+                rel.append(se / mean)
+        out[cell] = math.sqrt(floor ** 2 + float(np.median(rel)) ** 2)
+    return out
+
+
+def movers(screen: dict | None, table: str, method: str, signal: str, n: int = 3) -> str:
+    """The unknowns that move a cell most: Sobol ST with its half-width, else Morris mu*."""
+    if not screen:
+        return ""
+    key = f"{table} {method} {signal}"
+    sobol = (screen.get("sobol") or {}).get("indices", {}).get(key)
+    if sobol:
+        top = sorted(sobol.items(), key=lambda kv: -kv[1]["ST"])[:n]
+        return ", ".join(f"{k} {v['ST']:.2f}+-{v['ST_conf']:.2f}" for k, v in top)
+    morris = screen.get("morris", {}).get("indices", {}).get(key)
+    if morris:
+        top = sorted(morris.items(), key=lambda kv: -kv[1]["mu_star"])[:n]
+        return ", ".join(f"{k} mu* {v['mu_star']:.2f}" for k, v in top)
+    return ""
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("states", nargs="+")
+    p.add_argument("--top", type=int, default=20)
+    p.add_argument("--screen")
+    p.add_argument("--json", metavar="OUT.json")
+    p.add_argument("--markdown", action="store_true")
+    args = p.parse_args()
+    if args.top < 1:
+        raise SystemExit(f"--top must be >= 1, got {args.top}")
+    history, counts = pooled(args.states)
+    targets = paper_targets()
+    chosen = objective.cells(targets, list(targets), SIGNALS)
+    sigmas = median_sigmas(history, targets, chosen)
+    scored = sorted(((objective.misfit(r, targets, chosen, sigmas=sigmas), i)
+                     for i, r in enumerate(history)), key=lambda pair: pair[0])
+    top = [history[i] for chi2, i in scored[:args.top] if math.isfinite(chi2)]
+    best_chi2 = scored[0][0]
+    n_numeric = sum(isinstance(v, float) for v in top[0]["params"].values())
+    dof = len(chosen) - n_numeric
+    screen = load(args.screen) if args.screen else None
+    res = [objective.residuals(r, targets, chosen, sigmas=sigmas) for r in top]
+    print(f"{len(history)} pooled candidates ({' + '.join(map(str, counts))} in the states); "
+          f"best chi^2 {best_chi2:.1f} over {len(chosen)} cells, chi^2/dof "
+          f"{best_chi2 / max(dof, 1):.2f}; the {len(top)} best up to chi^2 "
+          f"{scored[len(top) - 1][0]:.1f}")
+    rows = []
+    for cell in chosen:
+        z = [r[cell][0] / r[cell][1] for r in res]
+        persistent = min(z) >= PERSISTENT or max(z) <= -PERSISTENT
+        values, paper = objective.cell_values(top[0], targets, cell)
+        rows.append({"table": cell[0], "method": cell[1], "signal": cell[2],
+                     "paper": paper, "best": float(np.mean(values)),
+                     "sigma": sigmas[cell], "z_best": z[0], "z_min": min(z), "z_max": max(z),
+                     "chi2_share": z[0] ** 2 / best_chi2, "persistent": persistent,
+                     "movers": movers(screen, *cell)})
+    if args.markdown:
+        print("| table | cell | paper | best | residual of the best [sigma] | over the best "
+              f"{len(top)} | share of chi^2 | moved most by |\n|---|---|---|---|---|---|---|---|")
+    for row in rows:
+        mark = " **missed**" if row["persistent"] else ""
+        cells = [row["table"], f"{row['method']} {row['signal']}", f"{row['paper']:.4g}",
+                 f"{row['best']:.4g}", f"{row['z_best']:+.1f}{mark}",
+                 f"{row['z_min']:+.1f}..{row['z_max']:+.1f}", f"{100 * row['chi2_share']:.0f} %",
+                 row["movers"]]
+        print(("| " + " | ".join(cells) + " |") if args.markdown else "  ".join(cells))
+    if args.json:
+        from onewheel_mj.outputs import write_json
+
+        write_json(args.json, {
+            "states": args.states, "evaluations": counts, "pooled": len(history),
+            "top": len(top), "best": {"params": top[0]["params"], "chi2": best_chi2,
+                                      "dof": dof},
+            "cells": rows, "persistent_at": PERSISTENT})
+
+
+if __name__ == "__main__":
+    main()
