@@ -17,7 +17,9 @@ from onewheel_mj.cli.args import (
 from onewheel_mj.cli.results import print_report, write_study_outputs
 
 DEFAULT_BANDWIDTH = 20.0  # Hz: a frequency response wants a broad band, not the paper's 5 Hz
-DEFAULT_SEEDS = 4
+# The study's defaults (as in onewheel_mj.experiments.freqresp; not imported, so that the
+# parser does not load MuJoCo): 0.1 Hz bins over 60 s records of 8 seeds.
+DEFAULT_SEEDS, DEFAULT_DURATION, DEFAULT_RESOLUTION = 8, 60.0, 0.1
 
 
 def add_subcommand(sub) -> None:
@@ -33,12 +35,21 @@ def add_subcommand(sub) -> None:
             action.default = DEFAULT_BANDWIDTH
             action.help = (f"random excitation band limit [Hz] (default: {DEFAULT_BANDWIDTH:g}"
                            f" here, broad enough for the wheel-hop resonance)")
+        if action.dest == "duration":
+            action.default = DEFAULT_DURATION
+            action.help = (f"recorded time [s] (default: {DEFAULT_DURATION:g} here: six "
+                           f"segments of 1 / --resolution per seed)")
     add_rig_options(p)
     add_road_rms(p)
     p.add_argument("--seeds", type=int, default=DEFAULT_SEEDS,
                    help=f"random runs (seeds 0..N-1) per method (default: {DEFAULT_SEEDS})")
     p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"],
                    help="methods (default: A B C D)")
+    p.add_argument("--resolution", type=float, default=DEFAULT_RESOLUTION, metavar="HZ",
+                   help=f"bin width of the random estimate [Hz]: Welch segments of 1 / HZ "
+                        f"seconds, which must fit in --duration (default: "
+                        f"{DEFAULT_RESOLUTION:g}; coarser bins read the flank below the body "
+                        f"resonance high)")
     p.add_argument("--no-sweep", action="store_true", help="skip the sine-sweep estimate")
     add_study_options(p, plots="the frequency-response figure")
     p.set_defaults(func=cmd_freqresp)
@@ -53,7 +64,8 @@ def cmd_freqresp(args) -> int:
     study = get("freqresp")
     plan = study.plan(spec_from_args(args, method="A", options={}), methods=args.methods,
                       seeds=list(range(args.seeds)),
-                      options=key_values(args.option, "--option"), sweep=not args.no_sweep)
+                      options=key_values(args.option, "--option"), sweep=not args.no_sweep,
+                      resolution=args.resolution)
     result = study.execute(plan, Progress(not args.quiet), args.jobs, state=state)
     report = result.report()
     print_report(args, report)

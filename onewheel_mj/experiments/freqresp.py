@@ -4,13 +4,22 @@ Two estimates from simulated runs, and one analytic check:
 
 * **random**: the H1 estimator H = Pwy / Pww with the coherence
   |Pwy|^2 / (Pww Pyy), the auto- and cross-spectra summed over the seeds' Welch segments
-  (one estimate from all seeds, not a mean of per-seed ratios);
+  (one estimate from all seeds, not a mean of per-seed ratios), segments of 1 /
+  ``resolution`` seconds (Hann, 50 % overlap), with each bin's normalised random error
+  of |H| (Bendat & Piersol, *Random Data*, eq. 9.90: sqrt(1 - g2) / (|g| sqrt(2 n_d)),
+  n_d the non-overlapping segments: conservative with 50 % overlap). The segments' length
+  sets the bias: a Hann window smooths |H| over about two bins, which lifts the steep
+  flank below the body resonance. On the linear passive rig, 5.12 s segments (0.195 Hz)
+  read 8-11 % high at 0.8-1 Hz however many seeds are averaged; 0.1 Hz bins over 60 s
+  records and 8 seeds stay within 4 % of the exact curve from 0.5 Hz to the band edge
+  (measured over three sets of seeds; ``tests/test_freqresp.py`` checks 5 % at the
+  defaults);
 * **sweep**: one run under a linear sine sweep of the road over the record
   (:func:`onewheel_mj.excitation.chirp_road`, :data:`SWEEP_BAND`), deterministic. A sweep
   is not stationary, so Welch segments would mix transients into the estimate: its
   spectra are taken over the whole record (one FFT, no window) and averaged in bands
-  of the random estimate's resolution, H1 and coherence then formed from the band
-  averages;
+  of 0.195 Hz around each frequency of the random estimate, H1 and coherence then formed
+  from the band averages;
 * **analytic**: the linearised passive 3-DOF model (spring k1 about zero deflection, no
   friction, no actuator) as a state space, H(jw) = C (jw I - A)^-1 B + D solved at each
   frequency: computed from the equations of motion (SPEC section 1), not from the
@@ -38,7 +47,10 @@ OUTPUTS = ("body_acc", "susp_defl", "tyre_defl")
 UNITS = {"body_acc": "(m/s^2)/m", "susp_defl": "m/m", "tyre_defl": "m/m"}
 LABELS = {"body_acc": "w -> z1''", "susp_defl": "w -> z1 - z2", "tyre_defl": "w -> z2 - w"}
 SAMPLE_RATE = 100.0  # Hz, the 10 ms record
-NPERSEG = 512  # 5.12 s segments: 0.195 Hz resolution, well inside the resonances' widths
+NPERSEG = 512  # 5.12 s segments (0.195 Hz): the former default, kept for callers of h1
+DEFAULT_RESOLUTION = 0.1  # Hz: 10 s Welch segments (see the module docstring)
+DEFAULT_DURATION = 60.0  # s: six segments per seed, eleven with the overlap
+DEFAULT_SEEDS = 8
 SWEEP_BAND = (0.5, 25.0)  # Hz, as the sine_sweep task
 SWEEP_SHARE = 0.8  # of the record swept; the rest at rest, so the response decays in it
 F_MAX = 25.0  # Hz kept in the result
@@ -107,15 +119,23 @@ def analytic_passive(params: RigParams, frequency_hz: np.ndarray) -> dict[str, n
     return {key: h[:, i] for i, key in enumerate(OUTPUTS)}
 
 
-def band_averaged(w: np.ndarray, y: np.ndarray, frequency_hz: np.ndarray) -> dict:
+SWEEP_AVERAGE = SAMPLE_RATE / NPERSEG  # Hz: the sweep's band average (0.195 Hz)
+
+
+def band_averaged(w: np.ndarray, y: np.ndarray, frequency_hz: np.ndarray,
+                  width: float | None = SWEEP_AVERAGE) -> dict:
     """H1 and coherence of one non-stationary record (a sweep): whole-record FFTs (no window:
     a window would weight each frequency by the time the sweep passes it),
-    cross- and auto-spectra averaged over the fine bins within half a grid step of each
-    frequency of ``frequency_hz`` (a uniform grid)."""
+    cross- and auto-spectra averaged over the fine bins within ``width`` / 2 of each
+    frequency of ``frequency_hz`` (None: half a step of that uniform grid). The band holds
+    a few fine bins at least (a band of 0.1 Hz on a 20 s record holds two, and the sweep's
+    estimate scatters by 6 % at its slow start), so it is wider than a fine grid's step:
+    the bands then overlap."""
     w, y = np.asarray(w, dtype=float), np.asarray(y, dtype=float)
     wf, yf = np.fft.rfft(w), np.fft.rfft(y)  # no window: the record starts at rest
     fine = np.fft.rfftfreq(len(w), 1 / SAMPLE_RATE)
-    step = frequency_hz[1] - frequency_hz[0] if len(frequency_hz) > 1 else fine[-1]
+    step = (width if width is not None else
+            frequency_hz[1] - frequency_hz[0] if len(frequency_hz) > 1 else fine[-1])
     response = np.full(len(frequency_hz), np.nan, dtype=complex)
     coherence = np.full(len(frequency_hz), np.nan)
     for k, f in enumerate(frequency_hz):
@@ -134,17 +154,47 @@ def band_averaged(w: np.ndarray, y: np.ndarray, frequency_hz: np.ndarray) -> dic
 def _curves(estimate_per_output: dict) -> dict:
     return {key: {"magnitude": np.abs(e["response"]),
                   "phase_deg": np.degrees(np.angle(e["response"])),
-                  "coherence": e["coherence"]} for key, e in estimate_per_output.items()}
+                  "coherence": e["coherence"],
+                  **({"random_error": e["random_error"]} if "random_error" in e else {})}
+            for key, e in estimate_per_output.items()}
 
 
-def _estimate(results: list, keep: np.ndarray) -> tuple[dict, int]:
+def random_error(coherence: np.ndarray, segments: int) -> np.ndarray:
+    """The normalised random error of |H1| per bin (Bendat & Piersol eq. 9.90), with n_d the
+    non-overlapping share of ``segments`` (50 % overlap: about half of them)."""
+    n_d = max(1, (segments + 1) // 2)
+    g2 = np.clip(np.asarray(coherence, dtype=float), 1e-12, 1.0)
+    return np.sqrt(1.0 - g2) / (np.sqrt(g2) * np.sqrt(2.0 * n_d))
+
+
+def _estimate(results: list, keep: np.ndarray, nperseg: int) -> tuple[dict, int]:
     per_output, segments = {}, 0
     for key in OUTPUTS:
-        e = h1([(r.series["road"], r.series[key]) for r in results])
+        e = h1([(r.series["road"], r.series[key]) for r in results], nperseg)
         segments = e["segments"]
+        e["random_error"] = random_error(e["coherence"], segments)
         per_output[key] = {k: (v[keep] if isinstance(v, np.ndarray) else v)
                            for k, v in e.items()}
     return _curves(per_output), segments
+
+
+def segment_length(resolution: float, n_record: int, duration: float) -> int:
+    """Welch's samples per segment for a bin width ``resolution`` [Hz] (fs / resolution,
+    rounded); a ParameterError unless at least 8 and at most the record's samples."""
+    from onewheel_mj.errors import is_number
+
+    if not (is_number(resolution) and resolution > 0):
+        raise ParameterError(f"--resolution must be a number > 0 [Hz], got {resolution!r}")
+    n = int(round(SAMPLE_RATE / resolution))
+    if n < 8:
+        raise ParameterError(f"--resolution {resolution:g} Hz: at most "
+                             f"{SAMPLE_RATE / 8:g} Hz (8 samples of the 10 ms record)")
+    if n > n_record:
+        raise ParameterError(f"--resolution {resolution:g} Hz needs segments of "
+                             f"{n / SAMPLE_RATE:g} s, longer than the {duration:g} s record: "
+                             f"give --duration {n / SAMPLE_RATE:g} or more, or a coarser "
+                             f"resolution")
+    return n
 
 
 def sweep_spec(spec: RunSpec) -> RunSpec:
@@ -166,9 +216,10 @@ def sweep_spec(spec: RunSpec) -> RunSpec:
     return spec.replace(excitation=CustomExcitation(sweep))
 
 
-def freqresp(spec: RunSpec | None = None, methods=("A", "B", "C", "D"), seeds=(0, 1, 2, 3),
+def freqresp(spec: RunSpec | None = None, methods=("A", "B", "C", "D"),
+             seeds=tuple(range(DEFAULT_SEEDS)),
              options: dict | None = None, progress: Progress | None = None, jobs: int = 1,
-             sweep: bool = True) -> dict:
+             sweep: bool = True, resolution: float = DEFAULT_RESOLUTION) -> dict:
     """Estimate each method's frequency responses from random runs over ``seeds`` (and a sine
     sweep); the analytic passive curves beside them. JSON-ready (:class:`FreqResp`'s plan
     and execute).
@@ -178,10 +229,13 @@ def freqresp(spec: RunSpec | None = None, methods=("A", "B", "C", "D"), seeds=(0
     dict
         ``{"schema", "version", "frequency_hz", "methods": {m: {output: {"magnitude",
         "phase_deg", "coherence"}}}, "sweep": {"methods": ...}, "analytic": {output:
-        {"magnitude", "phase_deg"}}, "units", "meta"}``.
+        {"magnitude", "phase_deg"}}, "units", "meta"}``; a random estimate's output also
+        has ``"random_error"`` per bin. ``resolution`` is the bin width [Hz]: its segments
+        (1 / resolution seconds) must fit in ``spec``'s record.
     """
     study = FreqResp()
-    plan = study.plan(spec, methods=methods, seeds=seeds, options=options, sweep=sweep)
+    plan = study.plan(spec, methods=methods, seeds=seeds, options=options, sweep=sweep,
+                      resolution=resolution)
     return study.execute(plan, progress, jobs).data
 
 
@@ -194,6 +248,7 @@ class FreqRespPlan:
     seeds: list[int]
     options: dict
     sweep: bool
+    nperseg: int = NPERSEG
 
 
 @register
@@ -208,11 +263,11 @@ class FreqResp(Study):
     figures = "onewheel_mj.report.freqresp_plots:write_figures"
 
     def plan(self, spec: RunSpec | None = None, methods=("A", "B", "C", "D"),
-             seeds=(0, 1, 2, 3), options: dict | None = None,
-             sweep: bool = True) -> FreqRespPlan:
+             seeds=tuple(range(DEFAULT_SEEDS)), options: dict | None = None,
+             sweep: bool = True, resolution: float = DEFAULT_RESOLUTION) -> FreqRespPlan:
         from onewheel_mj.controllers import METHODS
 
-        spec = spec or RunSpec()
+        spec = spec or RunSpec(duration=DEFAULT_DURATION)
         if not isinstance(spec.excitation, type(RunSpec().excitation)):
             raise ParameterError("freqresp needs the random excitation (its seeds are "
                                  "averaged)")
@@ -223,8 +278,9 @@ class FreqResp(Study):
         seeds = [int(s) for s in seeds]
         if not seeds:
             raise ParameterError("freqresp needs at least one seed")
+        nperseg = segment_length(resolution, spec.n_record, spec.duration)
         methods, options = check_methods(spec, methods, options, reference=None, build=False)
-        return FreqRespPlan(spec, methods, seeds, options, sweep)
+        return FreqRespPlan(spec, methods, seeds, options, sweep, nperseg)
 
     def execute(self, plan: FreqRespPlan, progress: Progress | None = None, jobs: int = 1,
                 keep_runs: bool = False) -> StudyResult:
@@ -235,14 +291,14 @@ class FreqResp(Study):
             specs += [base.replace(seed=s) for s in seeds]
             labels += ["[random] "] * len(seeds)
         results = run_specs(specs, progress, labels, jobs=jobs)
-        f = np.fft.rfftfreq(min(NPERSEG, spec.n_record), 1 / SAMPLE_RATE)
+        f = np.fft.rfftfreq(plan.nperseg, 1 / SAMPLE_RATE)
         keep = (f > 0) & (f <= F_MAX)
         out: dict = {"schema": SCHEMA, "version": VERSION, "frequency_hz": f[keep],
                      "units": UNITS, "methods": {}}
         segments = 0
         for i, m in enumerate(methods):
             out["methods"][m], segments = _estimate(
-                results[i * len(seeds):(i + 1) * len(seeds)], keep)
+                results[i * len(seeds):(i + 1) * len(seeds)], keep, plan.nperseg)
         if plan.sweep:
             out["sweep"] = _sweep_estimate(plan, f[keep], progress, jobs)
         analytic = analytic_passive(spec.rig, f[keep])
@@ -250,8 +306,9 @@ class FreqResp(Study):
                            for key, h in analytic.items()}
         out["meta"] = {"methods": methods, "seeds": seeds, "options": options,
                        "spec": spec.to_dict(), "segments_per_estimate": segments,
-                       "welch": {"fs_hz": SAMPLE_RATE, "nperseg": NPERSEG, "window": "hann",
-                                 "overlap": 0.5},
+                       "welch": {"fs_hz": SAMPLE_RATE, "nperseg": plan.nperseg,
+                                 "resolution_hz": SAMPLE_RATE / plan.nperseg,
+                                 "window": "hann", "overlap": 0.5},
                        "estimator": "H1 = Pwy/Pww, spectra summed over seeds' segments"}
         return StudyResult(self, out, {}, seeds)
 
@@ -260,8 +317,9 @@ def _sweep_estimate(plan: FreqRespPlan, f, progress, jobs: int) -> dict:
     """The sine-sweep estimate of every method, band-averaged to the frequencies ``f``."""
     sweep_results = run_specs([sweep_spec(for_method(plan.spec, m, plan.options))
                                for m in plan.methods], progress, "[sweep] ", jobs=jobs)
-    return {"band_hz": list(SWEEP_BAND), "estimator": "H1 from whole-record "
-            "FFTs, band-averaged to frequency_hz", "methods": {
+    return {"band_hz": list(SWEEP_BAND), "average_hz": SWEEP_AVERAGE,
+            "estimator": "H1 from whole-record FFTs, averaged over average_hz around each "
+                         "of frequency_hz", "methods": {
         m: _curves({key: band_averaged(r.series["road"], r.series[key], f)
                     for key in OUTPUTS})
         for m, r in zip(plan.methods, sweep_results, strict=True)}}
