@@ -153,3 +153,36 @@ def test_ctrl_c_stops_the_running_batches_instead_of_waiting_for_them(tmp_path):
     assert not any(_alive(pid) for pid in pids)
     assert list(executors.LocalExecutor().map(_die_once, [(str(tmp_path), 0, 1, -1)] * 2,
                                               jobs=2)) == [2, 2]
+
+
+@pytest.fixture
+def ray_executor():
+    """A local Ray instance (started here, stopped after) whose workers can unpickle this
+    module's functions (it is not importable from their path: pickled by value)."""
+    ray = pytest.importorskip("ray")
+    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    try:
+        yield executors.make("ray")
+    finally:
+        ray.shutdown()
+        ray.cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+
+
+@pytest.mark.slow
+def test_a_ray_task_whose_worker_dies_runs_again_and_the_results_come_in_order(
+        tmp_path, ray_executor):
+    """SIGKILL to the Ray worker running one batch, as the out-of-memory killer would: Ray's
+    task retry runs it again, and the results come in order."""
+    items = [(str(tmp_path), i, 10 * i, 2) for i in range(6)]
+    assert list(ray_executor.map(_die_once, items, jobs=2)) == [20 * i for i in range(6)]
+    assert (tmp_path / "died-2").exists()  # the worker did die
+
+
+@pytest.mark.slow
+def test_a_ray_task_that_kills_every_worker_is_named_after_two_retries(tmp_path,
+                                                                      ray_executor):
+    items = [(str(tmp_path), i, i, 3) for i in range(4)]
+    with pytest.raises(WorkerLost, match="batch 4 of 4") as caught:
+        list(ray_executor.map(_die_always, items, jobs=2))
+    assert caught.value.batch == 3
+    assert (tmp_path / "tries").read_text() == "x" * (executors.RETRIES + 1)
