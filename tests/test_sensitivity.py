@@ -134,3 +134,22 @@ def test_the_command_line_states_the_studys_defaults():
             cli.DEFAULT_SOBOL_SAMPLES, cli.DEFAULT_THRESHOLD) == (
         study.DEFAULT_SEEDS, study.DEFAULT_TRAJECTORIES, study.DEFAULT_LEVELS,
         study.DEFAULT_SOBOL_SAMPLES, study.DEFAULT_THRESHOLD)
+
+
+def test_a_valve_that_never_opens_is_floored_not_dropped():
+    """A dead band wider than every command (up to 10 V, the valve's limit) gives B no
+    force at all: the force cell's log is that of ZERO_FLOOR times its target, the
+    evaluations so floored are counted, and the force keeps its indices (the dead band
+    moves it), where before a single zero left the cell without any."""
+    from onewheel_mj.experiments.sensitivity import ZERO_FLOOR, output_values, sensitivity
+
+    screen = sensitivity(SHORT, ["actuator.dead_band=0..20"], TARGETS, seeds=[0],
+                         trajectories=2, sobol_samples=0)
+    morris = screen["morris"]
+    assert morris["floored"].get("syn B force", 0) >= 1
+    assert morris["indices"]["syn B force"]["actuator.dead_band"]["mu_star"] > 1.0
+    outputs = [o for o in screen["outputs"] if o["name"] == "syn B force"]
+    record = {"cells": {"syn": {"B": {"force": [0.0]}}}}
+    floored: list = []
+    value, = output_values(record, outputs, TARGETS, [], 0.02, False, floored)
+    assert value == pytest.approx(math.log(ZERO_FLOOR * 20.0)) and floored == ["syn B force"]

@@ -8,9 +8,11 @@ of the unknowns and an inert unknown has an effect of exactly 0.
 
 Outputs (each a log, so that an effect is a relative change)
     ``cell``: log of the mean over seeds of one (table, method, signal) cell with a nonzero
-    target; ``ratio``: log of the mean over seeds of a method's cell over A's on the same
-    seed (B/A, C/A, D/A, where the paper's claims are); ``misfit``: log of the fit's chi^2
-    over all the cells (``ratios``: the ratio misfit), with its ``floor``.
+    target (a mean of zero, a valve that never opens, counts at :data:`ZERO_FLOOR` of the
+    target, and the evaluations so floored are counted); ``ratio``: log of the mean over
+    seeds of a method's cell over A's on the same seed (B/A, C/A, D/A, where the paper's
+    claims are); ``misfit``: log of the fit's chi^2 over all the cells (``ratios``: the
+    ratio misfit), with its ``floor``.
 Morris
     ``trajectories`` one-at-a-time paths on a grid of ``levels`` over the unit cube of the
     unknowns ((unknowns + 1) evaluations each). ``mu_star`` is the mean absolute
@@ -52,6 +54,10 @@ DEFAULT_SOBOL_SAMPLES = 32
 DEFAULT_THRESHOLD = objective.DEFAULT_FLOOR
 CONF_LEVEL = 0.95
 RESAMPLES = 200
+# A cell's mean of zero (a valve dead band wider than every command the controller gives:
+# no force) has no log; it counts at this share of the cell's target, so that the
+# unknowns that silence the valve stay in the indices, as a large but finite effect.
+ZERO_FLOOR = 0.01
 
 
 def _salib():
@@ -78,8 +84,10 @@ def output_names(targets: dict[str, TargetTable], chosen: list[tuple]) -> list[d
 
 
 def output_values(record: dict, outputs: list[dict], targets, chosen, floor: float,
-                  ratios: bool) -> list[float]:
-    """The outputs of one candidate's record (NaN for every output of a failed one)."""
+                  ratios: bool, floored: list | None = None) -> list[float]:
+    """The outputs of one candidate's record (NaN for every output of a failed one); a
+    mean of zero counts at :data:`ZERO_FLOOR` of its target, its output's name appended
+    to ``floored``."""
     if "error" in record:
         return [math.nan] * len(outputs)
     values = []
@@ -93,20 +101,32 @@ def output_values(record: dict, outputs: list[dict], targets, chosen, floor: flo
         if entry["kind"] == "ratio":
             v = v / np.asarray(cells["A"][entry["signal"]], dtype=float)
         mean = float(v.mean())
+        if mean <= 0:
+            cell = targets[entry["table"]].cells
+            target = cell[entry["method"]][entry["signal"]]
+            if entry["kind"] == "ratio":
+                target = target / cell["A"][entry["signal"]]
+            mean = ZERO_FLOOR * target
+            if floored is not None:
+                floored.append(entry["name"])
         values.append(math.log(mean) if mean > 0 else math.nan)
     return values
 
 
 def _evaluate(spec, targets, unknowns, seeds, units, options, progress, jobs, outputs,
               chosen, floor, ratios) -> tuple[np.ndarray, int]:
-    """The (evaluations, outputs) array of the candidates at ``units`` (one batch), and how
-    many candidates failed."""
+    """The (evaluations, outputs) array of the candidates at ``units`` (one batch), how
+    many candidates failed, and how many outputs were floored (:data:`ZERO_FLOOR`) per
+    output."""
     candidates = [{u.name: u.value(x) for u, x in zip(unknowns, row, strict=True)}
                   for row in units]
     records = objective.run_candidates(spec, targets, unknowns, seeds, candidates, options,
                                        progress, jobs)
-    y = np.array([output_values(r, outputs, targets, chosen, floor, ratios) for r in records])
-    return y, sum("error" in r for r in records)
+    floored: list = []
+    y = np.array([output_values(r, outputs, targets, chosen, floor, ratios, floored)
+                  for r in records])
+    counts = {name: floored.count(name) for name in dict.fromkeys(floored)}
+    return y, sum("error" in r for r in records), counts
 
 
 def _indices(analyse, y: np.ndarray, outputs: list[dict], names: list[str],
@@ -254,13 +274,14 @@ class Sensitivity(Study):
                    "bounds": [[0.0, 1.0]] * len(names)}
         x = morris_sample.sample(problem, plan.trajectories, num_levels=plan.levels,
                                  seed=plan.rng_seed)
-        y, failed = run(x)
+        y, failed, floored = run(x)
         morris = _indices(lambda col: morris_analyze.analyze(
             problem, x, col, num_resamples=RESAMPLES, conf_level=CONF_LEVEL,
             num_levels=plan.levels, seed=plan.rng_seed), y, plan.outputs, names,
             ("mu_star", "mu_star_conf", "sigma", "mu"))
         survivors = _survivors(morris, plan.outputs, names, plan.threshold)
-        out = _document(plan, {"evaluations": len(x), "failed": failed, "indices": morris,
+        out = _document(plan, {"evaluations": len(x), "failed": failed, "floored": floored,
+                               "indices": morris,
                                "survivors": survivors, "y": y})
         if plan.sobol_samples and survivors:
             out["sobol"] = _sobol(run, plan.unknowns, survivors, plan.sobol_samples,
@@ -279,6 +300,7 @@ def _document(plan: SensitivityPlan, screen: dict) -> dict:
             "floor": plan.floor, "ratios": plan.ratios, "outputs": plan.outputs,
             "morris": {"trajectories": plan.trajectories, "levels": plan.levels,
                        "evaluations": screen["evaluations"], "failed": screen["failed"],
+                       "floored": screen.get("floored", {}), "zero_floor": ZERO_FLOOR,
                        "threshold": plan.threshold, "conf_level": CONF_LEVEL,
                        "indices": morris, "survivors": survivors,
                        "inert": [n for n in names if n not in survivors],
@@ -343,12 +365,13 @@ def _sobol(run, unknowns: list[Unknown], survivors: list[str], samples: int, out
     z = sobol_sample.sample(problem, samples, calc_second_order=False, seed=rng_seed)
     columns = [survivors.index(u.name) if u.name in survivors else None for u in unknowns]
     units = np.array([[row[c] if c is not None else 0.5 for c in columns] for row in z])
-    y, failed = run(units)
+    y, failed, floored = run(units)
     indices = _indices(lambda col: sobol_analyze.analyze(
         problem, col, calc_second_order=False, num_resamples=RESAMPLES,
         conf_level=CONF_LEVEL, seed=rng_seed), y, outputs, survivors,
         ("S1", "S1_conf", "ST", "ST_conf"))
     return {"samples": samples, "evaluations": len(units), "failed": failed,
+            "floored": floored,
             "conf_level": CONF_LEVEL, "unknowns": survivors,
             "fixed": {u.name: u.value(0.5) for u in unknowns if u.name not in survivors},
             "indices": indices}
