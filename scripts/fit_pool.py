@@ -18,6 +18,12 @@ Sobol part), from ``onewheel sensitivity --json``.
 
 The chi^2 of a cell is its share of the best's misfit; "persistent" means the good
 candidates trade that cell against others, not that the search did not try.
+
+Then the ratios between the active methods on the same seeds (C/B: what the compensator
+adds; D/C: what the observer adds), per signal: the paper's, and the 5-95 % range over
+all pooled candidates and over the best ``--top``, with the share of all candidates at
+or beyond the paper's value. A ratio the paper has outside both ranges is a difference
+between methods that the declared model does not make.
 """
 
 from __future__ import annotations
@@ -34,6 +40,7 @@ from onewheel_mj.experiments.fit.search import _key
 from onewheel_mj.experiments.fit.targets import paper_targets
 
 SIGNALS = ("body_acc", "body_vel", "body_disp", "susp_defl", "force")
+PAIRS = (("C", "B"), ("D", "B"), ("D", "C"))
 PERSISTENT = 2.0  # sigmas
 
 
@@ -136,6 +143,13 @@ def main() -> None:
                  f"{row['z_min']:+.1f}..{row['z_max']:+.1f}", f"{100 * row['chi2_share']:.0f} %",
                  row["movers"]]
         print(("| " + " | ".join(cells) + " |") if args.markdown else "  ".join(cells))
+    pairs = method_ratios(history, top, targets)
+    print("\nratios between methods on the same seeds: paper; 5-95 % over all candidates; "
+          f"over the best {len(top)}; share of all at or beyond the paper's")
+    for row in pairs:
+        print(f"  {row['table']} {row['pair']} {row['signal']}: {row['paper']:.3f}; "
+              f"{row['all'][0]:.3f}-{row['all'][1]:.3f}; {row['top'][0]:.3f}-"
+              f"{row['top'][1]:.3f}; {100 * row['beyond']:.1f} %")
     if args.json:
         from onewheel_mj.outputs import write_json
 
@@ -143,7 +157,42 @@ def main() -> None:
             "states": args.states, "evaluations": counts, "pooled": len(history),
             "top": len(top), "best": {"params": top[0]["params"], "chi2": best_chi2,
                                       "dof": dof},
-            "cells": rows, "persistent_at": PERSISTENT})
+            "cells": rows, "persistent_at": PERSISTENT, "method_ratios": pairs})
+
+
+def method_ratios(history: list[dict], top: list[dict], targets) -> list[dict]:
+    """Per table, pair of methods (:data:`PAIRS`) and signal: the paper's ratio, the 5-95 %
+    range of the mean over seeds of the per-seed ratio over ``history`` and over ``top``,
+    and the share of ``history`` at or beyond the paper's value (on its side of 1)."""
+    def ratios(records, table, num, den, signal):
+        out = []
+        for r in records:
+            a = np.asarray(r["cells"][table][num][signal], dtype=float)
+            b = np.asarray(r["cells"][table][den][signal], dtype=float)
+            if np.all(b > 0):
+                out.append(float(np.mean(a / b)))
+        return np.asarray(out)
+
+    rows = []
+    for table, target in targets.items():
+        for num, den in PAIRS:
+            if num not in target.cells or den not in target.cells:
+                continue
+            for signal in SIGNALS:
+                if not (target.cells[num].get(signal) and target.cells[den].get(signal)):
+                    continue
+                paper = target.cells[num][signal] / target.cells[den][signal]
+                every, best = (ratios(history, table, num, den, signal),
+                               ratios(top, table, num, den, signal))
+                beyond = np.mean(every >= paper) if paper >= 1 else np.mean(every <= paper)
+                rows.append({"table": table, "pair": f"{num}/{den}", "signal": signal,
+                             "paper": paper,
+                             "all": [float(np.percentile(every, 5)),
+                                     float(np.percentile(every, 95))],
+                             "top": [float(np.percentile(best, 5)),
+                                     float(np.percentile(best, 95))],
+                             "beyond": float(beyond)})
+    return rows
 
 
 if __name__ == "__main__":
