@@ -433,7 +433,7 @@ def test_cma_starts_at_the_start_point_with_its_step(synthetic):
                  signals=("body_acc",), optimizer="cma", sigma="candidate",
                  start={"actuator.dead_time": 0.030}, cma_step=0.02)
     dead_times = [r["params"]["actuator.dead_time"] for r in result["history"]]
-    assert dead_times  # the candidates of one 5/3 ms grid point are run once
+    assert dead_times[0] == 0.030  # the start itself first: CMA-ES never samples its mean
     assert all(abs(d - 0.030) <= 4 * 0.02 * 0.035 + 0.002 for d in dead_times), dead_times
     assert result["start"] == {"actuator.dead_time": 0.030} and result["cma_step"] == 0.02
 

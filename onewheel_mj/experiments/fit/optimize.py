@@ -44,13 +44,16 @@ def minimise(search: Search, unknowns: list[Unknown], optimizer: str = "de",
              cma_step: float = DEFAULT_CMA_STEP) -> None:
     """Run ``optimizer`` over ``unknowns`` through ``search`` until its budget is spent (or
     the optimiser converges); the result is ``search.best``. ``start`` (a value for every
-    unknown) is CMA-ES's first mean, Nelder-Mead's first vertex and the first member of
+    unknown) is CMA-ES's first mean (and its first evaluation, so that the search's best is
+    never worse than where it started), Nelder-Mead's first vertex and the first member of
     DE's population; the middle of the bounds without it (DE: a Latin hypercube)."""
     if optimizer not in OPTIMIZERS:
         raise ParameterError(f"--optimizer {optimizer!r}; choose from {', '.join(OPTIMIZERS)}")
     n = len(unknowns)
     try:
         if optimizer == "cma":
+            if start:  # CMA-ES samples around its mean, never the mean: run the start first
+                search([{u.name: start[u.name] for u in unknowns}])
             _cma(search, unknowns, start, seed, cma_step)
         elif optimizer == "de":
             size = population_size(n, search.budget)
