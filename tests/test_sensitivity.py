@@ -153,3 +153,22 @@ def test_a_valve_that_never_opens_is_floored_not_dropped():
     floored: list = []
     value, = output_values(record, outputs, TARGETS, [], 0.02, False, floored)
     assert value == pytest.approx(math.log(ZERO_FLOOR * 20.0)) and floored == ["syn B force"]
+
+
+def test_the_ratios_between_methods_are_outputs_and_the_compensator_moves_only_c_over_b():
+    """C/B and D/C of each signal are outputs (what the compensator and the observer add):
+    the compensator's lead ratio moves C/B of z1'' and leaves B/A exactly unmoved (B has no
+    compensator), on common random numbers."""
+    from onewheel_mj.experiments.sensitivity import sensitivity
+
+    cells = {m: {"body_acc": v, "force": f} for m, v, f in
+             (("A", 0.8, 0.0), ("B", 0.6, 20.0), ("C", 0.6, 22.0), ("D", 0.6, 24.0))}
+    targets = {"syn": TargetTable("syn", 5.0, {m: {k: v for k, v in c.items() if v}
+                                               for m, c in cells.items()})}
+    screen = sensitivity(SHORT, ["controller.lead_ratio=1..10"], targets, seeds=[0],
+                         trajectories=2, sobol_samples=0)
+    names = {o["name"] for o in screen["outputs"]}
+    assert {"syn C/B body_acc", "syn C/B force", "syn D/C body_acc", "syn D/C force"} <= names
+    indices = screen["morris"]["indices"]
+    assert indices["syn C/B body_acc"]["controller.lead_ratio"]["mu_star"] > 0.02
+    assert indices["syn B/A body_acc"]["controller.lead_ratio"]["mu_star"] == 0.0

@@ -11,8 +11,9 @@ Outputs (each a log, so that an effect is a relative change)
     target (a mean of zero, a valve that never opens, counts at :data:`ZERO_FLOOR` of the
     target, and the evaluations so floored are counted); ``ratio``: log of the mean over
     seeds of a method's cell over A's on the same seed (B/A, C/A, D/A, where the paper's
-    claims are); ``misfit``: log of the fit's chi^2 over all the cells (``ratios``: the
-    ratio misfit), with its ``floor``.
+    claims are), and of C's over B's and D's over C's (what the compensator and the
+    observer add, :data:`BETWEEN`); ``misfit``: log of the fit's chi^2 over all the cells
+    (``ratios``: the ratio misfit), with its ``floor``.
 Morris
     ``trajectories`` one-at-a-time paths on a grid of ``levels`` over the unit cube of the
     unknowns ((unknowns + 1) evaluations each). ``mu_star`` is the mean absolute
@@ -58,6 +59,7 @@ RESAMPLES = 200
 # no force) has no log; it counts at this share of the cell's target, so that the
 # unknowns that silence the valve stay in the indices, as a large but finite effect.
 ZERO_FLOOR = 0.01
+BETWEEN = (("C", "B"), ("D", "C"))  # ratios between active methods among the outputs
 
 
 def _salib():
@@ -79,6 +81,11 @@ def output_names(targets: dict[str, TargetTable], chosen: list[tuple]) -> list[d
            for t, m, s in chosen]
     out += [{"name": f"{t} {m}/A {s}", "kind": "ratio", "table": t, "method": m, "signal": s}
             for t, m, s in chosen if m != "A" and targets[t].cells["A"].get(s)]
+    cells = set(chosen)  # what the compensator adds (C/B) and the observer (D/C)
+    out += [{"name": f"{t} {m}/{over} {s}", "kind": "ratio", "table": t, "method": m,
+             "signal": s, "over": over}
+            for t, m, s in chosen for mm, over in BETWEEN
+            if m == mm and (t, over, s) in cells]
     out.append({"name": "misfit", "kind": "misfit"})
     return out
 
@@ -99,13 +106,13 @@ def output_values(record: dict, outputs: list[dict], targets, chosen, floor: flo
         cells = record["cells"][entry["table"]]
         v = np.asarray(cells[entry["method"]][entry["signal"]], dtype=float)
         if entry["kind"] == "ratio":
-            v = v / np.asarray(cells["A"][entry["signal"]], dtype=float)
+            v = v / np.asarray(cells[entry.get("over", "A")][entry["signal"]], dtype=float)
         mean = float(v.mean())
         if mean <= 0:
             cell = targets[entry["table"]].cells
             target = cell[entry["method"]][entry["signal"]]
             if entry["kind"] == "ratio":
-                target = target / cell["A"][entry["signal"]]
+                target = target / cell[entry.get("over", "A")][entry["signal"]]
             mean = ZERO_FLOOR * target
             if floored is not None:
                 floored.append(entry["name"])
@@ -324,7 +331,7 @@ def reach(y: np.ndarray, outputs: list[dict], targets: dict[str, TargetTable]) -
         cells = targets[entry["table"]].cells
         target = cells[entry["method"]][entry["signal"]]
         if entry["kind"] == "ratio":
-            target = target / cells["A"][entry["signal"]]
+            target = target / cells[entry.get("over", "A")][entry["signal"]]
         low, high = float(np.exp(column.min())), float(np.exp(column.max()))
         out[entry["name"]] = {"low": low, "high": high, "target": target,
                               "reached": low <= target <= high}
