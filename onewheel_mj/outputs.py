@@ -144,6 +144,39 @@ def write_json(path: str | Path, obj, what: str = "--json") -> None:
         f.write(json_text(obj).encode())
 
 
+def measured_on(load_at_start: tuple[float, float, float]) -> dict:
+    """Where a benchmark's numbers were measured, for its result file (the docs' performance
+    page states it beside them): the command as typed (script path, arguments), the date,
+    the code's git commit (and whether the checkout had uncommitted changes), the cores,
+    the load average at the start (``load_at_start``, from :func:`os.getloadavg`) and at
+    the end, and the versions that set the speed."""
+    import datetime
+    import platform
+    import subprocess
+
+    import mujoco
+
+    root = Path(__file__).resolve().parents[1]
+
+    def git(*args: str) -> str | None:
+        try:
+            out = subprocess.run(["git", "-C", str(root), *args], capture_output=True,
+                                 text=True, timeout=10, check=True)
+        except (OSError, subprocess.SubprocessError):
+            return None
+        return out.stdout.strip()
+
+    script = Path(sys.argv[0]).resolve()
+    name = script.relative_to(root) if script.is_relative_to(root) else Path(sys.argv[0])
+    status = git("status", "--porcelain", "--untracked-files=no")
+    return {"command": " ".join(["python", str(name), *sys.argv[1:]]),
+            "date": datetime.date.today().isoformat(), "commit": git("rev-parse", "HEAD"),
+            "uncommitted_changes": bool(status) if status is not None else None,
+            "cores": os.cpu_count(), "load_average_start": list(load_at_start),
+            "load_average_end": list(os.getloadavg()), "python": platform.python_version(),
+            "mujoco": mujoco.__version__, "numpy": np.__version__}
+
+
 def series_metadata(series: dict, info: dict | None = None) -> dict:
     """The metadata written beside the series: schema, units of the series present, and
     ``info`` (a run's summary: RMS values, spec, meta)."""

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import os
 import statistics
 import sys
 import time
@@ -277,6 +278,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     args.steps = args.steps or (10_000 if args.quick else 40_000)
     args.repeats = args.repeats or (3 if args.quick else 7)
+    load = os.getloadavg()
 
     costs = _first_call_costs()
     cases = build_cases(args.timestep, args.nstep, args.friction_level, args.integrator)
@@ -285,9 +287,9 @@ def main(argv: list[str] | None = None) -> int:
     rates = measure(cases, args.steps, args.repeats, args.python_fraction)
     results = report(rates, costs, args)
     if args.json:
-        from onewheel_mj.outputs import write_json
+        from onewheel_mj.outputs import measured_on, write_json
 
-        write_json(args.json, results)
+        write_json(args.json, {"measured_on": measured_on(load), **results})
     return 0
 
 

@@ -208,9 +208,10 @@ def main(argv: list[str] | None = None) -> int:
     text = json.dumps(report, indent=2, default=float)
     print(text)
     if args.json:
-        from onewheel_mj.outputs import write_json
+        from onewheel_mj.outputs import measured_on, write_json
 
-        write_json(args.json, json.loads(text))
+        write_json(args.json, {"measured_on": measured_on(tuple(report["load average"])),
+                               **json.loads(text)})
     return 0
 
 

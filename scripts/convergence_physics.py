@@ -22,8 +22,8 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import json
 import math
+import os
 import sys
 
 STEPS = (1e-3, 5e-4, 2.5e-4, 1.25e-4)
@@ -104,18 +104,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", metavar="PATH", help="also write the errors as JSON")
     args = parser.parse_args(argv)
     steps = sorted(args.steps, reverse=True)
+    load = os.getloadavg()
     errors = _runs(args.methods, args.integrators, steps, args.duration, args.settle,
                    args.rtol, args.linear_spring)
     print(_table(errors, args.methods, args.integrators, steps))
     if args.json:
-        from onewheel_mj.jsonio import atomic_file
+        from onewheel_mj.outputs import measured_on, write_json
 
         rows = [{"method": k[0], "integrator": k[1], "timestep": k[2], "z1_error": v}
                 for k, v in errors.items()]
-        with atomic_file(args.json) as tmp:
-            tmp.write_text(json.dumps({"rtol": args.rtol, "duration": args.duration,
-                                       "linear_spring": args.linear_spring,
-                                       "settle": args.settle, "errors": rows}, indent=2))
+        write_json(args.json, {"measured_on": measured_on(load), "rtol": args.rtol,
+                               "duration": args.duration, "linear_spring": args.linear_spring,
+                               "settle": args.settle, "errors": rows})
     return 0
 
 
