@@ -28,6 +28,7 @@ def main() -> None:
                    help="physics step [s] (a screening step: 0.0025 or 0.005)")
     p.add_argument("--friction-level", type=float, default=0.0,
                    help="Coulomb guide friction [N] (0: none; friction costs solver time)")
+    p.add_argument("--json", metavar="PATH", help="also write the figures as JSON")
     args = p.parse_args()
     from onewheel_mj.experiments.fit import objective
     from onewheel_mj.experiments.fit.ranges import parse_unknown
@@ -58,6 +59,15 @@ def main() -> None:
           f"{os.getloadavg()[0]:.1f}")
     print(f"1,000 candidates at this CPU cost on 2 free cores: {1000 * cpu / n / 2 / 60:.0f} "
           f"min; at this wall time: {1000 * wall / n / 60:.0f} min (target 30)")
+    if args.json:
+        from onewheel_mj.outputs import measured_on, write_json
+
+        write_json(args.json, {
+            "measured_on": measured_on(load0), "candidates": n, "seeds": args.seeds,
+            "jobs": args.jobs, "timestep": args.timestep, "friction_level": args.friction_level,
+            "wall_s_per_candidate": wall / n, "cpu_s_per_candidate": cpu / n,
+            "minutes_1000_candidates_2_cores_at_cpu_cost": 1000 * cpu / n / 2 / 60,
+            "minutes_1000_candidates_at_wall_time": 1000 * wall / n / 60})
 
 
 def _cpu() -> float:

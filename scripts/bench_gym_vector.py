@@ -17,11 +17,13 @@ Usage::
 
     python scripts/bench_gym_vector.py                 # ~1 min on 2 cores
     python scripts/bench_gym_vector.py --num-envs 16 64 --repeats 7
+    python scripts/bench_gym_vector.py --num-envs 1 64 --json docs/results/bench-gym-vector.json
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -68,7 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--num-envs", type=int, nargs="+", default=[1, 64])
     parser.add_argument("--steps", type=int, default=6400, help="env steps per case, repeat")
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--json", metavar="PATH", help="also write the rates as JSON")
     args = parser.parse_args(argv)
+    load = os.getloadavg()
     if args.steps < 1 or args.repeats < 1 or min(args.num_envs) < 1:
         print("error: --steps, --repeats and --num-envs must be >= 1", file=sys.stderr)
         return 2
@@ -93,6 +97,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {name:<10} {rate:10.0f}   x{ratio:.2f} of single")
     for env in envs:
         env.close()
+    if args.json:
+        from onewheel_mj.outputs import measured_on, write_json
+
+        write_json(args.json, {
+            "measured_on": measured_on(load), "steps": args.steps, "repeats": args.repeats,
+            "env_steps_per_s": rates,
+            "ratio_to_single": {name: rate / rates["single"] for name, rate in rates.items()}})
     return 0
 
 

@@ -24,6 +24,7 @@ Usage::
     python scripts/bench_ode.py                  # runs x5, compare x1 (several minutes)
     python scripts/bench_ode.py --repeats 3 --compare-repeats 0
     python scripts/bench_ode.py --repeats 1 --compare-repeats 3 --baseline '4dde7a3^'
+    python scripts/bench_ode.py --repeats 3 --json docs/results/bench-ode.json
 """
 
 from __future__ import annotations
@@ -159,7 +160,9 @@ def main() -> None:
     parser.add_argument("--baseline", metavar="REF",
                         help="also time the compare of the code at git commit REF (issue 20: "
                              "'4dde7a3^', before the compiled ODE)")
+    parser.add_argument("--json", metavar="PATH", help="also write the report as JSON")
     args = parser.parse_args()
+    load = os.getloadavg()
     if args.repeats < 0 or args.compare_repeats < 0 or args.jobs < 1:
         raise SystemExit("--jobs must be >= 1, --repeats and --compare-repeats >= 0")
     report = {"runs": bench_runs(args.repeats)} if args.repeats else {"runs": {}}
@@ -180,6 +183,10 @@ def main() -> None:
                   f"{c['median_cpu_s']['compiled']:.1f} s, "
                   f"{c['cpu_speedup_vs_baseline']:.2f}x)")
     print(json.dumps(report, indent=1))
+    if args.json:
+        from onewheel_mj.outputs import measured_on, write_json
+
+        write_json(args.json, {"measured_on": measured_on(load), **report})
 
 
 if __name__ == "__main__":

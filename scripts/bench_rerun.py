@@ -9,6 +9,7 @@ process.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import tempfile
 import time
@@ -22,7 +23,9 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--duration", type=float, default=12.0)
+    p.add_argument("--json", metavar="PATH", help="also write the figures as JSON")
     args = p.parse_args()
+    load = os.getloadavg()
     result = run(method="D", duration=args.duration)
     sizes, times, closing = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
@@ -42,6 +45,14 @@ def main() -> None:
           f"{statistics.median(sizes) / 1e6:.3f} MB, logging {statistics.median(times):.3f} s, "
           f"close (verify, rename) {statistics.median(closing):.3f} s "
           f"(medians of {args.repeats})")
+    if args.json:
+        from onewheel_mj.outputs import measured_on, write_json
+
+        write_json(args.json, {
+            "measured_on": measured_on(load), "repeats": args.repeats,
+            "duration": args.duration, "samples": len(result.series["t"]),
+            "median_bytes": statistics.median(sizes), "median_logging_s": statistics.median(times),
+            "median_close_s": statistics.median(closing)})
 
 
 if __name__ == "__main__":

@@ -31,7 +31,9 @@ def once(env: dict) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--json", metavar="PATH", help="also write the times as JSON")
     args = parser.parse_args()
+    load = os.getloadavg()
     base = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     once(base)  # make sure the user cache is warm
     warm, cold = [], []
@@ -44,6 +46,12 @@ def main() -> None:
     print(f"  warm cache  {w:.2f} s   ({', '.join(f'{x:.2f}' for x in warm)})")
     print(f"  no cache    {c:.2f} s   ({', '.join(f'{x:.2f}' for x in cold)})")
     print(f"  ratio       {c / w:.2f}x")
+    if args.json:
+        from onewheel_mj.outputs import measured_on, write_json
+
+        write_json(args.json, {"measured_on": measured_on(load), "repeats": args.repeats,
+                               "warm_s": warm, "no_cache_s": cold, "median_warm_s": w,
+                               "median_no_cache_s": c, "ratio": c / w})
 
 
 if __name__ == "__main__":
