@@ -147,7 +147,7 @@ def write_json(path: str | Path, obj, what: str = "--json") -> None:
 def measured_on(load_at_start: tuple[float, float, float]) -> dict:
     """Where a benchmark's numbers were measured, for its result file (the docs' performance
     page states it beside them): the command as typed (script path, arguments), the date,
-    the code's git commit (and whether the checkout had uncommitted changes), the cores,
+    the code's git commit (and whether its code had uncommitted changes), the cores,
     the load average at the start (``load_at_start``, from :func:`os.getloadavg`) and at
     the end, and the versions that set the speed."""
     import datetime
@@ -168,7 +168,8 @@ def measured_on(load_at_start: tuple[float, float, float]) -> dict:
 
     script = Path(sys.argv[0]).resolve()
     name = script.relative_to(root) if script.is_relative_to(root) else Path(sys.argv[0])
-    status = git("status", "--porcelain", "--untracked-files=no")
+    status = git("status", "--porcelain", "--untracked-files=no", "--", "onewheel_mj", "models",
+                 "tasks", "scripts", "pyproject.toml")  # the code, not the docs
     return {"command": " ".join(["python", str(name), *sys.argv[1:]]),
             "date": datetime.date.today().isoformat(), "commit": git("rev-parse", "HEAD"),
             "uncommitted_changes": bool(status) if status is not None else None,
