@@ -4,13 +4,20 @@ A page never types a number a result file holds. It writes
 
 - ``{{ NAME:KEY/PATH | FORMAT }}`` for one value: ``NAME`` a file of :data:`FILES`,
   ``KEY/PATH`` the keys down to the value (``/``-separated: keys such as ``5.0`` hold
-  dots, some spaces or a ``/``), ``FORMAT`` a Python format spec, optionally
+  dots, some spaces or a ``/``; in a list an index, or ``key=value,key=value`` for the
+  one item with those fields), ``FORMAT`` a Python format spec, optionally
   ``FORMAT * SCALE`` (``.4g * 1e3`` for millimetres): ``{{ fit:best/misfit | .1f }}`` is
   the fit's chi^2; ``derived:NAME`` is a value of :data:`DERIVED`, computed from the files.
 - ``<!-- results-table: KIND NAME ARG -->`` on a line of its own for a whole table, drawn
   by :data:`TABLES`: ``reproduce`` (a reproduce study at a bandwidth), ``fit`` (a fit's
   table), ``fit_ratios`` and ``fit_shape`` (the fit's best from its state file),
-  ``frontier`` (``scripts/frontier_physics.py``'s table of its JSON).
+  ``frontier`` and ``convergence`` (``scripts/frontier_physics.py``'s and
+  ``scripts/convergence_physics.py``'s tables of their JSON), ``sweep`` (a sweep's ratios
+  to A, ``ARG`` the unit of its values), ``bench_physics`` and ``step_cost``
+  (``scripts/bench_physics.py``'s throughput and cost per simulated second), ``bench_rigs``
+  (``scripts/bench_studies.py``'s batches), ``compare`` and ``compare_ratios`` (a compare
+  study's variants of one method and its ratios to A), and ``measured_on`` (the sentence
+  naming a benchmark file's command, date, commit, cores and load average).
 
 A missing file, key or table is an error, so ``mkdocs build --strict`` (``tests/
 test_docs.py``) fails rather than show a stale number; ``tests/test_results_pages.py``
@@ -33,6 +40,19 @@ FILES = {
     "screen": "docs/fit-2026-12-screen.json",
     "fitstate": "docs/fit-2026-12-cma.state",
     "frontier": "docs/frontier-physics.json",
+    "convergence": "docs/results/convergence-physics.json",
+    "convergence_linear": "docs/results/convergence-physics-linear.json",
+    "bench_physics": "docs/results/bench-physics.json",
+    "bench_studies": "docs/results/bench-studies.json",
+    "bench_studies_cpu": "docs/results/bench-studies-cpu.json",
+    "bench_ode": "docs/results/bench-ode.json",
+    "bench_gym_vector": "docs/results/bench-gym-vector.json",
+    "bench_startup": "docs/results/bench-startup.json",
+    "compare": "docs/results/compare.json",
+    "sweep_dead_time": "docs/results/sweep-dead-time.json",
+    "sweep_natural_freq": "docs/results/sweep-natural-freq.json",
+    "sweep_friction": "docs/results/sweep-friction.json",
+    "sweep_g_d": "docs/results/sweep-g-d.json",
 }
 VALUE = re.compile(r"\{\{\s*(\w+):([^|{}]+?)\s*\|\s*([^{}*]*?)\s*(?:\*\s*([0-9.e+-]+)\s*)?\}\}")
 TABLE = re.compile(r"^<!-- results-table: (\w+) (\w+) (\S+) -->$", re.M)
@@ -61,6 +81,13 @@ def lookup(name: str, path: str):
         if isinstance(value, list) and parts[i].isdigit() and int(parts[i]) < len(value):
             value, i = value[int(parts[i])], i + 1
             continue
+        if isinstance(value, list) and "=" in parts[i]:
+            found = [item for item in value if _matches(item, parts[i])]
+            if len(found) != 1:
+                raise ValueError(f"{FILES[name]}: {len(found)} items of {path!r} match "
+                                 f"{parts[i]!r}, not one")
+            value, i = found[0], i + 1
+            continue
         for j in range(i + 1, len(parts) + 1):
             key = "/".join(parts[i:j])
             if isinstance(value, dict) and key in value:
@@ -69,6 +96,25 @@ def lookup(name: str, path: str):
         else:
             raise ValueError(f"{FILES[name]} has no {path!r} (at {parts[i]!r})")
     return value
+
+
+def _matches(item, selector: str) -> bool:
+    """Whether a list's item (a dict) has every ``key=value`` of ``selector`` (``,``
+    between them; a number compared as a number)."""
+    if not isinstance(item, dict):
+        return False
+    for pair in selector.split(","):
+        key, _, want = pair.partition("=")
+        have = item.get(key.strip())
+        if isinstance(have, (int, float)) and not isinstance(have, bool):
+            try:
+                if have != float(want):
+                    return False
+            except ValueError:
+                return False
+        elif str(have) != want.strip():
+            return False
+    return True
 
 
 def render_value(match: re.Match) -> str:
@@ -226,15 +272,21 @@ def fit_shape_chi2(fit: str, state: str) -> float:
                for _, paper, best, _, _ in _shape_rows(fit, state))
 
 
+@cache
+def _script(name: str):
+    """``scripts/NAME.py`` as a module, for a table its own code draws."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(f"_docs_{name}", ROOT / "scripts" / f"{name}.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    return script
+
+
 def frontier_table(name: str, _: str) -> str:
     """The physics step's accuracy-cost table of ``scripts/frontier_physics.py --json``,
     drawn by that script's own ``markdown`` from the file's measurements."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location(
-        "frontier_physics", ROOT / "scripts" / "frontier_physics.py")
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
+    script = _script("frontier_physics")
     rows = load(name)["steps"]
     steps = [row["timestep"] for row in rows]
     errors = {(m, row["timestep"]): e for row in rows for m, e in row["z1_error"].items()}
@@ -245,14 +297,213 @@ def frontier_table(name: str, _: str) -> str:
     return script.markdown(steps, errors, cost, shifts)
 
 
+def convergence_table(name: str, _: str) -> str:
+    """The error-against-step table of ``scripts/convergence_physics.py --json``, drawn by
+    that script's own ``_table`` from the file's errors."""
+    rows = load(name)["errors"]
+    errors = {(r["method"], r["integrator"], r["timestep"]): r["z1_error"] for r in rows}
+    unique = lambda key: list(dict.fromkeys(r[key] for r in rows))  # noqa: E731
+    steps = sorted(unique("timestep"), reverse=True)
+    return _script("convergence_physics")._table(errors, unique("method"),
+                                                 unique("integrator"), steps)
+
+
+def sweep_table(name: str, unit: str) -> str:
+    """A sweep's ratios of mean RMS z1'' to A's per value (``onewheel sweep --json``),
+    with A's mean RMS z1'' and, last, the paper's table at the sweep's bandwidth; the
+    values written in ``unit`` (``ms`` scales seconds, ``-`` for none), the sweep's base
+    value marked."""
+    from onewheel_mj.paper import paper_table
+
+    study = load(name)
+    methods = [m for m in study["methods"] if m != "A"]
+    base = study["spec"]
+    for key in study["path"].split("."):
+        base = base.get(key) if isinstance(base, dict) else None
+    scale, suffix = (1e3, " ms") if unit == "ms" else (1.0, "" if unit == "-" else f" {unit}")
+    mark = " (paper)" if study["path"].startswith("rig.") else " (default)"
+    head = [study["path"], "A z1'' [m/s^2]"] + [f"{m}/A" for m in methods]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for row in study["rows"]:
+        label = f"{row['value'] * scale:g}{suffix}" + (mark if row["value"] == base else "")
+        if "error" in row:
+            lines.append(f"| {label} | diverged: {row['error']} |" + " |" * len(methods))
+            continue
+        cells = [f"{row['mean']['A']['body_acc']:.3f}"]
+        cells += [f"{row['ratio_to_A'][m]['body_acc']:.3f}" for m in methods]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    paper = paper_table(study["bandwidth"])
+    if paper:
+        cells = [f"{paper['A']['body_acc']:g}"] + [
+            f"{paper[m]['body_acc'] / paper['A']['body_acc']:.3f}" if m in paper else "-"
+            for m in methods]
+        lines.append(f"| the paper's table at {study['bandwidth']:g} Hz | "
+                     + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _percent(value) -> str:
+    return "-" if value is None else f"{100 * value:.2g}%"
+
+
+def compare_table(name: str, method: str) -> str:
+    """A compare study's variants for ``method`` (``onewheel compare --json``): mean RMS
+    z1'' and J over seeds, the difference from the 3-DOF ODE on the same seed (RMS of the
+    error in z1 and z1'', relative to the ODE's RMS) and the fraction of samples the body
+    sticks."""
+    entries = [e for e in load(name)["variants"] if e["method"] == method]
+    lines = ["| variant | z1'' [m/s^2] | J | z1 diff from ODE | z1'' diff | body stuck |",
+             "|---|---|---|---|---|---|"]
+    for e in entries:
+        diff = e["diff_vs_ode3"] or {}
+        lines.append(f"| {e['name']} | {e['rms']['body_acc']:.3f} | {e['J']:.3g} | "
+                     f"{_percent(diff.get('body_disp'))} | {_percent(diff.get('body_acc'))} | "
+                     f"{_percent(e['stick_fraction']['body'])} |")
+    return "\n".join(lines)
+
+
+def compare_ratios_table(name: str, _: str) -> str:
+    """A compare study's z1'' ratio to A (paired over seeds) per variant and method, and
+    the paper's Table 2 last."""
+    from onewheel_mj.paper import paper_table
+
+    study = load(name)
+    methods = [m for m in study["meta"]["methods"] if m != "A"]
+    by = {(e["name"], e["method"]): e for e in study["variants"]}
+    names = list(dict.fromkeys(e["name"] for e in study["variants"]))
+    lines = ["| variant | " + " | ".join(f"{m}/A" for m in methods) + " |",
+             "|---|" + "---|" * len(methods)]
+    for n in names:
+        cells = [f"{by[n, m]['ratio_to_A']['body_acc']['mean']:.3f}" for m in methods]
+        lines.append(f"| {n} | " + " | ".join(cells) + " |")
+    paper = paper_table(study["meta"]["bandwidth"])
+    if paper:
+        cells = [f"{paper[m]['body_acc'] / paper['A']['body_acc']:.3f}" for m in methods]
+        lines.append(f"| the paper's table at {study['meta']['bandwidth']:g} Hz | "
+                     + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def bench_physics_table(name: str, _: str) -> str:
+    """``scripts/bench_physics.py --json``'s throughput per case: the median steps/s, the
+    range over the repeats, and bare's rate over the case's (the ``mj_step(m, d, 20)`` cases
+    against bare's of the same loop); the step-cost cases are :func:`step_cost_table`'s."""
+    bench = load(name)
+    median, raw = bench["median_steps_per_s"], bench["raw_steps_per_s"]
+    lines = ["| case | steps/s (median) | range over the repeats | x bare |", "|---|---|---|---|"]
+    for case, rate in median.items():
+        if case.startswith("step cost"):
+            continue
+        bare = median["bare [mj_step n=20]" if "n=20" in case else "bare"]
+        lines.append(f"| {case} | {rate / 1e3:.1f}k | {min(raw[case]) / 1e3:.1f}k-"
+                     f"{max(raw[case]) / 1e3:.1f}k | {bare / rate:.2f} |")
+    return "\n".join(lines)
+
+
+def step_cost_table(name: str, _: str) -> str:
+    """``scripts/bench_physics.py --json``'s cost per simulated second of each (integrator,
+    step) of its ``STEP_CHOICES``: the bare compiled loop and a closed-loop D run, in ms of
+    wall time per simulated second and as a ratio to the first choice."""
+    script, median = _script("bench_physics"), load(name)["median_steps_per_s"]
+    lines = ["| physics | bare compiled loop | closed-loop run, Method D |", "|---|---|---|"]
+    cost = {(kind, choice): 1e3 / (median[f"step cost {kind} {script._choice_label(*choice)}"]
+                                   * choice[1])
+            for kind in ("loop", "runner D") for choice in script.STEP_CHOICES}
+    first = script.STEP_CHOICES[0]
+    for choice in script.STEP_CHOICES:
+        cells = [f"{cost[kind, choice]:.2f} ms ({cost[kind, choice] / cost[kind, first]:.2f})"
+                 for kind in ("loop", "runner D")]
+        lines.append(f"| {choice[0]} {choice[1] * 1e3:.4g} ms | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def bench_rigs_table(name: str, _: str) -> str:
+    """``scripts/bench_studies.py --json``'s ``rigs`` section: steps/s of the batched runner
+    and of one bare ``Batch.rollout`` of the same steps, per method and number of rigs, and
+    at the largest batch two Batch threads and two worker processes against one thread."""
+    rigs = load(name)["rigs"]
+    lines = ["| method, rigs | engine [steps/s] | bare `Batch.rollout` [steps/s] | ratio | "
+             "2 Batch threads / 2 worker processes [steps/s] |", "|---|---|---|---|---|"]
+    for case, row in rigs.items():
+        two = ""
+        if "runner, 2 Batch threads" in row:
+            threads, procs = row["runner, 2 Batch threads"], row["runner, 2 processes"]
+            one = row["batched runner"]
+            two = (f"{threads / 1e3:.0f}k / {procs / 1e3:.0f}k ({threads / one:.2f}x / "
+                   f"{procs / one:.2f}x one thread)")
+        lines.append(f"| {case.replace(' N=', ', N = ')} | {row['batched runner'] / 1e3:.0f}k | "
+                     f"{row['bare rollout'] / 1e3:.0f}k | {row['ratio runner / bare']:.2f} | "
+                     f"{two} |")
+    return "\n".join(lines)
+
+
+def _batch_ratios(low: int = 16) -> list[float]:
+    """The engine's ratios to bare batched stepping from ``low`` rigs on."""
+    return [row["ratio runner / bare"] for case, row in load("bench_studies")["rigs"].items()
+            if int(case.split("N=")[1]) >= low]
+
+
+def _verdict(value: float, limit: float, at_most: bool = True) -> str:
+    """``met`` or ``not met`` (a target of the issue, at this measurement)."""
+    return "met" if (value <= limit if at_most else value >= limit) else "not met"
+
+
+def measured_on(name: str, _: str) -> str:
+    """Where a benchmark's file was measured (its ``measured_on``, written by
+    :func:`onewheel_mj.outputs.measured_on`), as one sentence."""
+    facts = load(name)["measured_on"]
+    start, end = facts["load_average_start"], facts["load_average_end"]
+    changed = " (with uncommitted changes to the code)" if facts["uncommitted_changes"] else ""
+    return (f"`{facts['command']}`, {facts['date']}, commit `{facts['commit'][:7]}`"
+            f"{changed}, on {facts['cores']} cores, load average {start[0]:.1f} at the start and "
+            f"{end[0]:.1f} at the end (1 min; {start[2]:.1f} over 15 min at the start); "
+            f"MuJoCo {facts['mujoco']}, Python {facts['python']}.")
+
+
 TABLES = {"reproduce": reproduce_table, "frontier": frontier_table, "fit": fit_table,
-          "fit_ratios": fit_ratios, "fit_shape": fit_shape}
+          "fit_ratios": fit_ratios, "fit_shape": fit_shape, "convergence": convergence_table,
+          "sweep": sweep_table, "bench_physics": bench_physics_table,
+          "step_cost": step_cost_table, "bench_rigs": bench_rigs_table,
+          "compare": compare_table, "compare_ratios": compare_ratios_table,
+          "measured_on": measured_on}
 # Values derived from the files, for ``{{ derived:NAME | FORMAT }}``.
 DERIVED = {
     "fit_chi2_per_dof": lambda: load("fit")["best"]["misfit"] / load("fit")["best"]["dof"],
     "fit_shape_chi2": lambda: fit_shape_chi2("fit", "fitstate"),
     "fit_candidates": lambda: sum("cells" in r for r in load("fitstate")["history"]),
+    "batch_ratio_min": lambda: min(_batch_ratios()),
+    "batch_ratio_max": lambda: max(_batch_ratios()),
+    "single_D_target": lambda: _verdict(
+        load("bench_studies")["single"]["ratio D / bare mj_step"], 1.5),
+    "reproduce_target": lambda: _verdict(
+        load("bench_studies")["reproduce"]["ratio jobs=1 / bare batched"], 1.2),
+    "jobs_target": lambda: _verdict(
+        load("bench_studies")["reproduce"]["speed-up jobs=2 over jobs=1"], 1.7, at_most=False),
+    "step_auto_over_1ms_loop": lambda: _step_cost_ratio("loop"),
+    "step_auto_over_1ms_runner": lambda: _step_cost_ratio("runner D"),
+    "frontier_cost_auto_A": lambda: _frontier_cost("A"),
+    "frontier_cost_auto_D": lambda: _frontier_cost("D"),
+    "single_D_overhead_ms": lambda: 1e3 * (
+        load("bench_studies")["single"]["seconds"]["D run"]
+        - load("bench_studies")["single"]["seconds"]["bare mj_step"]),
 }
+
+
+def _frontier_cost(method: str) -> float:
+    """CPU cost of ``method``'s runs at the default step (5/3 ms) over 1 ms, in the
+    frontier's file."""
+    cost = {row["timestep"]: row["cpu_seconds_8_runs"][method] for row in load("frontier")["steps"]}
+    return cost[min(cost, key=lambda h: abs(h - 5e-3 / 3))] / cost[1e-3]
+
+
+def _step_cost_ratio(kind: str) -> float:
+    """Cost per simulated second of the default step (RK4 at 5/3 ms) over RK4 at 1 ms, in
+    ``scripts/bench_physics.py --json``'s file (``kind``: ``loop`` or ``runner D``)."""
+    script, median = _script("bench_physics"), load("bench_physics")["median_steps_per_s"]
+
+    def cost(step):
+        return 1.0 / (median[f"step cost {kind} {script._choice_label('RK4', step)}"] * step)
+    return cost(script.DEFAULT_STEP) / cost(1e-3)
 
 
 def render_table(match: re.Match) -> str:
