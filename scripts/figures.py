@@ -30,6 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 REPRODUCE_JSON = DOCS / "results" / "reproduce.json"
 FREQRESP_JSON = DOCS / "results" / "freqresp.json"
+COMPARE_JSON = DOCS / "results" / "compare.json"
 FIT_JSON = ROOT / "rigs" / "fitted-2026-12.json"
 TUTORIAL = DOCS / "tutorial.md"
 MAX_BYTES = 200_000  # per image
@@ -111,6 +112,19 @@ def reproduce_bode(out: Path) -> None:
         "the linearised passive model), onewheel plot on docs/results/freqresp.json")
 def freqresp(out: Path) -> None:
     _plot_of(FREQRESP_JSON, "freqresp.png", out)
+
+
+@figure("img/compare-j-vs-friction.png", "J and the z1'' ratio to A against guide friction, "
+        "Coulomb and contact, A-D (onewheel plot on docs/results/compare.json)")
+def compare_j(out: Path) -> None:
+    _plot_of(COMPARE_JSON, "compare_J_vs_friction.png", out)
+
+
+@figure("img/compare-psd-A.png", "PSD of body acceleration of Method A per compare variant "
+        "(the ODEs, the rig without friction, Coulomb and contact; onewheel plot on "
+        "docs/results/compare.json)")
+def compare_psd(out: Path) -> None:
+    _plot_of(COMPARE_JSON, "compare_psd_A.png", out)
 
 
 @figure("img/reproduce-bars.png", "RMS body acceleration per method, ours (mean and "

@@ -355,7 +355,8 @@ def compare_table(name: str, method: str) -> str:
     lines = ["| variant | z1'' [m/s^2] | J | z1 diff from ODE | z1'' diff | body stuck |",
              "|---|---|---|---|---|---|"]
     for e in entries:
-        diff = e["diff_vs_ode3"] or {}
+        diff = e["diff_vs_ode3"] if e["name"] != "ode3" else None  # the reference itself
+        diff = diff or {}
         lines.append(f"| {e['name']} | {e['rms']['body_acc']:.3f} | {e['J']:.3g} | "
                      f"{_percent(diff.get('body_disp'))} | {_percent(diff.get('body_acc'))} | "
                      f"{_percent(e['stick_fraction']['body'])} |")
@@ -481,12 +482,25 @@ DERIVED = {
         load("bench_studies")["reproduce"]["speed-up jobs=2 over jobs=1"], 1.7, at_most=False),
     "step_auto_over_1ms_loop": lambda: _step_cost_ratio("loop"),
     "step_auto_over_1ms_runner": lambda: _step_cost_ratio("runner D"),
+    **{f"contact_{key}_{end}": (lambda key=key, end_of=end_of: end_of(_twins(key)))
+       for key in ("acc", "z1", "effect") for end, end_of in (("min", min), ("max", max))},
     "frontier_cost_auto_A": lambda: _frontier_cost("A"),
     "frontier_cost_auto_D": lambda: _frontier_cost("D"),
     "single_D_overhead_ms": lambda: 1e3 * (
         load("bench_studies")["single"]["seconds"]["D run"]
         - load("bench_studies")["single"]["seconds"]["bare mj_step"]),
 }
+
+
+def _twins(key: str) -> list[float]:
+    """Contact against Coulomb at the same sliding force, over every level and method of
+    the compare file: ``acc`` the relative difference of RMS z1'', ``z1`` the z1 series'
+    difference relative to Coulomb's RMS, ``effect`` that difference relative to the
+    friction's own effect."""
+    diffs = [e["diff_vs_coulomb"] for e in load("compare")["variants"] if e["diff_vs_coulomb"]]
+    pick = {"acc": lambda d: abs(d["rms_body_acc_ratio"] - 1), "z1": lambda d: d["body_disp"],
+            "effect": lambda d: d["of_effect_body_disp"]}[key]
+    return [pick(d) for d in diffs]
 
 
 def _frontier_cost(method: str) -> float:
