@@ -55,7 +55,7 @@ def test_a_page_names_the_result_files_it_renders_from():
             assert results.FILES[name] in text, f"{page.name} renders from {name} unnamed"
 
 
-def test_the_reproduce_fit_and_verification_pages_render_their_tables_from_files():
+def test_the_results_pages_render_their_tables_from_files():
     reproduce = (ROOT / "docs" / "reproducing.md").read_text()
     assert "<!-- results-table: reproduce reproduce 5.0 -->" in reproduce
     assert "<!-- results-table: reproduce reproduce 2.5 -->" in reproduce
@@ -64,6 +64,17 @@ def test_the_reproduce_fit_and_verification_pages_render_their_tables_from_files
         assert f"<!-- results-table: {table} -->" in fit, table
     verification = (ROOT / "docs" / "verification.md").read_text()
     assert "<!-- results-table: frontier frontier steps -->" in verification
+    assert "<!-- results-table: convergence convergence steps -->" in verification
+    for kind in ("sweep_dead_time ms", "sweep_natural_freq rad/s", "sweep_friction N",
+                 "sweep_g_d N/m"):
+        assert f"<!-- results-table: sweep {kind} -->" in reproduce, kind
+    performance = (ROOT / "docs" / "performance.md").read_text()
+    for table in ("bench_physics bench_physics cases", "step_cost bench_physics steps",
+                  "bench_rigs bench_studies rigs"):
+        assert f"<!-- results-table: {table} -->" in performance, table
+    contact = (ROOT / "docs" / "contact.md").read_text()
+    assert "<!-- results-table: compare compare A -->" in contact
+    assert "<!-- results-table: compare_ratios compare ratios -->" in contact
 
 
 def test_the_committed_reproduce_result_is_the_run_its_page_describes():
@@ -92,3 +103,35 @@ def test_a_missing_key_is_an_error():
 
     with pytest.raises(ValueError, match="has no"):
         results.render("{{ fit:best/no_such_key | .3f }}")
+
+
+def test_a_page_rendering_a_benchmark_says_where_it_was_measured():
+    """A benchmark's file holds its ``measured_on`` (command, date, commit, load); every
+    page that renders from it also renders that line."""
+    for page in PAGES:
+        text = page.read_text()
+        for name in _files_used(text):
+            if "measured_on" in results.load(name):
+                assert f"<!-- results-table: measured_on {name} - -->" in text, (page.name, name)
+
+
+def test_the_committed_sweeps_are_the_commands_their_page_lists():
+    """Each sweep file's parameter, values and seeds are those of a `onewheel sweep` line
+    of docs/reproducing.md (values compared as numbers: exact, they are typed inputs)."""
+    import shlex
+
+    page = (ROOT / "docs" / "reproducing.md").read_text()
+    commands = [shlex.split(line.split("#")[0]) for line in page.splitlines()
+                if line.startswith("onewheel sweep ")]
+    sweeps = [name for name in results.FILES if name.startswith("sweep_")]
+    assert sweeps
+    for name in sweeps:
+        study = results.load(name)
+        assert study["bandwidth"] == 5.0 and study["seeds"] == list(range(16)), name
+        matching = [c for c in commands if c[c.index("--param") + 1] == study["param"]
+                    and "--seeds" in c and c[c.index("--seeds") + 1] == "16"]
+        assert matching, name
+        words = matching[0][matching[0].index("--values") + 1:]
+        values = [float(w) for w in words[:next((i for i, w in enumerate(words)
+                                                 if w.startswith("--")), len(words))]]
+        assert [row["value"] for row in study["rows"]] == values, name
