@@ -48,6 +48,7 @@ FILES = {
     "bench_ode": "docs/results/bench-ode.json",
     "bench_gym_vector": "docs/results/bench-gym-vector.json",
     "bench_startup": "docs/results/bench-startup.json",
+    "bench_rerun": "docs/results/bench-rerun.json",
     "compare": "docs/results/compare.json",
     "sweep_dead_time": "docs/results/sweep-dead-time.json",
     "sweep_natural_freq": "docs/results/sweep-natural-freq.json",
