@@ -406,6 +406,18 @@ def _generated_cases() -> list[tuple[list[str], str]]:
 GENERATED_CASES = _generated_cases()
 
 
+def test_the_reliability_page_states_the_generated_table_s_size():
+    """docs/reliability.md gives the number of generated command lines: it is this table's
+    (a new option adds cases, and the page must follow)."""
+    import re
+    from pathlib import Path
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "reliability.md").read_text()
+    stated = re.search(r"generated from the parser\*\* \((\d[\d,]*) command lines", page)
+    assert stated, "the page no longer states the generated table's size"
+    assert int(stated.group(1).replace(",", "")) == len(GENERATED_CASES)
+
+
 @pytest.mark.parametrize(("argv", "option"), GENERATED_CASES,
                          ids=[" ".join(c[0][:3]) for c in GENERATED_CASES])
 def test_every_typed_option_refuses_a_value_of_the_wrong_kind(argv, option, tmp_path,
