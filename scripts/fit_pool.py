@@ -44,6 +44,37 @@ PAIRS = (("C", "B"), ("D", "B"), ("D", "C"))
 PERSISTENT = 2.0  # sigmas
 
 
+LABELS = {"body_acc": "z1''", "body_vel": "z1'", "body_disp": "z1", "susp_defl": "z1 - z2",
+          "force": "u"}
+
+
+def markdown_cells(data: dict) -> str:
+    """The pooled cells as a markdown table (this script's ``--json``): the paper's value,
+    the best's, its residual and the range of the residual over the best ``top``."""
+    lines = [f"| table | cell | paper | best | residual of the best [sigma] | over the best "
+             f"{data['top']} [sigma] | share of the best's chi^2 |",
+             "|---|---|---|---|---|---|---|"]
+    for row in data["cells"]:
+        mark = " **missed by all**" if row["persistent"] else ""
+        lines.append(f"| {row['table']} | {row['method']} {LABELS[row['signal']]} | "
+                     f"{row['paper']:.4g} | {row['best']:.4g} | {row['z_best']:+.1f}{mark} | "
+                     f"{row['z_min']:+.1f} to {row['z_max']:+.1f} | "
+                     f"{100 * row['chi2_share']:.0f} % |")
+    return "\n".join(lines)
+
+
+def markdown_ratios(data: dict) -> str:
+    """The ratios between methods as a markdown table (this script's ``--json``)."""
+    lines = [f"| table | ratio | paper | 5-95 % of all {data['pooled']:,} | 5-95 % of the best "
+             f"{data['top']} | share of all at or beyond the paper's |",
+             "|---|---|---|---|---|---|"]
+    for row in data["method_ratios"]:
+        lines.append(f"| {row['table']} | {row['pair']} {LABELS[row['signal']]} | "
+                     f"{row['paper']:.3f} | {row['all'][0]:.3f}-{row['all'][1]:.3f} | "
+                     f"{row['top'][0]:.3f}-{row['top'][1]:.3f} | {100 * row['beyond']:.1f} % |")
+    return "\n".join(lines)
+
+
 def load(path: str) -> dict:
     opener = gzip.open if path.endswith(".gz") else open
     with opener(path, "rt") as f:
@@ -133,31 +164,32 @@ def main() -> None:
                      "sigma": sigmas[cell], "z_best": z[0], "z_min": min(z), "z_max": max(z),
                      "chi2_share": z[0] ** 2 / best_chi2, "persistent": persistent,
                      "movers": movers(screen, *cell)})
+    data = {"states": args.states, "evaluations": counts, "pooled": len(history),
+            "top": len(top), "best": {"params": top[0]["params"], "chi2": best_chi2,
+                                      "dof": dof},
+            "top_chi2": [float(c) for c, _ in scored[:len(top)]],
+            "cells": rows, "persistent_at": PERSISTENT,
+            "method_ratios": method_ratios(history, top, targets)}
     if args.markdown:
-        print("| table | cell | paper | best | residual of the best [sigma] | over the best "
-              f"{len(top)} | share of chi^2 | moved most by |\n|---|---|---|---|---|---|---|---|")
-    for row in rows:
-        mark = " **missed**" if row["persistent"] else ""
-        cells = [row["table"], f"{row['method']} {row['signal']}", f"{row['paper']:.4g}",
-                 f"{row['best']:.4g}", f"{row['z_best']:+.1f}{mark}",
-                 f"{row['z_min']:+.1f}..{row['z_max']:+.1f}", f"{100 * row['chi2_share']:.0f} %",
-                 row["movers"]]
-        print(("| " + " | ".join(cells) + " |") if args.markdown else "  ".join(cells))
-    pairs = method_ratios(history, top, targets)
-    print("\nratios between methods on the same seeds: paper; 5-95 % over all candidates; "
-          f"over the best {len(top)}; share of all at or beyond the paper's")
-    for row in pairs:
-        print(f"  {row['table']} {row['pair']} {row['signal']}: {row['paper']:.3f}; "
-              f"{row['all'][0]:.3f}-{row['all'][1]:.3f}; {row['top'][0]:.3f}-"
-              f"{row['top'][1]:.3f}; {100 * row['beyond']:.1f} %")
+        print(markdown_cells(data) + "\n\n" + markdown_ratios(data))
+    else:
+        for row in rows:
+            mark = " **missed**" if row["persistent"] else ""
+            print("  ".join([row["table"], f"{row['method']} {row['signal']}",
+                             f"{row['paper']:.4g}", f"{row['best']:.4g}",
+                             f"{row['z_best']:+.1f}{mark}",
+                             f"{row['z_min']:+.1f}..{row['z_max']:+.1f}",
+                             f"{100 * row['chi2_share']:.0f} %", row["movers"]]))
+        print("\nratios between methods on the same seeds: paper; 5-95 % over all "
+              f"candidates; over the best {len(top)}; share of all at or beyond the paper's")
+        for row in data["method_ratios"]:
+            print(f"  {row['table']} {row['pair']} {row['signal']}: {row['paper']:.3f}; "
+                  f"{row['all'][0]:.3f}-{row['all'][1]:.3f}; {row['top'][0]:.3f}-"
+                  f"{row['top'][1]:.3f}; {100 * row['beyond']:.1f} %")
     if args.json:
         from onewheel_mj.outputs import write_json
 
-        write_json(args.json, {
-            "states": args.states, "evaluations": counts, "pooled": len(history),
-            "top": len(top), "best": {"params": top[0]["params"], "chi2": best_chi2,
-                                      "dof": dof},
-            "cells": rows, "persistent_at": PERSISTENT, "method_ratios": pairs})
+        write_json(args.json, data)
 
 
 def method_ratios(history: list[dict], top: list[dict], targets) -> list[dict]:
