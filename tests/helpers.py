@@ -1,7 +1,14 @@
 """Test controllers and readers shared by several test modules (imported as ``helpers``:
 pytest puts this folder on sys.path)."""
 
+import functools
 import math
+
+from onewheel_mj.experiments import verification
+
+# The agreement runs against the ODE (docs/verification.md's), cached: the physics tests and
+# the check of the committed readings share them in one session.
+agreement_run = functools.cache(verification.agreement_run)
 
 
 class NanAfter:

@@ -17,28 +17,11 @@ from mujoco import batch as mj_batch
 import onewheel_mj
 from onewheel_mj import callbacks
 from onewheel_mj.callbacks import compiled, python_impl
+from onewheel_mj.experiments.verification import SPRING_STATES, RandomValve, spring_run
 from onewheel_mj.model import RIG_MAGIC, TAG_WN, TAG_ZETA, build_model
 from onewheel_mj.spec import ModelSettings
 
 IMPLS = ("python", "compiled")
-
-
-class RandomValve:
-    """A controller that commands seeded random valve voltages (some beyond saturation)."""
-
-    name = "random"
-    road_estimate = float("nan")
-    fuzzy_variable = float("nan")
-
-    def __init__(self, seed: int, scale: float = 6.0) -> None:
-        self.seed, self.scale = seed, scale
-        self.reset()
-
-    def reset(self) -> None:
-        self.rng = np.random.default_rng(self.seed)
-
-    def step(self, reading) -> float:
-        return float(self.rng.normal(0.0, self.scale))
 
 
 def _random_run(
@@ -306,18 +289,17 @@ def test_python_callbacks_make_plain_compile_raise():
 def test_callback_spring_matches_native_tendon_dead_band():
     """1e-9 m: callback k1' vs MuJoCo's tendon dead band (-a, a), a run crossing the kinks often.
 
-    The two add the same force in a different order of floating-point sums,
-    so the states differ by rounding only (measured ~4e-18 m). A 1 V random
+    The two add the same force in a different order of floating-point sums, so the states
+    differ by rounding only (docs/results/verification.json holds the reading). A 1 V random
     valve keeps the deflection around +-a (about half the time outside).
     """
-    cb = _random_run("compiled", duration=10.0, scale=1.0, spring="callback")
-    native = _random_run("compiled", duration=10.0, scale=1.0, spring="native")
+    cb, native = spring_run("callback"), spring_run("native")
     defl = cb.series["susp_defl"]
     a = 1.4e-3
     crossings = np.count_nonzero(np.diff(np.sign(np.abs(defl) - a)))  # seen at 10 ms samples
     assert crossings > 80, crossings
     assert 0.2 < np.mean(np.abs(defl) > a) < 0.8
-    for key in ("body_disp", "wheel_disp", "table_disp", "susp_defl"):
+    for key in SPRING_STATES:
         assert np.max(np.abs(cb.series[key] - native.series[key])) < 1e-9, key
 
 

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy import signal
 
 import onewheel_mj
 from onewheel_mj.backends.base import SENSOR_FIELDS, SimulationDiverged
@@ -22,32 +21,13 @@ from onewheel_mj.backends.ode import (
 )
 from onewheel_mj.controllers.base import Passive
 from onewheel_mj.excitation import band_limited_noise, step_force, zero_force
+from onewheel_mj.experiments.verification import actuator_step_reference
 from onewheel_mj.params import RigParams, susp_spring_force
 from onewheel_mj.runner import simulate
 
 PARAMS = RigParams()
 BACKENDS = (Ode3Dof, Ode2Dof)
 CONTROL_DT = 0.01
-
-
-REFERENCE_GRID = 1e-4  # s; every instant the tests compare falls on it
-
-
-def actuator_step_reference(t: np.ndarray, params: RigParams, voltage: float = 1.0) -> np.ndarray:
-    """force_per_volt * wn^2/(s^2 + 2 zeta wn s + wn^2) step response, delayed by the dead time.
-
-    One scipy.signal.step on a uniform 0.1 ms grid (exact for a constant input), read at the
-    instants ``t - dead_time``, which must lie on that grid; zero before the dead time.
-    """
-    act = params.actuator
-    wn, zeta = act.natural_freq, act.damping_ratio
-    system = signal.lti([act.force_per_volt * voltage * wn**2], [1.0, 2 * zeta * wn, wn**2])
-    tau = np.asarray(t, dtype=float) - act.dead_time
-    index = np.rint(tau / REFERENCE_GRID).astype(int)
-    assert np.allclose(index * REFERENCE_GRID, tau, atol=1e-12), "instants off the grid"
-    grid = np.arange(max(int(index.max()), 1) + 1) * REFERENCE_GRID
-    _, response = signal.step(system, T=grid)
-    return np.where(index > 0, response[np.clip(index, 0, None)], 0.0)
 
 
 def random_excitation(duration: float, road_rms: float = 1.43e-3, seed: int = 0):

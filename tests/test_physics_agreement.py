@@ -2,18 +2,10 @@
 
 Each test states its tolerance and why it is fair in its docstring's first line.
 
-Measured on seed 0 (10 s record after 2 s settling, 5 Hz, road RMS 1.43 mm), RMS of the
-z1 difference over RMS z1, MuJoCo against the 3-DOF ODE:
-
-=================  ==========  ==========  ===========
-MuJoCo             passive A   2 V step    Method D
-=================  ==========  ==========  ===========
-implicitfast 0.5   0.74 %      0.80 %      2.0 %
-implicitfast 0.25  0.37 %      0.40 %      1.0 %
-implicitfast 0.1   0.15 %      0.16 %
-RK4 1 ms           0.0011 %                0.011 %
-RK4 0.5 ms         0.00023 %   0.00004 %   0.00073 %
-=================  ==========  ==========  ===========
+The readings (seed 0, a 10 s record after 2 s settling, 5 Hz, road RMS 1.43 mm) are
+written by scripts/verification_numbers.py (docs/results/verification.json, checked against
+these runs by tests/test_verification_numbers.py) and scripts/convergence_physics.py
+(docs/results/convergence-physics.json); docs/verification.md renders them.
 
 MuJoCo's Euler-type integrators (Euler, implicit, implicitfast: semi-implicit Euler) are
 first order, so at 0.5 ms implicitfast misses the 0.5 % target; it meets it open loop from
@@ -25,95 +17,35 @@ scripts/convergence_physics.py measures the whole table of errors and orders.
 
 from __future__ import annotations
 
-import functools
-import re
-from pathlib import Path
-
 import mujoco
 import numpy as np
 import pytest
-from scipy import signal
-from scipy.optimize import linear_sum_assignment
+from helpers import agreement_run
 
-import onewheel_mj
 from onewheel_mj import callbacks
 from onewheel_mj.backends.base import SENSOR_FIELDS
 from onewheel_mj.backends.mujoco_rig import MujocoRig
 from onewheel_mj.controllers.base import Passive
-from onewheel_mj.excitation import band_limited_noise, zero_force
+from onewheel_mj.excitation import zero_force
+from onewheel_mj.experiments.verification import (
+    CONTROL_DT,
+    DURATION,
+    SETTLE,
+    actuator_step,
+    actuator_step_reference,
+    excitation,
+    linear_eigenvalues,
+    linearised_eigenvalue_errors,
+    relative_rms_difference,
+)
 from onewheel_mj.metrics import rms
 from onewheel_mj.model import build_model
 from onewheel_mj.params import RigParams
-from onewheel_mj.runner import DEFAULT_ROAD_RMS, simulate
+from onewheel_mj.runner import simulate
 from onewheel_mj.spec import ModelSettings
 
 PARAMS = RigParams()
-SEED = 0
-SETTLE, DURATION = 2.0, 10.0
-CONTROL_DT = 0.01
-STEP_OPTIONS = {"voltage": 2.0, "t_on": 3.0}  # a 2 V valve step 1 s into the record
 AGREEMENT = 0.005  # RMS(z1_mujoco - z1_ode) / RMS(z1_ode), the project's target
-
-
-@functools.lru_cache(maxsize=1)
-def excitation():
-    """The random excitation ``onewheel_mj.run`` builds for seed 0 (shared by every run here)."""
-    return band_limited_noise(SETTLE + DURATION + CONTROL_DT, 5.0, DEFAULT_ROAD_RMS, SEED,
-                              PARAMS.support_stiffness, nyquist_limit=0.5 / CONTROL_DT)
-
-
-@functools.cache
-def agreement_run(backend: str, method: str, timestep: float = 5e-4,
-                  **model_kwargs) -> dict[str, np.ndarray]:
-    """Series of one 12 s run through ``onewheel_mj.run`` on the un-faded road of
-    :func:`excitation` (cached: several tests share runs); MuJoCo: implicitfast and the
-    Python callbacks unless ``model_kwargs`` say otherwise."""
-    if backend == "mujoco":
-        model_kwargs = {"integrator": "implicitfast", **model_kwargs}
-    result = onewheel_mj.run(
-        method=method, backend=backend, seed=SEED, settle=SETTLE, duration=DURATION,
-        excitation=excitation(), method_options=STEP_OPTIONS if method == "const" else None,
-        **({"callbacks_impl": "python", "timestep": timestep, **model_kwargs}
-           if backend == "mujoco" else {}),
-    )
-    assert result.diverged is None
-    return result.series
-
-
-def relative_rms_difference(series: dict, reference: dict, name: str = "body_disp") -> float:
-    return rms(series[name] - reference[name]) / rms(reference[name])
-
-
-def actuator_step_reference(t: np.ndarray, params: RigParams) -> np.ndarray:
-    """scipy.signal step response of 77 * 900/(s^2 + 30 s + 900) delayed by the dead time.
-
-    One ``signal.step`` on a uniform 0.1 ms grid (exact for a constant input), read at
-    ``t - dead_time``, which must lie on the grid; zero before the dead time.
-    """
-    act = params.actuator
-    wn, zeta = act.natural_freq, act.damping_ratio
-    system = signal.lti([act.force_per_volt * wn**2], [1.0, 2 * zeta * wn, wn**2])
-    grid_dt = 1e-4
-    index = np.rint((np.asarray(t) - act.dead_time) / grid_dt).astype(int)
-    assert np.allclose(index * grid_dt, np.asarray(t) - act.dead_time, atol=1e-12)
-    _, response = signal.step(system, T=np.arange(max(int(index.max()), 1) + 1) * grid_dt)
-    return np.where(index > 0, response[np.clip(index, 0, None)], 0.0)
-
-
-def analytic_eigenvalues(params: RigParams) -> np.ndarray:
-    """Eigenvalues of docs/model.md eq. (3)-(5) with f(d) ~ k1 d, and of the valve filter."""
-    p = params
-    k1, c, k2p, big_k = p.susp_stiffness, p.susp_damping, p.tyre_stiffness, p.support_stiffness
-    mass = np.diag([p.body_mass, p.wheel_mass, p.table_mass])
-    stiffness = np.array([[k1, -k1, 0.0], [-k1, k1 + k2p, -k2p], [0.0, -k2p, k2p + big_k]])
-    damping = np.array([[c, -c, 0.0], [-c, c, 0.0], [0.0, 0.0, 0.0]])
-    system = np.block([
-        [np.zeros((3, 3)), np.eye(3)],
-        [-np.linalg.solve(mass, stiffness), -np.linalg.solve(mass, damping)],
-    ])
-    act = p.actuator
-    valve = np.roots([1.0, 2 * act.damping_ratio * act.natural_freq, act.natural_freq**2])
-    return np.concatenate([np.linalg.eigvals(system), valve])
 
 
 def test_mujoco_rig_at_rest_with_zero_input_stays_exactly_at_zero():
@@ -132,49 +64,16 @@ def test_mujoco_rig_at_rest_with_zero_input_stays_exactly_at_zero():
 
 @pytest.mark.parametrize("timestep", [5e-4, 2.5e-4, 1e-4])
 def test_mujoco_linearised_eigenvalues_equal_the_3dof_equations(timestep):
-    """0.5 % per 0.5 ms of step (first-order scheme; measured 0.33 % at 0.5 ms), filter to 1e-8.
+    """0.5 % per 0.5 ms of step (first-order scheme), the valve filter to 1e-8.
 
-    ``mujoco.mjd_transitionFD`` (centred, eps 1e-6 m, well inside the +-1.4 mm soft zone, so
-    f(d) = k1 d) gives the discrete transition matrix around rest; log(mu) / h are its
-    continuous eigenvalues. mjd_transitionFD rejects actuator delays, so the model is built
-    with dead time 0: the delay only shifts the input in time and changes no eigenvalue.
+    ``linearised_eigenvalue_errors``: mjd_transitionFD around rest (f(d) = k1 d inside the
+    soft zone), dead time 0 (it shifts the input and changes no eigenvalue), each
+    eigenvalue's relative distance from the linearised 3-DOF equations' nearest.
     """
-    params = PARAMS.replace(**{"actuator.dead_time": 0.0})  # implicitfast: RK4 is refused
-    model = build_model(rig=params, model=ModelSettings(timestep=timestep,
-                                                       integrator="implicitfast"))
-    data = mujoco.MjData(model)
-    n = 2 * model.nv + model.na
-    transition = np.zeros((n, n))
-    with callbacks.installed("python"):
-        mujoco.mj_forward(model, data)
-        mujoco.mjd_transitionFD(model, data, 1e-6, True, transition, None, None, None)
-    simulated = np.log(np.linalg.eigvals(transition).astype(complex)) / timestep
-    expected = analytic_eigenvalues(params)
-    assert len(simulated) == len(expected) == 8  # 3 masses x (position, velocity) + 2 valve
-    distance = np.abs(simulated[:, None] - expected[None, :])
-    rows, cols = linear_sum_assignment(distance)
-    relative = distance[rows, cols] / np.abs(expected[cols])
-    valve = np.isin(cols, [6, 7])
-    assert np.all(relative[~valve] < 0.005 * timestep / 5e-4), relative
-    assert np.all(relative[valve] < 1e-8), relative  # act_dyn integrates the filter exactly
-    natural_hz = np.sort(np.abs(expected[:6]))[::2] / (2 * np.pi)
-    print(f"\nmode frequencies |lambda|/2pi [Hz]: {np.round(natural_hz, 3)}; "
-          f"max relative eigenvalue error at {timestep * 1e3:g} ms: {relative.max():.2e}")
-
-
-def test_the_verification_pages_mode_frequencies_are_the_linear_rigs():
-    """The Verification page's table (docs/verification.md) states the modes (|lambda| / 2 pi
-    of the linearised 3-DOF equations) to 4 significant digits: each must round to the
-    computed value, so a parameter change that moves a mode cannot leave the page stale."""
-    page = (Path(__file__).resolve().parents[1] / "docs" / "verification.md").read_text()
-    match = re.search(r"modes at \\\|lambda\\\|/2pi = ([0-9., ]+) Hz", page)
-    assert match, "docs/verification.md's table no longer states the mode frequencies"
-    stated = [float(f) for f in match.group(1).split(",")]
-    computed = np.sort(np.abs(analytic_eigenvalues(PARAMS)[:6]))[::2] / (2 * np.pi)
-    assert len(stated) == 3
-    for value, text in zip(computed, match.group(1).split(","), strict=True):
-        digits = len(text.strip().split(".")[1])
-        assert round(float(value), digits) == float(text), (computed, stated)
+    relative = linearised_eigenvalue_errors(PARAMS, timestep)
+    assert len(relative) == len(linear_eigenvalues(PARAMS)) == 8  # 3 x (pos, vel) + 2 valve
+    assert np.all(relative[:6] < 0.005 * timestep / 5e-4), relative
+    assert np.all(relative[6:] < 1e-8), relative  # act_dyn integrates the filter exactly
 
 
 @pytest.mark.parametrize("integrator,tolerance", [("implicitfast", 1e-9), ("RK4", 1e-6)])
@@ -184,27 +83,15 @@ def test_mujoco_actuator_step_matches_scipy_signal_with_exact_dead_time(dead_tim
     """1e-9 N implicitfast, 1e-6 N RK4 at 1 ms (spec: 0.5 N; measured 4.1e-7 N): act_dyn's
     exact filter step for a held input, or RK4 on its true derivative; delay to one step."""
     params = PARAMS.replace(**{"actuator.dead_time": dead_time})
-    settings = ModelSettings(integrator=integrator,
-                             timestep=5e-4 if integrator == "implicitfast" else 1e-3)
-    rig = MujocoRig(zero_force(0.3, params.support_stiffness), params, settings)
-    model, data = rig.model, rig.data
-    cylinder = model.actuator("cylinder").id
-    h = model.opt.timestep
-    forces = []
-    with callbacks.installed("python"):
-        rig.reset()
-        data.ctrl[cylinder] = 1.0  # a 1 V valve step at t = 0, held
-        for _ in range(int(round(0.3 / h))):
-            mujoco.mj_step(model, data)
-            mujoco.mj_forward(model, data)
-            forces.append(float(data.actuator_force[cylinder]))
-    forces = np.array(forces)
-    t = (np.arange(len(forces)) + 1) * h
+    h = 5e-4 if integrator == "implicitfast" else 1e-3
+    t, forces = actuator_step(params, integrator, h)
     assert np.max(np.abs(forces - actuator_step_reference(t, params))) < tolerance
     onset = int(round(dead_time / h))  # forces[onset - 1] is at t = dead_time
     assert np.all(forces[:onset] == 0.0)  # exactly nothing up to the dead time...
     assert forces[onset] > 0.0  # ...and a force one physics step after it
 
+    rig = MujocoRig(zero_force(0.3, params.support_stiffness), params,
+                    ModelSettings(integrator=integrator, timestep=h))
     # The same through the Backend interface, sampled at the 10 ms control instants.
     with callbacks.installed("python"):
         rig.reset()
