@@ -6,9 +6,14 @@ import math
 
 from onewheel_mj.experiments import verification
 
-# The agreement runs against the ODE (docs/verification.md's), cached: the physics tests and
-# the check of the committed readings share them in one session.
-agreement_run = functools.cache(verification.agreement_run)
+_agreement_run = functools.cache(verification.agreement_run)
+
+
+def agreement_run(backend, method, timestep=5e-4, **model_kwargs):
+    """:func:`onewheel_mj.experiments.verification.agreement_run`, cached (keyed on its
+    arguments however they are passed): the physics tests and the check of the committed
+    readings (tests/test_verification_numbers.py) share the runs in one session."""
+    return _agreement_run(backend, method, timestep, **dict(sorted(model_kwargs.items())))
 
 
 class NanAfter:
