@@ -42,6 +42,7 @@ FILES = {
     "frontier": "docs/frontier-physics.json",
     "convergence": "docs/results/convergence-physics.json",
     "convergence_linear": "docs/results/convergence-physics-linear.json",
+    "verification": "docs/results/verification.json",
     "bench_physics": "docs/results/bench-physics.json",
     "bench_studies": "docs/results/bench-studies.json",
     "bench_studies_cpu": "docs/results/bench-studies-cpu.json",
@@ -487,6 +488,8 @@ DERIVED = {
        for key in ("acc", "z1", "effect") for end, end_of in (("min", min), ("max", max))},
     "frontier_cost_auto_A": lambda: _frontier_cost("A"),
     "frontier_cost_auto_D": lambda: _frontier_cost("D"),
+    "frontier_cost_2.5ms_A": lambda: _frontier_cost("A", 2.5e-3),
+    "frontier_cost_2.5ms_D": lambda: _frontier_cost("D", 2.5e-3),
     "single_D_overhead_ms": lambda: 1e3 * (
         load("bench_studies")["single"]["seconds"]["D run"]
         - load("bench_studies")["single"]["seconds"]["bare mj_step"]),
@@ -504,11 +507,11 @@ def _twins(key: str) -> list[float]:
     return [pick(d) for d in diffs]
 
 
-def _frontier_cost(method: str) -> float:
-    """CPU cost of ``method``'s runs at the default step (5/3 ms) over 1 ms, in the
-    frontier's file."""
+def _frontier_cost(method: str, step: float = 5e-3 / 3) -> float:
+    """CPU cost of ``method``'s runs at ``step`` (by default the default step, 5/3 ms) over
+    1 ms, in the frontier's file."""
     cost = {row["timestep"]: row["cpu_seconds_8_runs"][method] for row in load("frontier")["steps"]}
-    return cost[min(cost, key=lambda h: abs(h - 5e-3 / 3))] / cost[1e-3]
+    return cost[min(cost, key=lambda h: abs(h - step))] / cost[1e-3]
 
 
 def _step_cost_ratio(kind: str) -> float:
