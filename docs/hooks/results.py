@@ -51,6 +51,7 @@ FILES = {
     "bench_startup": "docs/results/bench-startup.json",
     "bench_rerun": "docs/results/bench-rerun.json",
     "compare": "docs/results/compare.json",
+    "limits": "docs/results/compare-limits.json",
     "sweep_dead_time": "docs/results/sweep-dead-time.json",
     "sweep_natural_freq": "docs/results/sweep-natural-freq.json",
     "sweep_friction": "docs/results/sweep-friction.json",
