@@ -1,7 +1,19 @@
 """Test controllers and readers shared by several test modules (imported as ``helpers``:
 pytest puts this folder on sys.path)."""
 
+import functools
 import math
+
+from onewheel_mj.experiments import verification
+
+_agreement_run = functools.cache(verification.agreement_run)
+
+
+def agreement_run(backend, method, timestep=5e-4, **model_kwargs):
+    """:func:`onewheel_mj.experiments.verification.agreement_run`, cached (keyed on its
+    arguments however they are passed): the physics tests and the check of the committed
+    readings (tests/test_verification_numbers.py) share the runs in one session."""
+    return _agreement_run(backend, method, timestep, **dict(sorted(model_kwargs.items())))
 
 
 class NanAfter:
