@@ -142,3 +142,16 @@ def test_the_command_line_states_the_study_s_defaults():
 
     assert (cli.DEFAULT_SEEDS, cli.DEFAULT_DURATION, cli.DEFAULT_RESOLUTION) == (
         study.DEFAULT_SEEDS, study.DEFAULT_DURATION, study.DEFAULT_RESOLUTION)
+
+
+def test_a_record_shorter_than_the_default_segment_takes_one_segment_and_says_so(capsys):
+    """No --resolution and a 4 s record: one 4 s segment (0.25 Hz bins), a note on stderr,
+    and the JSON's meta says the bins are coarser than the default."""
+    from onewheel_mj.experiments.freqresp import freqresp as run
+
+    result = run(RunSpec(duration=4.0, settle=0.5), ["A"], seeds=[0], sweep=False)
+    assert result["meta"]["welch"]["resolution_hz"] == pytest.approx(0.25)
+    assert result["meta"]["welch"]["coarser_than_default"] is True
+    assert main(["freqresp", "--methods", "A", "--seeds", "1", "--duration", "4",
+                 "--settle", "0.5", "--no-sweep"]) == 0
+    assert "bins of 0.25 Hz, coarser than the default 0.1 Hz" in capsys.readouterr().err

@@ -4,6 +4,8 @@ passive model's analytic curve."""
 
 from __future__ import annotations
 
+import sys
+
 from onewheel_mj.cli.args import (
     add_excitation_options,
     add_rig_options,
@@ -45,11 +47,12 @@ def add_subcommand(sub) -> None:
                    help=f"random runs (seeds 0..N-1) per method (default: {DEFAULT_SEEDS})")
     p.add_argument("--methods", nargs="+", default=["A", "B", "C", "D"],
                    help="methods (default: A B C D)")
-    p.add_argument("--resolution", type=float, default=DEFAULT_RESOLUTION, metavar="HZ",
+    p.add_argument("--resolution", type=float, default=None, metavar="HZ",
                    help=f"bin width of the random estimate [Hz]: Welch segments of 1 / HZ "
                         f"seconds, which must fit in --duration (default: "
-                        f"{DEFAULT_RESOLUTION:g}; coarser bins read the flank below the body "
-                        f"resonance high)")
+                        f"{DEFAULT_RESOLUTION:g}, or the whole record when it is shorter than "
+                        f"{1 / DEFAULT_RESOLUTION:g} s; coarser bins read the flank below the "
+                        f"body resonance high)")
     p.add_argument("--no-sweep", action="store_true", help="skip the sine-sweep estimate")
     add_study_options(p, plots="the frequency-response figure")
     p.set_defaults(func=cmd_freqresp)
@@ -66,6 +69,10 @@ def cmd_freqresp(args) -> int:
                       seeds=list(range(args.seeds)),
                       options=key_values(args.option, "--option"), sweep=not args.no_sweep,
                       resolution=args.resolution)
+    if args.resolution is None and args.duration < 1 / DEFAULT_RESOLUTION and not args.quiet:
+        print(f"freqresp: note: a {args.duration:g} s record holds no "
+              f"{1 / DEFAULT_RESOLUTION:g} s segment: bins of {1 / args.duration:.3g} Hz, "
+              f"coarser than the default {DEFAULT_RESOLUTION:g} Hz", file=sys.stderr)
     result = study.execute(plan, Progress(not args.quiet), args.jobs, state=state)
     report = result.report()
     print_report(args, report)

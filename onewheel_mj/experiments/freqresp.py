@@ -178,6 +178,11 @@ def _estimate(results: list, keep: np.ndarray, nperseg: int) -> tuple[dict, int]
     return _curves(per_output), segments
 
 
+def default_segment(n_record: int) -> int:
+    """The default segment: :data:`DEFAULT_RESOLUTION`'s, or the whole record if shorter."""
+    return min(int(round(SAMPLE_RATE / DEFAULT_RESOLUTION)), n_record)
+
+
 def segment_length(resolution: float, n_record: int, duration: float) -> int:
     """Welch's samples per segment for a bin width ``resolution`` [Hz] (fs / resolution,
     rounded); a ParameterError unless at least 8 and at most the record's samples."""
@@ -219,7 +224,7 @@ def sweep_spec(spec: RunSpec) -> RunSpec:
 def freqresp(spec: RunSpec | None = None, methods=("A", "B", "C", "D"),
              seeds=tuple(range(DEFAULT_SEEDS)),
              options: dict | None = None, progress: Progress | None = None, jobs: int = 1,
-             sweep: bool = True, resolution: float = DEFAULT_RESOLUTION) -> dict:
+             sweep: bool = True, resolution: float | None = None) -> dict:
     """Estimate each method's frequency responses from random runs over ``seeds`` (and a sine
     sweep); the analytic passive curves beside them. JSON-ready (:class:`FreqResp`'s plan
     and execute).
@@ -231,7 +236,9 @@ def freqresp(spec: RunSpec | None = None, methods=("A", "B", "C", "D"),
         "phase_deg", "coherence"}}}, "sweep": {"methods": ...}, "analytic": {output:
         {"magnitude", "phase_deg"}}, "units", "meta"}``; a random estimate's output also
         has ``"random_error"`` per bin. ``resolution`` is the bin width [Hz]: its segments
-        (1 / resolution seconds) must fit in ``spec``'s record.
+        (1 / resolution seconds) must fit in ``spec``'s record; None (the default) is
+        :data:`DEFAULT_RESOLUTION`, or one segment of the whole record when the record is
+        shorter (coarser bins, and the JSON's ``meta.welch`` says so).
     """
     study = FreqResp()
     plan = study.plan(spec, methods=methods, seeds=seeds, options=options, sweep=sweep,
@@ -264,7 +271,7 @@ class FreqResp(Study):
 
     def plan(self, spec: RunSpec | None = None, methods=("A", "B", "C", "D"),
              seeds=tuple(range(DEFAULT_SEEDS)), options: dict | None = None,
-             sweep: bool = True, resolution: float = DEFAULT_RESOLUTION) -> FreqRespPlan:
+             sweep: bool = True, resolution: float | None = None) -> FreqRespPlan:
         from onewheel_mj.controllers import METHODS
 
         spec = spec or RunSpec(duration=DEFAULT_DURATION)
@@ -278,7 +285,8 @@ class FreqResp(Study):
         seeds = [int(s) for s in seeds]
         if not seeds:
             raise ParameterError("freqresp needs at least one seed")
-        nperseg = segment_length(resolution, spec.n_record, spec.duration)
+        nperseg = (default_segment(spec.n_record) if resolution is None else
+                   segment_length(resolution, spec.n_record, spec.duration))
         methods, options = check_methods(spec, methods, options, reference=None, build=False)
         return FreqRespPlan(spec, methods, seeds, options, sweep, nperseg)
 
@@ -308,6 +316,8 @@ class FreqResp(Study):
                        "spec": spec.to_dict(), "segments_per_estimate": segments,
                        "welch": {"fs_hz": SAMPLE_RATE, "nperseg": plan.nperseg,
                                  "resolution_hz": SAMPLE_RATE / plan.nperseg,
+                                 "coarser_than_default": SAMPLE_RATE / plan.nperseg
+                                 > DEFAULT_RESOLUTION * (1 + 1e-9),
                                  "window": "hann", "overlap": 0.5},
                        "estimator": "H1 = Pwy/Pww, spectra summed over seeds' segments"}
         return StudyResult(self, out, {}, seeds)
