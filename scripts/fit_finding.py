@@ -63,19 +63,6 @@ def target_of(targets, table: str, method: str, signal: str, ratio) -> float:
     return cells[method][signal] / (cells[method][ratio] if ratio else 1.0)
 
 
-def median_sigmas(history, targets, chosen, floor: float = objective.DEFAULT_FLOOR) -> dict:
-    """Per cell sqrt(floor^2 + s^2), s the median relative standard error over candidates."""
-    out = {}
-    for cell in chosen:
-        rel = []
-        for record in history:
-            mean, se = objective.cell_stats(record["cells"][cell[0]][cell[1]][cell[2]])
-            if mean > 0:
-                rel.append(se / mean)
-        out[cell] = math.sqrt(floor ** 2 + float(np.median(rel)) ** 2)
-    return out
-
-
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("state")
@@ -96,7 +83,7 @@ def main() -> None:
     chosen = objective.cells(targets, list(targets), SIGNALS)
     sigmas = None
     if args.sigma == "median":
-        sigmas = median_sigmas(history, targets, chosen)
+        sigmas = objective.median_sigmas(history, chosen)
     elif args.sigma == "fixed":
         unknowns = unknowns_from_bounds(state["config"]["unknowns"],
                                         RunSpec.from_dict(state["config"]["spec"]))

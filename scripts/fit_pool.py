@@ -99,19 +99,6 @@ def pooled(paths: list[str]) -> tuple[list[dict], list[int]]:
     return out, counts
 
 
-def median_sigmas(history, targets, chosen, floor: float = objective.DEFAULT_FLOOR) -> dict:
-    """Per cell sqrt(floor^2 + s^2), s the median relative standard error over candidates."""
-    out = {}
-    for cell in chosen:
-        rel = []
-        for record in history:
-            mean, se = objective.cell_stats(record["cells"][cell[0]][cell[1]][cell[2]])
-            if mean > 0:
-                rel.append(se / mean)
-        out[cell] = math.sqrt(floor ** 2 + float(np.median(rel)) ** 2)
-    return out
-
-
 def movers(screen: dict | None, table: str, method: str, signal: str, n: int = 3) -> str:
     """The unknowns that move a cell most: Sobol ST with its half-width, else Morris mu*."""
     if not screen:
@@ -141,7 +128,7 @@ def main() -> None:
     history, counts = pooled(args.states)
     targets = paper_targets()
     chosen = objective.cells(targets, list(targets), SIGNALS)
-    sigmas = median_sigmas(history, targets, chosen)
+    sigmas = objective.median_sigmas(history, chosen)
     scored = sorted(((objective.misfit(r, targets, chosen, sigmas=sigmas), i)
                      for i, r in enumerate(history)), key=lambda pair: pair[0])
     top = [history[i] for chi2, i in scored[:args.top] if math.isfinite(chi2)]
@@ -170,6 +157,10 @@ def main() -> None:
             "top_chi2": [float(c) for c, _ in scored[:len(top)]],
             "cells": rows, "persistent_at": PERSISTENT,
             "method_ratios": method_ratios(history, top, targets)}
+    # the same rows by name ("2 B body_disp", "2 C/B body_disp"), for the docs' placeholders
+    data["by_name"] = {
+        "cells": {f"{r['table']} {r['method']} {r['signal']}": r for r in rows},
+        "ratios": {f"{r['table']} {r['pair']} {r['signal']}": r for r in data["method_ratios"]}}
     if args.markdown:
         print(markdown_cells(data) + "\n\n" + markdown_ratios(data))
     else:

@@ -16,7 +16,7 @@ from onewheel_mj.outputs import write_json
 
 KEEP = ("schema", "version", "unknowns", "fit_on", "best", "tables", "best_by_table",
         "signals", "methods", "floor", "ratios", "seeds", "budget", "optimizer", "spec",
-        "options", "evaluations", "sigma", "reference")
+        "options", "evaluations", "sigma", "reference", "start", "cma_step")
 
 
 def main() -> None:

@@ -597,3 +597,18 @@ def test_a_diverging_candidate_costs_only_its_own_runs(monkeypatch):
     assert records[1] == alone
     with pytest.raises(batch.StudyFailed):
         objective.run_candidates(spec, targets, unknowns, [0, 1], [bad])
+
+
+def test_median_sigmas_take_the_median_relative_spread_over_the_candidates():
+    """Three candidates' per-seed cells: the sigma is sqrt(floor^2 + median(se/mean)^2),
+    the median over the candidates (a candidate of zero mean is left out)."""
+    import math
+
+    from onewheel_mj.experiments.fit import objective
+
+    cell = ("t", "B", "body_acc")
+    records = [{"cells": {"t": {"B": {"body_acc": v}}}}
+               for v in ([1.0, 1.0], [1.0, 3.0], [2.0, 4.0], [0.0, 0.0])]
+    rel = sorted([0.0, 1.0 / 2.0, 1.0 / 3.0])  # se/mean: 0, 1/2, 1/3 (ddof 1, 2 seeds)
+    sigma = objective.median_sigmas(records, [cell], floor=0.02)[cell]
+    assert sigma == pytest.approx(math.sqrt(0.02 ** 2 + rel[1] ** 2))

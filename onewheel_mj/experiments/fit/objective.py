@@ -228,6 +228,22 @@ def saved_pilot_sigmas(history: list[dict], unknowns: list[Unknown],
     return fixed_sigmas(pilot, targets, chosen)
 
 
+def median_sigmas(history: list[dict], chosen: list[tuple],
+                  floor: float = DEFAULT_FLOOR) -> dict:
+    """Per cell sqrt(floor^2 + s^2), s the median over the evaluations in ``history`` of the
+    cell's relative standard error over the seeds: sigmas the same for every candidate,
+    for ranking the evaluations of fits made with other sigmas (or pooled from several)."""
+    out = {}
+    for cell in chosen:
+        rel = []
+        for record in history:
+            mean, se = cell_stats(record["cells"][cell[0]][cell[1]][cell[2]])
+            if mean > 0:
+                rel.append(se / mean)
+        out[cell] = math.sqrt(floor ** 2 + float(np.median(rel)) ** 2)
+    return out
+
+
 def robust_relative_se(values) -> float:
     """The relative standard error of the mean of ``values`` from their median absolute
     deviation (0 for fewer than 2 values or a median <= 0)."""
