@@ -612,3 +612,19 @@ def test_median_sigmas_take_the_median_relative_spread_over_the_candidates():
     rel = sorted([0.0, 1.0 / 2.0, 1.0 / 3.0])  # se/mean: 0, 1/2, 1/3 (ddof 1, 2 seeds)
     sigma = objective.median_sigmas(records, [cell], floor=0.02)[cell]
     assert sigma == pytest.approx(math.sqrt(0.02 ** 2 + rel[1] ** 2))
+
+
+def test_unknowns_round_trip_through_their_bounds_two_integer_choices_included():
+    """A state's ``unknowns`` parse back to the same unknowns: ``observer_sign=-1,1`` (two
+    integer choices, written ``[-1, 1]``) stays two choices, not the range -1..1 whose
+    middle is 0 (a fit's pilot was then not found again in its own state)."""
+    from onewheel_mj.experiments.fit.ranges import parse_unknown, unknowns_from_bounds
+
+    spec = RunSpec().replace(shape="butterworth")
+    texts = ["order@2=1..8", "controller.observer_sign=-1,1", "order=1,2",
+             "controller.consequents=abs,signed", "road_rms=1..2mm"]
+    unknowns = [parse_unknown(t, spec) for t in texts]
+    back = unknowns_from_bounds({u.name: u.bounds() for u in unknowns}, spec)
+    assert [(u.name, u.choices, u.low, u.high) for u in back] == [
+        (u.name, u.choices, u.low, u.high) for u in unknowns]
+    assert back[1].value(0.5) == 1  # a sign, never 0

@@ -233,11 +233,12 @@ def _variation(name: str, path: str, low: float, high: float, step: float | None
 
 def unknowns_from_bounds(bounds: dict, spec: RunSpec) -> list[Unknown]:
     """The unknowns of a fit's JSON or state (``{name: [low, high] or [choices...]}``, as
-    :meth:`Unknown.bounds` writes them), parsed again against ``spec``."""
+    :meth:`Unknown.bounds` writes them), parsed again against ``spec``. Bounds are floats
+    (``[1.0, 8.0]``); two choices that are integers (``observer_sign=-1,1``: ``[-1, 1]``)
+    are choices, not the range -1..1 with a 0 in it."""
     out = []
     for name, values in bounds.items():
-        if len(values) == 2 and all(isinstance(b, int | float) and not isinstance(b, bool)
-                                    for b in values):
+        if len(values) == 2 and all(isinstance(b, float) for b in values):
             text = f"{name}={values[0]!r}..{values[1]!r}"
         else:
             text = f"{name}={','.join(str(b) for b in values)}"
