@@ -29,6 +29,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import statistics
 from functools import cache
 from pathlib import Path
 
@@ -52,6 +53,10 @@ FILES = {
     "bench_rerun": "docs/results/bench-rerun.json",
     "compare": "docs/results/compare.json",
     "limits": "docs/results/compare-limits.json",
+    "calibrate": "docs/results/compare-calibrate.json",
+    "compare_implicitfast": "docs/results/compare-implicitfast.json",
+    "reproduce_per_bandwidth": "docs/results/reproduce-per-bandwidth.json",
+    "reproduce_implicitfast": "docs/results/reproduce-implicitfast.json",
     "sweep_dead_time": "docs/results/sweep-dead-time.json",
     "sweep_natural_freq": "docs/results/sweep-natural-freq.json",
     "sweep_friction": "docs/results/sweep-friction.json",
@@ -464,7 +469,93 @@ def measured_on(name: str, _: str) -> str:
             f"MuJoCo {facts['mujoco']}, Python {facts['python']}.")
 
 
+def _variant(name: str, variant: str, method: str) -> dict:
+    """The compare file ``name``'s entry of ``variant`` and ``method``."""
+    found = [e for e in load(name)["variants"] if e["name"] == variant and e["method"] == method]
+    if len(found) != 1:
+        raise ValueError(f"{FILES[name]} has {len(found)} entries {variant!r}, {method!r}")
+    return found[0]
+
+
+def _shape_vs_paper(variant: str, signal: str) -> float:
+    """Method A's ``signal`` over its RMS z1'' in ``docs/results/compare.json``'s
+    ``variant``, relative to the same ratio in the paper's Table 2, minus 1 (the signal
+    scaled to the paper's body acceleration)."""
+    from onewheel_mj.paper import paper_table
+
+    rms, paper = _variant("compare", variant, "A")["rms"], paper_table(5.0)["A"]
+    return rms[signal] / rms["body_acc"] / (paper[signal] / paper["body_acc"]) - 1
+
+
+def _calibrated_amplitude(level: str) -> float:
+    """The road RMS ``compare --calibrate`` finds for Coulomb friction at ``level`` over
+    the frictionless rig's, minus 1."""
+    amplitude = {v: _variant("calibrate", v, "A")["calibrated"]["road_rms"]
+                 for v in ("mujoco none", f"mujoco coulomb {level}")}
+    return amplitude[f"mujoco coulomb {level}"] / amplitude["mujoco none"] - 1
+
+
+def _contact_zero() -> list[float]:
+    """Contact at zero preload against the frictionless rig in ``docs/results/compare.json``:
+    the relative difference of every RMS value, every method."""
+    out = []
+    for method in load("compare")["meta"]["methods"]:
+        zero = _variant("compare", "mujoco contact 0N", method)["rms"]
+        none = _variant("compare", "mujoco none", method)["rms"]
+        out += [abs(zero[s] / none[s] - 1) for s in none if none[s]]
+    return out
+
+
+def _per_seed_ratio(name: str, bandwidth: str, method: str) -> list[float]:
+    """``method``'s RMS z1'' over A's, seed by seed, in the reproduce file ``name``."""
+    study = load(name)[bandwidth]
+    return [x / a for x, a in zip(study[method]["per_seed"]["body_acc"],
+                                  study["A"]["per_seed"]["body_acc"], strict=True)]
+
+
+def _moved(name: str, former: str, bandwidth: str = "5.0") -> list[float]:
+    """B, C and D's mean RMS z1'' in reproduce file ``name`` over file ``former``'s, minus 1."""
+    return [load(name)[bandwidth][m]["body_acc"] / load(former)[bandwidth][m]["body_acc"] - 1
+            for m in ("B", "C", "D")]
+
+
+def _a_over_paper(signals: tuple[str, ...]) -> list[float]:
+    """``docs/results/reproduce.json``'s Method A at 5 Hz over the paper's Table 2, minus 1."""
+    from onewheel_mj.paper import paper_table
+
+    ours, paper = load("reproduce")["5.0"]["A"], paper_table(5.0)["A"]
+    return [ours[s] / paper[s] - 1 for s in signals]
+
+
+def _comfort(bandwidth: str, method: str, key: str) -> float:
+    """``method``'s comfort ratio to A (``key`` of ``ratio_to_A``, paired over seeds) in
+    ``docs/results/reproduce.json``."""
+    return load("reproduce")[bandwidth][method]["comfort"]["ratio_to_A"][key]["mean"]
+
+
+def comfort_table(name: str, _: str) -> str:
+    """A reproduce study's ride comfort and road holding per method (``onewheel reproduce
+    --json``): the paired ratio of RMS z1'' and of a_w to A, the mean a_w, tyre dynamic
+    over static load and largest |z1 - z2|, at each bandwidth of the file."""
+    study = load(name)
+    bandwidths = [b for b in ("5.0", "2.5") if b in study]
+    methods = list(study[bandwidths[0]])
+    lines = ["| | " + " | ".join(methods) + " |", "|---|" + "---|" * len(methods)]
+    rows = [("RMS z1'' ratio to A", lambda e: f"{e['paired_body_acc_ratio']['mean']:.3f}"),
+            ("a_w [m/s^2]", lambda e: f"{e['comfort']['mean']['a_w']:.3f}"),
+            ("a_w ratio to A", lambda e: f"{e['comfort']['ratio_to_A']['a_w']['mean']:.3f}"),
+            ("tyre dyn/static", lambda e: f"{e['comfort']['mean']['tyre_load_ratio']:.3f}"),
+            ("max \\|z1-z2\\| [mm]",
+             lambda e: f"{e['comfort']['mean']['susp_travel_used'] * 1e3:.2f}")]
+    for bandwidth in bandwidths:
+        for label, cell in rows:
+            cells = [cell(study[bandwidth][m]) for m in methods]
+            lines.append(f"| {float(bandwidth):g} Hz: {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 TABLES = {"reproduce": reproduce_table, "frontier": frontier_table, "fit": fit_table,
+          "comfort": comfort_table,
           "fit_ratios": fit_ratios, "fit_shape": fit_shape, "convergence": convergence_table,
           "sweep": sweep_table, "bench_physics": bench_physics_table,
           "step_cost": step_cost_table, "bench_rigs": bench_rigs_table,
@@ -494,6 +585,33 @@ DERIVED = {
     "single_D_overhead_ms": lambda: 1e3 * (
         load("bench_studies")["single"]["seconds"]["D run"]
         - load("bench_studies")["single"]["seconds"]["bare mj_step"]),
+    "compare_A_susp_defl_none": lambda: _shape_vs_paper("mujoco none", "susp_defl"),
+    "compare_A_susp_defl_coulomb_10N": lambda: _shape_vs_paper("mujoco coulomb 10N",
+                                                               "susp_defl"),
+    "calibrate_amplitude_1N": lambda: _calibrated_amplitude("1N"),
+    "calibrate_amplitude_10N": lambda: _calibrated_amplitude("10N"),
+    "contact_zero_max": lambda: max(_contact_zero()),
+    "contact_zero_friction_peak": lambda: max(
+        peak for m in load("compare")["meta"]["methods"]
+        for peak in _variant("compare", "mujoco contact 0N", m)["friction_peak"].values()),
+    "reproduce_A_scatter": lambda: (load("reproduce")["5.0"]["A"]["spread"]["body_acc"]
+                                    / load("reproduce")["5.0"]["A"]["body_acc"]),
+    "reproduce_BA_seed_sd": lambda: statistics.stdev(_per_seed_ratio("reproduce", "5.0", "B")),
+    "reproduce_BA_seed0": lambda: _per_seed_ratio("reproduce", "5.0", "B")[
+        load("reproduce")["5.0"]["B"]["per_seed"]["seed"].index(0)],
+    "reproduce_moved_min": lambda: min(_moved("reproduce", "reproduce_implicitfast")),
+    "reproduce_moved_max": lambda: max(_moved("reproduce", "reproduce_implicitfast")),
+    "reproduce_A_above_paper_min": lambda: min(_a_over_paper(("body_vel", "body_disp",
+                                                              "susp_defl"))),
+    "reproduce_A_above_paper_max": lambda: max(_a_over_paper(("body_vel", "body_disp",
+                                                              "susp_defl"))),
+    "reproduce_A_tyre_below_paper": lambda: -_a_over_paper(("tyre_defl",))[0],
+    **{f"comfort_{bw}_{m}_{key}": (lambda bw=bw, m=m, key=key: _comfort(bw, m, key) - 1)
+       for bw in ("5.0", "2.5") for m in "BCD"
+       for key in ("a_w", "tyre_load_ratio", "susp_travel_used")},
+    "comfort_liftoff_max": lambda: max(
+        e["comfort"]["mean"]["tyre_liftoff_fraction"] for bw in ("5.0", "2.5")
+        for e in load("reproduce")[bw].values()),
 }
 
 
