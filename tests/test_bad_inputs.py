@@ -418,6 +418,23 @@ def test_the_reliability_page_states_the_generated_table_s_size():
     assert int(stated.group(1).replace(",", "")) == len(GENERATED_CASES)
 
 
+def test_the_reliability_page_states_the_typed_table_s_size():
+    """docs/reliability.md gives the typed table's size, in all and per kind (command
+    lines, files, API calls): they are this file's lists (a case added moves the page)."""
+    import re
+    from pathlib import Path
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "reliability.md").read_text()
+    page = " ".join(page.split())
+    stated = re.search(r"tries \*\*(\d+) bad inputs\*\* \((\d+) command lines .*?; (\d+) "
+                       r"files .*?; (\d+) calls of the Python API.*?\*\*All (\d+) are rejected",
+                       page)
+    assert stated, "the page no longer states the typed table's size"
+    total, cli, files, api, rejected = map(int, stated.groups())
+    assert (cli, files, api) == (len(CLI_CASES), len(FILE_CASES), len(API_CASES))
+    assert total == rejected == cli + files + api
+
+
 @pytest.mark.parametrize(("argv", "option"), GENERATED_CASES,
                          ids=[" ".join(c[0][:3]) for c in GENERATED_CASES])
 def test_every_typed_option_refuses_a_value_of_the_wrong_kind(argv, option, tmp_path,
