@@ -160,8 +160,9 @@ friction          "none"              guide friction mode: "none", "coulomb", "c
                                       or a ``FrictionConfig``
 friction_level    0.0                 sliding friction force on body and wheel [N]
 mu                0.3                 contact mode's friction coefficient
-timestep          1e-3                physics step [s] (RK4), in [0.1, 1] ms, dividing 10 ms
-                                      and the dead time
+timestep          "auto"              physics step [s] (RK4): the coarsest 10 ms / n, n = 6..10,
+                                      that the dead time is a whole number of (5/3 ms for
+                                      the paper's rig), or a step dividing 10 ms and it
 integrator        "RK4"               MuJoCo integrator: "RK4", "implicitfast" or "Euler"
                                       (1st order: pair it with timestep 5e-4 s or less)
 callbacks_impl    "compiled"          rig callbacks: "compiled" (numba) or "python"
