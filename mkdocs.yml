@@ -78,6 +78,7 @@ nav:
       - The December 2026 fit: fit-2026-12.md
       - "The December 2026 fit, round two: 1,000 candidates": fit-2026-12-round2.md
       - "The December 2026 fit, round three: fixed sigmas, 5 ms": fit-2026-12-round3.md
+      - "The December 2026 fit, round five: the cells no model reaches": fit-2026-12-round5.md
   - Contact and Coulomb effects: contact.md
   - dm-control tasks and Gymnasium: tasks.md
   - Tasks manual: tasks-manual.md

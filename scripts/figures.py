@@ -114,6 +114,42 @@ def freqresp(out: Path) -> None:
     _plot_of(FREQRESP_JSON, "freqresp.png", out)
 
 
+ROUND5_OUTPUTS = ("2 C/B body_disp", "2 C/B susp_defl", "3 C/B body_disp", "3 C/B force",
+                  "3 D/C body_disp", "3 D/C susp_defl", "2 B body_disp", "3 C force")
+
+
+@figure("img/fit-round5-sobol.png", "issue 19, round five: the local screen's total Sobol "
+        "indices on the cells and ratios the fits miss (docs/fit-2026-12e-screen.json)")
+def round5_sobol(out: Path) -> None:
+    import json
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    sobol = json.loads((DOCS / "fit-2026-12e-screen.json").read_text())["sobol"]
+    names = sobol["unknowns"]
+    st = np.array([[sobol["indices"][o][n]["ST"] for n in names] for o in ROUND5_OUTPUTS])
+    fig, ax = plt.subplots(figsize=(11, 4.2))
+    image = ax.imshow(st, cmap="viridis", vmin=0, aspect="auto")
+    ax.set_xticks(range(len(names)),
+                  [n.removeprefix("controller.").removeprefix("actuator.") for n in names],
+                  rotation=60, ha="right", fontsize=8)
+    ax.set_yticks(range(len(ROUND5_OUTPUTS)), ROUND5_OUTPUTS, fontsize=8)
+    for (r, c), value in np.ndenumerate(st):
+        if value >= 0.1:
+            ax.text(c, r, f"{value:.2f}", ha="center", va="center", fontsize=6,
+                    color="black" if value > 0.6 * st.max() else "white")
+    fig.colorbar(image, ax=ax, label="total Sobol index ST")
+    ax.set_title(f"Round five's local screen: ST on the missed cells and ratios "
+                 f"({sobol['samples']} base samples; wide intervals, see the JSON)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out, dpi=150)
+    plt.close(fig)
+
+
 @figure("img/compare-j-vs-friction.png", "J and the z1'' ratio to A against guide friction, "
         "Coulomb and contact, A-D (onewheel plot on docs/results/compare.json)")
 def compare_j(out: Path) -> None:

@@ -122,6 +122,9 @@ def main() -> None:
     p.add_argument("--screen")
     p.add_argument("--json", metavar="OUT.json")
     p.add_argument("--markdown", action="store_true")
+    p.add_argument("--rank", nargs="+", default=[], metavar="RIG.json",
+                   help="also give the pooled chi^2 and rank of these rig files' best "
+                        "parameters (each must be among the pooled evaluations)")
     args = p.parse_args()
     if args.top < 1:
         raise SystemExit(f"--top must be >= 1, got {args.top}")
@@ -157,6 +160,16 @@ def main() -> None:
             "top_chi2": [float(c) for c, _ in scored[:len(top)]],
             "cells": rows, "persistent_at": PERSISTENT,
             "method_ratios": method_ratios(history, top, targets)}
+    ranks = {_key(history[i]["params"]): (n, float(chi2))
+             for n, (chi2, i) in enumerate(scored, start=1)}
+    data["ranked"] = {}
+    for path in args.rank:
+        params = load(path)["best"]["params"]
+        if _key(params) not in ranks:
+            raise SystemExit(f"--rank {path}: its best is not among the pooled evaluations")
+        rank, chi2 = ranks[_key(params)]
+        data["ranked"][path] = {"chi2": chi2, "rank": rank}
+        print(f"{path}: chi^2 {chi2:.1f}, rank {rank} of {len(history)}")
     # the same rows by name ("2 B body_disp", "2 C/B body_disp"), for the docs' placeholders
     data["by_name"] = {
         "cells": {f"{r['table']} {r['method']} {r['signal']}": r for r in rows},

@@ -61,6 +61,10 @@ FILES = {
     "sweep_natural_freq": "docs/results/sweep-natural-freq.json",
     "sweep_friction": "docs/results/sweep-friction.json",
     "sweep_g_d": "docs/results/sweep-g-d.json",
+    "pool": "docs/fit-2026-12-pool.json",
+    "screen5": "docs/fit-2026-12e-screen.json",
+    "screenglobal": "docs/fit-2026-12e-screen-global.json",
+    "fit5h": "docs/fit-2026-12h.json",
 }
 VALUE = re.compile(r"\{\{\s*(\w+):([^|{}]+?)\s*\|\s*([^{}*]*?)\s*(?:\*\s*([0-9.e+-]+)\s*)?\}\}")
 TABLE = re.compile(r"^<!-- results-table: (\w+) (\w+) (\S+) -->$", re.M)
@@ -289,6 +293,64 @@ def _script(name: str):
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
     return script
+
+
+def pool_cells_table(name: str, _: str) -> str:
+    """The pooled fits' cells (``scripts/fit_pool.py --json``), drawn by that script."""
+    return _script("fit_pool").markdown_cells(load(name))
+
+
+def pool_ratios_table(name: str, _: str) -> str:
+    """The ratios between methods over the pooled fits, drawn by ``scripts/fit_pool.py``."""
+    return _script("fit_pool").markdown_ratios(load(name))
+
+
+def screen_top_table(name: str, outputs: str) -> str:
+    """A sensitivity screen's largest total Sobol indices on the named outputs (``|``
+    between them, ``:`` for a space: ``2:C/B:body_disp|3:D/C:susp_defl``), three per
+    output with their 95 % half-widths."""
+    indices = load(name)["sobol"]["indices"]
+    lines = ["| output | largest total indices ST (+- 95 % half-width) |", "|---|---|"]
+    for output in outputs.split("|"):
+        key = output.replace(":", " ")
+        entry = indices.get(key)
+        if entry is None:
+            raise ValueError(f"{FILES[name]}: no Sobol indices for {key!r}")
+        top = sorted(entry.items(), key=lambda kv: -kv[1]["ST"])[:3]
+        lines.append(f"| {key} | " + "; ".join(
+            f"{unknown.removeprefix('controller.').removeprefix('actuator.')} "
+            f"{v['ST']:.2f} +- {v['ST_conf']:.2f}" for unknown, v in top) + " |")
+    return "\n".join(lines)
+
+
+def target_check_table(name: str, _: str) -> str:
+    """A fit's best against issue 19's target, from the fit's JSON: per table, the z1''
+    ratios B/A, C/A, D/A (of the mean cells) and the forces, model / paper, with the
+    difference and whether it is within 0.05 (ratios) or 20 % (forces)."""
+    lines = ["| table | cell | model | paper | difference | within the target |",
+             "|---|---|---|---|---|---|"]
+    for table, entry in load(name)["tables"].items():
+        model, paper = entry["model"], entry["paper"]
+        for method in ("B", "C", "D"):
+            ours = model[method]["body_acc"] / model["A"]["body_acc"]
+            theirs = paper[method]["body_acc"] / paper["A"]["body_acc"]
+            within = "yes" if abs(ours - theirs) <= 0.05 else "no"
+            lines.append(f"| {table} | {method}/A z1'' | {ours:.3f} | {theirs:.3f} | "
+                         f"{ours - theirs:+.3f} | {within} |")
+        for method in ("B", "C", "D"):
+            ours, theirs = model[method]["force"], paper[method]["force"]
+            rel = ours / theirs - 1
+            lines.append(f"| {table} | {method} u [N] | {ours:.1f} | {theirs:.1f} | "
+                         f"{100 * rel:+.0f} % | {'yes' if abs(rel) <= 0.2 else 'no'} |")
+    return "\n".join(lines)
+
+
+def _paper_shape(table: str, method: str) -> float:
+    """The paper's z1 over z1'' of one method [mm per m/s^2], from the pooled file's
+    paper cells."""
+    cells = load("pool")["by_name"]["cells"]
+    return 1e3 * (cells[f"{table} {method} body_disp"]["paper"]
+                  / cells[f"{table} {method} body_acc"]["paper"])
 
 
 def frontier_table(name: str, _: str) -> str:
@@ -560,9 +622,18 @@ TABLES = {"reproduce": reproduce_table, "frontier": frontier_table, "fit": fit_t
           "sweep": sweep_table, "bench_physics": bench_physics_table,
           "step_cost": step_cost_table, "bench_rigs": bench_rigs_table,
           "compare": compare_table, "compare_ratios": compare_ratios_table,
-          "measured_on": measured_on}
+          "measured_on": measured_on, "pool_cells": pool_cells_table,
+          "pool_ratios": pool_ratios_table, "screen_top": screen_top_table,
+          "target_check": target_check_table}
 # Values derived from the files, for ``{{ derived:NAME | FORMAT }}``.
 DERIVED = {
+    "fit5h_chi2_per_dof": lambda: load("fit5h")["best"]["misfit"] / load("fit5h")["best"]["dof"],
+    "pool_chi2_per_dof": lambda: load("pool")["best"]["chi2"] / load("pool")["best"]["dof"],
+    "screen5_dc_rest": lambda: max(
+        v["ST"] for k, v in load("screen5")["sobol"]["indices"]["3 D/C susp_defl"].items()
+        if k not in ("controller.observer_sign", "controller.g_d")),
+    **{f"paper_shape_{t}_{m}": (lambda t=t, m=m: _paper_shape(t, m))
+       for t in ("2", "3") for m in "ABCD"},
     "fit_chi2_per_dof": lambda: load("fit")["best"]["misfit"] / load("fit")["best"]["dof"],
     "fit_shape_chi2": lambda: fit_shape_chi2("fit", "fitstate"),
     "fit_candidates": lambda: sum("cells" in r for r in load("fitstate")["history"]),
