@@ -345,6 +345,37 @@ def target_check_table(name: str, _: str) -> str:
     return "\n".join(lines)
 
 
+@cache
+def _wk() -> dict:
+    """ISO 2631-1's Wk weighting's magnitude (``onewheel_mj.comfort``, the formula the
+    metrics filter with): its peak and where, its value at 1 and 50 Hz, and the band where
+    it is at least 0.9; on a fine grid, computed at build time (a property of the formula,
+    no run)."""
+    import numpy as np
+
+    from onewheel_mj.comfort import analog_response
+
+    f = np.linspace(0.1, 100.0, 200_000)
+    m = np.abs(analog_response(f))
+    near = f[m >= 0.99 * m.max()]
+    band = f[m >= 0.9]
+    return {"peak": float(m.max()), "peak_low": float(near.min()),
+            "peak_high": float(near.max()),
+            "at_1": float(abs(analog_response(np.array([1.0]))[0])),
+            "at_50": float(abs(analog_response(np.array([50.0]))[0])),
+            "band_low": float(band.min()), "band_high": float(band.max())}
+
+
+def _susp_peak_hz(method: str = "A") -> float:
+    """Where ``method``'s random estimate of |w -> z1 - z2| peaks in the committed
+    freqresp file, among the bins of coherence at least 0.9."""
+    data = load("freqresp")
+    curve = data["methods"][method]["susp_defl"]
+    best = max((m, f) for m, f, c in zip(curve["magnitude"], data["frequency_hz"],
+                                         curve["coherence"], strict=True) if c >= 0.9)
+    return best[1]
+
+
 def _paper_shape(table: str, method: str) -> float:
     """The paper's z1 over z1'' of one method [mm per m/s^2], from the pooled file's
     paper cells."""
@@ -629,6 +660,9 @@ TABLES = {"reproduce": reproduce_table, "frontier": frontier_table, "fit": fit_t
 DERIVED = {
     "fit5h_chi2_per_dof": lambda: load("fit5h")["best"]["misfit"] / load("fit5h")["best"]["dof"],
     "pool_chi2_per_dof": lambda: load("pool")["best"]["chi2"] / load("pool")["best"]["dof"],
+    **{f"wk_{key}": (lambda key=key: _wk()[key])
+       for key in ("peak", "peak_low", "peak_high", "at_1", "at_50", "band_low", "band_high")},
+    "susp_peak_A_hz": lambda: _susp_peak_hz("A"),
     "screen5_dc_rest": lambda: max(
         v["ST"] for k, v in load("screen5")["sobol"]["indices"]["3 D/C susp_defl"].items()
         if k not in ("controller.observer_sign", "controller.g_d")),
