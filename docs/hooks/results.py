@@ -64,6 +64,7 @@ FILES = {
     "pool": "docs/fit-2026-12-pool.json",
     "screen5": "docs/fit-2026-12e-screen.json",
     "screenglobal": "docs/fit-2026-12e-screen-global.json",
+    "bench_memory": "docs/results/bench-memory.json",
     "fit5h": "docs/fit-2026-12h.json",
 }
 VALUE = re.compile(r"\{\{\s*(\w+):([^|{}]+?)\s*\|\s*([^{}*]*?)\s*(?:\*\s*([0-9.e+-]+)\s*)?\}\}")
