@@ -69,9 +69,9 @@ def cmd_freqresp(args) -> int:
                       seeds=list(range(args.seeds)),
                       options=key_values(args.option, "--option"), sweep=not args.no_sweep,
                       resolution=args.resolution)
-    if args.resolution is None and args.duration < 1 / DEFAULT_RESOLUTION and not args.quiet:
+    if args.resolution is None and plan.coarser_than_default and not args.quiet:
         print(f"freqresp: note: a {args.duration:g} s record holds no "
-              f"{1 / DEFAULT_RESOLUTION:g} s segment: bins of {1 / args.duration:.3g} Hz, "
+              f"{1 / DEFAULT_RESOLUTION:g} s segment: bins of {plan.resolution_hz:.3g} Hz, "
               f"coarser than the default {DEFAULT_RESOLUTION:g} Hz", file=sys.stderr)
     result = study.execute(plan, Progress(not args.quiet), args.jobs, state=state)
     report = result.report()

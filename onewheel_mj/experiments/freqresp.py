@@ -123,23 +123,21 @@ SWEEP_AVERAGE = SAMPLE_RATE / NPERSEG  # Hz: the sweep's band average (0.195 Hz)
 
 
 def band_averaged(w: np.ndarray, y: np.ndarray, frequency_hz: np.ndarray,
-                  width: float | None = SWEEP_AVERAGE) -> dict:
+                  width: float = SWEEP_AVERAGE) -> dict:
     """H1 and coherence of one non-stationary record (a sweep): whole-record FFTs (no window:
     a window would weight each frequency by the time the sweep passes it),
     cross- and auto-spectra averaged over the fine bins within ``width`` / 2 of each
-    frequency of ``frequency_hz`` (None: half a step of that uniform grid). The band holds
+    frequency of ``frequency_hz``. The band holds
     a few fine bins at least (a band of 0.1 Hz on a 20 s record holds two, and the sweep's
     estimate scatters by 6 % at its slow start), so it is wider than a fine grid's step:
     the bands then overlap."""
     w, y = np.asarray(w, dtype=float), np.asarray(y, dtype=float)
     wf, yf = np.fft.rfft(w), np.fft.rfft(y)  # no window: the record starts at rest
     fine = np.fft.rfftfreq(len(w), 1 / SAMPLE_RATE)
-    step = (width if width is not None else
-            frequency_hz[1] - frequency_hz[0] if len(frequency_hz) > 1 else fine[-1])
     response = np.full(len(frequency_hz), np.nan, dtype=complex)
     coherence = np.full(len(frequency_hz), np.nan)
     for k, f in enumerate(frequency_hz):
-        band = np.abs(fine - f) <= step / 2
+        band = np.abs(fine - f) <= width / 2
         if not band.any():
             continue
         sww = np.mean(np.abs(wf[band]) ** 2)
@@ -257,6 +255,16 @@ class FreqRespPlan:
     sweep: bool
     nperseg: int = NPERSEG
 
+    @property
+    def resolution_hz(self) -> float:
+        """The random estimate's bin width [Hz]."""
+        return SAMPLE_RATE / self.nperseg
+
+    @property
+    def coarser_than_default(self) -> bool:
+        """True when the record was too short for :data:`DEFAULT_RESOLUTION`'s segment."""
+        return self.resolution_hz > DEFAULT_RESOLUTION * (1 + 1e-9)
+
 
 @register
 class FreqResp(Study):
@@ -315,9 +323,8 @@ class FreqResp(Study):
         out["meta"] = {"methods": methods, "seeds": seeds, "options": options,
                        "spec": spec.to_dict(), "segments_per_estimate": segments,
                        "welch": {"fs_hz": SAMPLE_RATE, "nperseg": plan.nperseg,
-                                 "resolution_hz": SAMPLE_RATE / plan.nperseg,
-                                 "coarser_than_default": SAMPLE_RATE / plan.nperseg
-                                 > DEFAULT_RESOLUTION * (1 + 1e-9),
+                                 "resolution_hz": plan.resolution_hz,
+                                 "coarser_than_default": plan.coarser_than_default,
                                  "window": "hann", "overlap": 0.5},
                        "estimator": "H1 = Pwy/Pww, spectra summed over seeds' segments"}
         return StudyResult(self, out, {}, seeds)

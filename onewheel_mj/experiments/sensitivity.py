@@ -90,6 +90,16 @@ def output_names(targets: dict[str, TargetTable], chosen: list[tuple]) -> list[d
     return out
 
 
+def output_target(entry: dict, targets: dict[str, TargetTable]) -> float:
+    """The target of a cell or ratio output (a ratio: its method's target over its
+    denominator's, ``over``, A by default)."""
+    cells = targets[entry["table"]].cells
+    target = cells[entry["method"]][entry["signal"]]
+    if entry["kind"] == "ratio":
+        target = target / cells[entry.get("over", "A")][entry["signal"]]
+    return target
+
+
 def output_values(record: dict, outputs: list[dict], targets, chosen, floor: float,
                   ratios: bool, floored: list | None = None) -> list[float]:
     """The outputs of one candidate's record (NaN for every output of a failed one); a
@@ -109,11 +119,7 @@ def output_values(record: dict, outputs: list[dict], targets, chosen, floor: flo
             v = v / np.asarray(cells[entry.get("over", "A")][entry["signal"]], dtype=float)
         mean = float(v.mean())
         if mean <= 0:
-            cell = targets[entry["table"]].cells
-            target = cell[entry["method"]][entry["signal"]]
-            if entry["kind"] == "ratio":
-                target = target / cell[entry.get("over", "A")][entry["signal"]]
-            mean = ZERO_FLOOR * target
+            mean = ZERO_FLOOR * output_target(entry, targets)
             if floored is not None:
                 floored.append(entry["name"])
         values.append(math.log(mean) if mean > 0 else math.nan)
@@ -328,10 +334,7 @@ def reach(y: np.ndarray, outputs: list[dict], targets: dict[str, TargetTable]) -
         column = y[:, j][np.isfinite(y[:, j])]
         if not len(column):
             continue
-        cells = targets[entry["table"]].cells
-        target = cells[entry["method"]][entry["signal"]]
-        if entry["kind"] == "ratio":
-            target = target / cells[entry.get("over", "A")][entry["signal"]]
+        target = output_target(entry, targets)
         low, high = float(np.exp(column.min())), float(np.exp(column.max()))
         out[entry["name"]] = {"low": low, "high": high, "target": target,
                               "reached": low <= target <= high}
