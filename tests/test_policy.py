@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import onewheel_mj
-from onewheel_mj.backends.base import SENSOR_FIELDS
+from onewheel_mj.backends.base import SENSOR_FIELDS, SensorReading
 from onewheel_mj.controllers import METHODS, make_controller, method_info
 from onewheel_mj.controllers.policy import Policy, load_policy, save_policy
 from onewheel_mj.params import ParameterError
@@ -22,7 +22,7 @@ SHORT = {"settle": 0.2, "duration": 0.5}
 def small_policy(keys=SENSOR_FIELDS, hidden=(8, 8), seed=0, **fields) -> Policy:
     """A random actor with the environment's bounds and a plausible normalisation."""
     rng = np.random.default_rng(seed)
-    sizes = [len(keys), *hidden, 1]
+    sizes = [len(keys) + fields.get("action_history", 0), *hidden, 1]
     weights = tuple(rng.normal(0, 0.5, (o, i)) for i, o in zip(sizes[:-1], sizes[1:],
                                                                 strict=True))
     biases = tuple(rng.normal(0, 0.1, o) for o in sizes[1:])
@@ -124,3 +124,75 @@ def test_policy_cli_errors_are_one_line_exit_2(tmp_path):
                           f"policy:{tmp_path / 'none.zip'}"], capture_output=True, text=True)
     assert out.returncode == 2 and "no such file" in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1
+
+
+def test_action_history_policy_keeps_its_own_actions_alone_and_in_a_batch(tmp_path):
+    """A policy observing its last actions: the file keeps the length; the controller
+    starts from zeros at each run and feeds back its own outputs, newest first, the same
+    bits alone and in a batch; a file without the field (format 1 as first written) reads
+    as no history."""
+    policy = small_policy(action_history=3, seed=4)
+    path = tmp_path / "history.zip"
+    save_policy(path, policy)
+    assert load_policy(path).action_history == 3
+    controller = make_controller(f"policy:{path}")
+    obs = np.random.default_rng(2).normal(0, [1, 5, .05, .05, .003, .003, .003], (6, 7))
+    readings = [SensorReading(0.01 * k, *row) for k, row in enumerate(obs)]
+    for _ in range(2):  # reset starts again from zeros
+        controller.reset()
+        got = [controller.step(r) for r in readings]
+        history, want = np.zeros(3), []
+        for row in obs:
+            action = policy.act(np.concatenate([row, history])[None])[0, 0]
+            history = np.concatenate([[action], history[:-1]])
+            want.append(action * policy.action_scale)
+        assert got == want
+    assert np.ptp(got) > 0.1
+    specs = [RunSpec(**SHORT).replace(**{"controller.name": f"policy:{path}", "seed": s})
+             for s in range(3)]
+    for spec, result in zip(specs, run_batch(specs), strict=True):
+        alone = onewheel_mj.run(spec)
+        assert np.array_equal(alone.series["valve_voltage"], result.series["valve_voltage"])
+    with np.load(path) as archive:
+        arrays = {k: archive[k] for k in archive.files}
+    header = json.loads(str(arrays["header"]))
+    del header["action_history"]
+    arrays["header"] = np.array(json.dumps(header))
+    with open(tmp_path / "first.zip", "wb") as f:
+        np.savez(f, **arrays)
+    with pytest.raises(ParameterError,
+                       match=r"\(8, 10\) after 7 inputs \(7 observations, 0 past actions\)"):
+        load_policy(tmp_path / "first.zip")  # its weights take 10 inputs
+    save_policy(tmp_path / "none.zip", small_policy())
+    assert load_policy(tmp_path / "none.zip").action_history == 0
+
+
+def test_action_history_in_training_is_the_controller_s(tmp_path):
+    """The observation the learner sees (the vector environment's sensors, then
+    :class:`ActionHistory`) is the one the policy's controller builds in a task run of the
+    same episode: the same valve voltages, bit for bit."""
+    gymnasium = pytest.importorskip("gymnasium")
+    from onewheel_mj import tasks
+    from onewheel_mj.training.signals import ActionHistory
+
+    policy = small_policy(action_history=4, seed=5)
+    path = tmp_path / "history.zip"
+    save_policy(path, policy)
+    options = {"seed": 3, "time_limit": 0.7, "settle": 0.2}
+    env = gymnasium.make_vec("onewheel/Random5Hz-v0", num_envs=1,
+                             vectorization_mode="vector_entry_point", **options)
+    history = ActionHistory(1, 4)
+    obs, _ = env.reset(seed=0)
+    volts = []
+    for _ in range(70):
+        action = policy.act(history.observe(obs))
+        obs, _, _, _, info = env.step(action)
+        history.push(action)
+        volts.append(float(info["valve_voltage"][0]))
+    env.close()
+    task = tasks.load("random_5hz", options)
+    episode = tasks.run_policy(task, f"policy:{path}")
+    task.close()
+    recorded = episode.series["valve_voltage"]
+    assert np.array_equal(np.array(volts[20:20 + len(recorded)]), recorded)
+    assert np.ptp(recorded) > 0.1

@@ -35,8 +35,11 @@ def add_subcommand(sub) -> None:
     p.add_argument("--obs-norm", default=d.obs_norm,
                    help=f"{', '.join(OBS_NORMS)}: by the passive RMS, running mean and std, "
                         f"none (default: {d.obs_norm})")
-    p.add_argument("--action-scale", type=float, default=None, metavar="VOLTS",
-                   help="volts of an action of 1 (default: the valve's max_voltage)")
+    p.add_argument("--action-scale", type=float, default=d.action_scale, metavar="VOLTS",
+                   help=f"volts of an action of 1 (default: {d.action_scale:g})")
+    p.add_argument("--action-history", type=int, default=d.action_history, metavar="K",
+                   help=f"the last K actions observed beside the sensors: the valve's dead "
+                        f"time and filter hold their force (default: {d.action_history})")
     p.add_argument("--hidden", type=int, nargs="+", default=list(d.hidden),
                    help=f"hidden layer sizes (default: {' '.join(map(str, d.hidden))})")
     for name, kind in (("learning_rate", float), ("gamma", float), ("batch_size", int),
@@ -57,7 +60,8 @@ def config_from_args(args):
         algo=args.algo, task=args.task, steps=args.steps, out=args.out,
         checkpoint=args.checkpoint, num_envs=args.num_envs, seed=args.seed,
         reward=args.reward, obs_norm=args.obs_norm, action_scale=args.action_scale,
-        hidden=tuple(args.hidden), learning_rate=args.learning_rate, gamma=args.gamma,
+        action_history=args.action_history, hidden=tuple(args.hidden),
+        learning_rate=args.learning_rate, gamma=args.gamma,
         batch_size=args.batch_size, updates_per_step=args.updates_per_step,
         learning_starts=args.learning_starts, rollout=args.rollout,
         checkpoint_every=args.checkpoint_every, log_every=args.log_every)

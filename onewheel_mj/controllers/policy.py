@@ -63,6 +63,9 @@ class Policy:
         The control step it was trained on [s].
     trained_on : dict
         Task, task options, rig, model, algorithm, steps, reward (JSON values).
+    action_history : int
+        The policy's own last actions (in [-1, 1], the newest first) it observes after the
+        sensors, unnormalised (0: the sensors only; files without it have none).
     """
 
     weights: tuple
@@ -76,18 +79,22 @@ class Policy:
     action_scale: float = 10.0
     control_dt: float = 0.01
     trained_on: dict = field(default_factory=dict)
+    action_history: int = 0
 
     def header(self) -> dict:
         """The JSON header of the file."""
         return {"format": FORMAT, "version": VERSION, "obs_keys": list(self.obs_keys),
                 "obs_clip": self.obs_clip, "action_scale": self.action_scale,
                 "control_dt": self.control_dt, "layers": len(self.weights),
-                "trained_on": self.trained_on}
+                "action_history": self.action_history, "trained_on": self.trained_on}
 
     def act(self, observations: np.ndarray) -> np.ndarray:
-        """Actions in [-1, 1], (..., 1), for observations (..., len(obs_keys))."""
-        x = np.clip(observations, self.obs_low, self.obs_high)
+        """Actions in [-1, 1], (..., 1), for observations (..., len(obs_keys)
+        + action_history): the sensors, then the last actions."""
+        dim = len(self.obs_keys)
+        x = np.clip(observations[..., :dim], self.obs_low, self.obs_high)
         x = np.clip((x - self.obs_mean) / self.obs_scale, -self.obs_clip, self.obs_clip)
+        x = np.concatenate([x, observations[..., dim:]], axis=-1)
         last = len(self.weights) - 1
         for i, (layer, b) in enumerate(zip(self._layers, self.biases, strict=True)):
             x = layer(x) + b
@@ -145,28 +152,37 @@ def _from_arrays(where: str, header: dict, arrays: dict) -> Policy:
         policy = Policy(weights, biases, keys, *(np.asarray(arrays[k], float) for k in
                         ("obs_low", "obs_high", "obs_mean", "obs_scale")),
                         float(header["obs_clip"]), float(header["action_scale"]),
-                        float(header["control_dt"]), dict(header.get("trained_on", {})))
+                        float(header["control_dt"]), dict(header.get("trained_on", {})),
+                        _history(header.get("action_history", 0)))
     except (KeyError, TypeError, ValueError) as exc:
         raise ParameterError(f"{where}: incomplete ({type(exc).__name__}: {exc})") from None
-    width = len(keys)
+    width = len(keys) + policy.action_history
+    inputs = f"{width} inputs ({len(keys)} observations, {policy.action_history} past actions)"
     for w, b in zip(weights, biases, strict=True):
         if w.ndim != 2 or w.shape[1] != width or b.shape != (w.shape[0],):
             raise ParameterError(f"{where}: layer shapes do not chain ({w.shape} after "
-                                 f"{width} inputs)")
-        width = w.shape[0]
+                                 f"{inputs})")
+        width, inputs = w.shape[0], f"{w.shape[0]} inputs"
     vectors = (policy.obs_low, policy.obs_high, policy.obs_mean, policy.obs_scale)
     if width != 1 or n < 1 or any(v.shape != (len(keys),) for v in vectors):
-        raise ParameterError(f"{where}: the actor must map {len(keys)} observations to one "
-                             f"action")
+        raise ParameterError(f"{where}: the actor must map {len(keys)} observations "
+                             f"and {policy.action_history} past actions to one action")
     if not all(np.all(np.isfinite(a)) for a in (*weights, *biases, *vectors)) \
             or np.any(policy.obs_scale <= 0):
         raise ParameterError(f"{where}: weights or normalisation not finite (or a scale <= 0)")
     return policy
 
 
+def _history(value) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ValueError(f"action_history {value!r} is not an integer >= 0")
+    return value
+
+
 class PolicyController:
-    """A :class:`Policy` as a controller: the sensors in the policy's order, its action in
-    volts (``action * action_scale``; the runner saturates it)."""
+    """A :class:`Policy` as a controller: the sensors in the policy's order (then its own
+    last ``action_history`` actions, zeros at the start), its action in volts
+    (``action * action_scale``; the runner saturates it)."""
 
     road_estimate = float("nan")
     fuzzy_variable = float("nan")
@@ -175,14 +191,25 @@ class PolicyController:
     def __init__(self, policy: Policy, name: str) -> None:
         self.policy, self.name = policy, name
         self._fields = [SENSOR_FIELDS.index(k) for k in policy.obs_keys]
+        self._history: np.ndarray | None = None
 
     def reset(self) -> None:
-        """Nothing: the policy has no state."""
+        """No actions taken yet."""
+        self._history = None
 
     def step(self, reading: SensorReading) -> float | np.ndarray:
         values = [getattr(reading, SENSOR_FIELDS[i]) for i in self._fields]
         obs = np.stack(np.broadcast_arrays(*values), axis=-1).astype(float)
-        volts = self.policy.act(obs)[..., 0] * self.policy.action_scale
+        k = self.policy.action_history
+        if k:
+            if self._history is None or self._history.shape[:-1] != obs.shape[:-1]:
+                self._history = np.zeros((*obs.shape[:-1], k))
+            obs = np.concatenate([obs, self._history], axis=-1)
+        action = self.policy.act(obs)[..., 0]
+        if k:
+            self._history = np.concatenate([action[..., None], self._history[..., :-1]],
+                                           axis=-1)
+        volts = action * self.policy.action_scale
         return float(volts) if np.ndim(volts) == 0 else volts
 
 

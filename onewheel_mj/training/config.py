@@ -11,6 +11,7 @@ from onewheel_mj.params import ParameterError
 ALGOS = ("sac", "td3", "ppo")
 REWARDS = ("j", "a_w", "task")
 OBS_NORMS = ("passive", "running", "none")
+MAX_HISTORY = 64  # 0.64 s of actions, far beyond the valve's dead time and filter
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,13 @@ class TrainConfig:
         end; ``none``.
     action_scale : float or None
         Volts for an action of 1 (None: the rig's ``max_voltage``, the whole valve range).
+        The default, 2 V (154 N at 77 N/V), spans what the rig's controllers use (their
+        force RMS 14-65 N, peaks about three times that): exploring over the whole 10 V
+        range shakes the body far harder than the road does, and SAC's critic and
+        temperature then grow without bound (docs/tasks.md).
+    action_history : int
+        The last actions the networks observe beside the sensors (the valve's dead time
+        and filter hold their force; 0: the sensors only).
     hidden : tuple of int
         Hidden layer sizes of the actor and the critics.
     learning_rate, gamma, batch_size : float, float, int
@@ -66,7 +74,8 @@ class TrainConfig:
     seed: int = 0
     reward: str = "j"
     obs_norm: str = "passive"
-    action_scale: float | None = None
+    action_scale: float | None = 2.0
+    action_history: int = 8
     hidden: tuple = (64, 64)
     learning_rate: float = 3e-4
     gamma: float = 0.99
@@ -86,6 +95,10 @@ class TrainConfig:
             _positive_int(name, getattr(self, name))
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError(f"--seed must be an integer >= 0, got {self.seed!r}")
+        if isinstance(self.action_history, bool) or not isinstance(self.action_history, int) \
+                or not 0 <= self.action_history <= MAX_HISTORY:
+            raise ParameterError(f"--action-history must be an integer in [0, {MAX_HISTORY}], "
+                                 f"got {self.action_history!r}")
         if isinstance(self.learning_starts, bool) or not isinstance(self.learning_starts, int) \
                 or self.learning_starts < 0:
             raise ParameterError(f"--learning-starts must be an integer >= 0, got "
@@ -118,7 +131,7 @@ class TrainConfig:
     # what a resumed run must share with the checkpoint's (the rest may change: steps,
     # out, logging)
     LEARNER_FIELDS = ("algo", "task", "num_envs", "reward", "obs_norm", "action_scale",
-                      "hidden", "gamma", "batch_size", "rollout")
+                      "action_history", "hidden", "gamma", "batch_size", "rollout")
 
 
 def _choice(flag: str, value, choices: tuple) -> None:

@@ -43,24 +43,32 @@ class _Schedule:
 
 
 class _Stepper:
-    """One vector step with its reward, validity and statistics."""
+    """One vector step with its reward, validity and statistics; the observations carry
+    the action history (:class:`~onewheel_mj.training.signals.ActionHistory`)."""
 
     def __init__(self, run) -> None:
         self.run = run
-        self.obs, _ = run.env.reset(seed=run.config.seed + run.steps)
+        every = np.arange(run.config.num_envs)
+        run.reward.restart(every)
+        run.history.restart(every)
+        obs, _ = run.env.reset(seed=run.config.seed + run.steps)
+        self.obs = run.history.observe(obs)
         self.prev_end = np.zeros(run.config.num_envs, dtype=bool)
-        run.reward.restart(np.arange(run.config.num_envs))
 
     def step(self, actions: np.ndarray) -> tuple:
         """(obs, next_obs, reward, terminated, truncated, valid) of one step."""
         run = self.run
         nxt, task_reward, term, trunc, info = run.env.step(run.env_actions(actions))
         valid = ~self.prev_end
+        run.history.push(actions)
         if self.prev_end.any():
-            run.reward.restart(np.flatnonzero(self.prev_end))
+            reset = np.flatnonzero(self.prev_end)
+            run.reward.restart(reset)
+            run.history.restart(reset)
         reward = run.reward(nxt, task_reward, info)
         run.stats.step(reward, info["j"], valid, (term | trunc) & valid)
         run.norm.update(nxt[valid])
+        nxt = run.history.observe(nxt)
         obs, self.obs, self.prev_end = self.obs, nxt, term | trunc
         run.steps += int(np.count_nonzero(valid))
         return obs, nxt, reward, term, trunc, valid
@@ -217,5 +225,6 @@ def write_policy(config: TrainConfig, run, learner) -> None:
     policy = Policy(weights, biases, tuple(run.env.unwrapped._keys),
                     np.asarray(space.low, float), np.asarray(space.high, float),
                     np.asarray(run.norm.offset, float), np.asarray(run.norm.scale, float),
-                    OBS_CLIP, float(run.action_scale), CONTROL_DT, run.trained_on())
+                    OBS_CLIP, float(run.action_scale), CONTROL_DT, run.trained_on(),
+                    action_history=config.action_history)
     save_policy(config.out, policy)

@@ -21,7 +21,7 @@ import numpy as np
 
 from onewheel_mj.training import checkpoint as ckpt
 from onewheel_mj.training.config import TrainConfig
-from onewheel_mj.training.signals import ObsNorm, Reward
+from onewheel_mj.training.signals import ActionHistory, ObsNorm, Reward
 
 
 class EpisodeStats:
@@ -76,6 +76,8 @@ class Run:
         self.steps, self.base_wall, self.curve = 0, 0.0, []
         self.t0 = time.perf_counter()
         self.norm = ObsNorm(config.obs_norm, self.obs_dim)
+        self.history = ActionHistory(config.num_envs, config.action_history)
+        self.input_dim = self.obs_dim + config.action_history  # the networks' input
         self.since = (0, self.t0)  # (steps, time) at the last progress line
 
     def elapsed(self) -> float:
@@ -115,9 +117,10 @@ class Run:
         return {"task": self.config.env_id, "task_name": self.env.unwrapped.task_name,
                 "rig": spec["rig"], "model": spec["model"], "algo": self.config.algo,
                 "steps": self.steps, "reward": self.config.reward,
-                "obs_norm": self.config.obs_norm, "seed": self.config.seed,
+                "obs_norm": self.config.obs_norm, "action_history": self.config.action_history,
+                "seed": self.config.seed,
                 "num_envs": self.config.num_envs, "hidden": list(self.config.hidden),
-                "wall_s": round(self.elapsed(), 1)}
+                "wall_s": round(self.elapsed(), 1), "curve": self.curve}
 
 
 def train(config: TrainConfig, say: Callable[[str], None] = print,
@@ -131,7 +134,7 @@ def train(config: TrainConfig, say: Callable[[str], None] = print,
     saved = ckpt.load_checked(config) if resume else None  # a bad checkpoint: before work
     run = Run(config, say)
     try:
-        learner = learners.make(config, run.obs_dim)
+        learner = learners.make(config, run.input_dim)
         if saved is not None:
             ckpt.restore(saved, run, learner)
             say(f"resumed from {config.checkpoint_path()} at step {run.steps}")

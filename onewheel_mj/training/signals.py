@@ -27,7 +27,8 @@ A_REF = 1.0  # m/s^2
 
 
 class ObsNorm:
-    """The observation normalisation (see the module)."""
+    """The observation normalisation (see the module) of the environment's ``dim`` entries;
+    entries after them (the :class:`ActionHistory`, already in [-1, 1]) pass unchanged."""
 
     def __init__(self, kind: str, dim: int) -> None:
         self.kind = kind
@@ -42,6 +43,7 @@ class ObsNorm:
         """``running``: fold a batch of observations in (Chan's parallel update)."""
         if self.kind != "running" or not len(obs):
             return
+        obs = obs[:, :len(self.mean)]
         mean, var, n = obs.mean(axis=0), obs.var(axis=0), len(obs)
         delta, total = mean - self.mean, self.count + n
         self.mean = self.mean + delta * n / total
@@ -58,7 +60,9 @@ class ObsNorm:
         return self.mean if self.kind == "running" else np.zeros_like(self.mean)
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        return np.clip((obs - self.offset) / self.scale, -OBS_CLIP, OBS_CLIP).astype(np.float32)
+        dim = len(self.mean)
+        head = np.clip((obs[..., :dim] - self.offset) / self.scale, -OBS_CLIP, OBS_CLIP)
+        return np.concatenate([head, obs[..., dim:]], axis=-1).astype(np.float32)
 
     def state(self) -> dict:
         return {"kind": self.kind, "mean": self.mean, "var": self.var, "count": self.count}
@@ -68,6 +72,31 @@ class ObsNorm:
         norm = cls(state["kind"], len(state["mean"]))
         norm.mean, norm.var, norm.count = state["mean"], state["var"], state["count"]
         return norm
+
+
+class ActionHistory:
+    """Each environment's last ``length`` actions (in [-1, 1], the newest first), appended
+    to its observation: the valve's dead time and pressure filter hold the force of the
+    actions already taken, which no sensor shows, and with them the learner's state is
+    (nearly) Markov. An environment starting an episode starts with zeros (the rig at
+    rest, valve shut), as :class:`~onewheel_mj.controllers.policy.PolicyController` does."""
+
+    def __init__(self, n: int, length: int) -> None:
+        self.actions = np.zeros((n, length))
+
+    def restart(self, ids: np.ndarray) -> None:
+        """Environments ``ids`` start a new episode: no actions yet."""
+        self.actions[ids] = 0.0
+
+    def push(self, actions: np.ndarray) -> None:
+        """The actions just taken, (n, 1)."""
+        if self.actions.shape[1]:
+            self.actions = np.concatenate(
+                [np.asarray(actions, float).reshape(-1, 1), self.actions[:, :-1]], axis=1)
+
+    def observe(self, obs: np.ndarray) -> np.ndarray:
+        """``obs`` (n, dim) with the history appended, (n, dim + length)."""
+        return np.concatenate([obs, self.actions], axis=1) if self.actions.shape[1] else obs
 
 
 class Reward:
