@@ -135,3 +135,18 @@ def test_the_committed_sweeps_are_the_commands_their_page_lists():
         values = [float(w) for w in words[:next((i for i, w in enumerate(words)
                                                  if w.startswith("--")), len(words))]]
         assert [row["value"] for row in study["rows"]] == values, name
+
+
+def test_a_gzipped_result_file_is_read_transparently(tmp_path, monkeypatch):
+    """A fit's state is committed gzipped (``*.state.gz``); the hook reads it as JSON."""
+    import gzip
+
+    path = tmp_path / "fit.state.gz"
+    with gzip.open(path, "wt") as f:
+        json.dump({"history": [{"params": {"x": 1.5}}]}, f)
+    monkeypatch.setitem(results.FILES, "gz_test", str(path))  # absolute: ROOT / path is path
+    results.load.cache_clear()
+    try:
+        assert results.render("{{ gz_test:history/0/params/x | .2f }}") == "1.50"
+    finally:
+        results.load.cache_clear()

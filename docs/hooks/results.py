@@ -26,6 +26,7 @@ checks that no placeholder is left unrendered.
 
 from __future__ import annotations
 
+import gzip
 import json
 import math
 import re
@@ -79,10 +80,15 @@ EXPONENT = {"body_vel": -2, "body_disp": -3, "susp_defl": -3, "tyre_defl": -3}
 
 @cache
 def load(name: str) -> dict:
-    """The result file ``name`` of :data:`FILES`, parsed (once per build)."""
+    """The result file ``name`` of :data:`FILES`, parsed (once per build); a ``.gz`` file
+    (a fit's state, as committed) is read through gzip."""
     if name not in FILES:
         raise ValueError(f"no result file named {name!r} (known: {', '.join(FILES)})")
-    return json.loads((ROOT / FILES[name]).read_text())
+    path = ROOT / FILES[name]
+    if path.suffix == ".gz":
+        with gzip.open(path, "rt") as f:
+            return json.load(f)
+    return json.loads(path.read_text())
 
 
 def lookup(name: str, path: str):
