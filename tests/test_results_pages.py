@@ -150,3 +150,60 @@ def test_a_gzipped_result_file_is_read_transparently(tmp_path, monkeypatch):
         assert results.render("{{ gz_test:history/0/params/x | .2f }}") == "1.50"
     finally:
         results.load.cache_clear()
+
+
+def test_the_fitted_rigs_are_their_states_best_and_their_reproduce_runs_the_fits_cells():
+    """A rig file of rounds two and three is the best of its state under the median sigmas
+    (its chi^2 the same), and ``reproduce --rig fitted`` gave the fit's cells: the reproduce
+    file's means are the rig file's (what the pages' tables render)."""
+    for rig, state in (("rig2b", "state2b"), ("rig3c", "state3c")):
+        best = results.load(rig)["best"]
+        assert results._record(f"{state}@median:{state}")["params"] == best["params"], rig
+        chi2 = results.DERIVED_OF["chi2"](rig, f"median:{state}")
+        assert abs(chi2 - best["misfit"]) <= 1e-9 * best["misfit"], rig
+        reproduce = results._fit_tables("reproduce" + rig[3:])
+        for table, methods in best["cell_means"].items():
+            for method, cells in methods.items():
+                for signal in results.FIT_SIGNALS:
+                    ours = reproduce[table]["model"][method][signal]
+                    assert abs(ours - cells[signal]) <= 1e-9 * max(abs(ours), 1e-12), (
+                        rig, table, method, signal)
+
+
+def test_the_fits_tables_are_their_states_evaluations():
+    """A fit's JSON holds the means of its best's evaluation in the state, and its chi^2
+    is the state's under the fit's own sigmas (each candidate's in round two)."""
+    for fit, sigmas in (("fit2b", "candidate"), ("fit3c", "own:fit3c"), ("fit4d", "own:fit4d")):
+        tables = results._fit_tables(fit)
+        for table, entry in tables.items():
+            for method, cells in entry["model"].items():
+                for signal in results.FIT_SIGNALS:
+                    mean = results._mean(fit, table, method, signal)
+                    assert abs(mean - cells[signal]) <= 1e-9 * max(abs(mean), 1e-12), fit
+        misfit = results.load(fit)["best"]["misfit"]
+        assert abs(results.DERIVED_OF["chi2"](fit, sigmas) - misfit) <= 1e-9 * misfit, fit
+
+
+def test_which_of_the_rounds_bests_hunt():
+    """Round two's own best hunts on some seeds; the rigs chosen and round three's best do
+    not (the pages say so)."""
+    assert results._hunts(results._record("fit2b"))
+    for who in ("reproduce2b", "fit3c", "reproduce3c", "rig2b", "rig3c"):
+        assert not results._hunts(results._record(who)), who
+
+
+def test_the_hooks_rankings_are_the_fits_objective():
+    """The hook ranks a whole state at once; on a sample of evaluations its chi^2 and its
+    median and robust sigmas are :mod:`onewheel_mj.experiments.fit.objective`'s."""
+    from onewheel_mj.experiments.fit import objective
+
+    records, targets, chosen = results._history("state2b")[::25], results._targets(), \
+        results._chosen()
+    for sigmas in (None, results._sigmas("own:fit3c")):
+        fast = results._vector_scores(records, sigmas)
+        slow = [objective.misfit(r, targets, chosen, sigmas=sigmas) for r in records]
+        assert all(a == b or abs(a - b) <= 1e-9 * b for a, b in zip(fast, slow, strict=True))
+    for robust, reference in ((False, objective.median_sigmas(records, chosen)),
+                              (True, objective.fixed_sigmas(records, targets, chosen))):
+        fast = results._vector_sigmas(records, robust)
+        assert all(abs(fast[c] - reference[c]) <= 1e-12 for c in chosen), robust

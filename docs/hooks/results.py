@@ -7,7 +7,11 @@ A page never types a number a result file holds. It writes
   dots, some spaces or a ``/``; in a list an index, or ``key=value,key=value`` for the
   one item with those fields), ``FORMAT`` a Python format spec, optionally
   ``FORMAT * SCALE`` (``.4g * 1e3`` for millimetres): ``{{ fit:best/misfit | .1f }}`` is
-  the fit's chi^2; ``derived:NAME`` is a value of :data:`DERIVED`, computed from the files.
+  the fit's chi^2; ``derived:NAME`` is a value of :data:`DERIVED`, computed from the files,
+  and ``derived:NAME/ARG/ARG`` one of :data:`DERIVED_OF`, computed from its arguments (the
+  fits' evaluations: ``{{ derived:hunting/state2b | d }}`` counts the candidates of round
+  two's state that hunt, ``{{ derived:chi2/rig2b/candidate | .1f }}`` is the rig's chi^2
+  with each candidate's own sigmas).
 - ``<!-- results-table: KIND NAME ARG -->`` on a line of its own for a whole table, drawn
   by :data:`TABLES`: ``reproduce`` (a reproduce study at a bandwidth), ``fit`` (a fit's
   table), ``fit_ratios`` and ``fit_shape`` (the fit's best from its state file),
@@ -16,8 +20,14 @@ A page never types a number a result file holds. It writes
   to A, ``ARG`` the unit of its values), ``bench_physics`` and ``step_cost``
   (``scripts/bench_physics.py``'s throughput and cost per simulated second), ``bench_rigs``
   (``scripts/bench_studies.py``'s batches), ``compare`` and ``compare_ratios`` (a compare
-  study's variants of one method and its ratios to A), and ``measured_on`` (the sentence
-  naming a benchmark file's command, date, commit, cores and load average).
+  study's variants of one method and its ratios to A), ``measured_on`` (the sentence
+  naming a benchmark file's command, date, commit, cores and load average), and for the
+  fits of rounds two to four ``step_effect`` (``scripts/fit_step_effect.py``'s rows),
+  ``chi2_shares`` (the cells of largest share of an evaluation's chi^2 under named sigmas)
+  and ``uncertainty`` (a fit's profile, bootstrap and posterior intervals); ``fit`` and
+  ``target_check`` also draw a fitted rig's reproduce file, and ``target_check NAME
+  paired`` adds the mean of the per-seed ratios.
+- A ``.gz`` file (a fit's committed state) is read through gzip.
 
 A missing file, key or table is an error, so ``mkdocs build --strict`` (``tests/
 test_docs.py``) fails rather than show a stale number; ``tests/test_results_pages.py``
@@ -67,7 +77,23 @@ FILES = {
     "screenglobal": "docs/fit-2026-12e-screen-global.json",
     "bench_memory": "docs/results/bench-memory.json",
     "fit5h": "docs/fit-2026-12h.json",
+    "fit2b": "docs/fit-2026-12b.json",
+    "state2b": "docs/fit-2026-12b-cma.state.gz",
+    "step2b": "docs/fit-2026-12b-step-effect.json",
+    "rig2b": "rigs/fitted-2026-12b.json",
+    "reproduce2b": "docs/results/reproduce-fitted-2026-12b.json",
+    "fit3c": "docs/fit-2026-12c.json",
+    "state3c": "docs/fit-2026-12c-cma.state.gz",
+    "step3c": "docs/fit-2026-12c-step-effect.json",
+    "rig3c": "rigs/fitted-2026-12c.json",
+    "reproduce3c": "docs/results/reproduce-fitted-2026-12c.json",
+    "fit4d": "docs/fit-2026-12d.json",
+    "state4d": "docs/fit-2026-12d-cma.state.gz",
 }
+# The state holding the evaluation of a fit's (or rig file's) best, for its per-seed cells.
+STATE_OF = {"fit": "fitstate", "fit2b": "state2b", "rig2b": "state2b", "fit3c": "state3c",
+            "rig3c": "state3c", "fit4d": "state4d"}
+FIT_SIGNALS = ("body_acc", "body_vel", "body_disp", "susp_defl", "force")  # the fits' cells
 VALUE = re.compile(r"\{\{\s*(\w+):([^|{}]+?)\s*\|\s*([^{}*]*?)\s*(?:\*\s*([0-9.e+-]+)\s*)?\}\}")
 TABLE = re.compile(r"^<!-- results-table: (\w+) (\w+) (\S+) -->$", re.M)
 SIGNALS = ("body_acc", "body_vel", "body_disp", "susp_defl", "tyre_defl", "force", "J")
@@ -140,9 +166,14 @@ def render_value(match: re.Match) -> str:
     """One ``{{ NAME:PATH | FORMAT [* SCALE] }}`` placeholder, rendered."""
     name, path, spec, scale = match.groups()
     if name == "derived":
-        if path not in DERIVED:
-            raise ValueError(f"no derived value {path!r} (known: {', '.join(DERIVED)})")
-        value = DERIVED[path]()
+        head, *args = path.split("/")
+        if path in DERIVED:
+            value = DERIVED[path]()
+        elif head in DERIVED_OF:
+            value = DERIVED_OF[head](*args)
+        else:
+            raise ValueError(f"no derived value {path!r} (known: {', '.join(DERIVED)}; of "
+                             f"arguments: {', '.join(DERIVED_OF)})")
     else:
         value = lookup(name, path)
     if isinstance(value, (int, float)) and not isinstance(value, bool):
@@ -201,9 +232,10 @@ def reproduce_table(name: str, bandwidth: str) -> str:
 
 def fit_table(name: str, table: str) -> str:
     """A fit's table ``table`` (``2`` or ``3``): model / paper (log residual) per fitted
-    cell, methods as columns."""
-    fitted = load(name)["tables"][table]
-    signals = [s for s in load(name)["signals"] if s in SIGNALS]
+    cell, methods as columns (``name`` a fit's JSON, or a reproduce file of a fitted rig:
+    :func:`_fit_tables`)."""
+    fitted = _fit_tables(name)[table]
+    signals = [s for s in load(name).get("signals", FIT_SIGNALS) if s in SIGNALS]
     methods = list(fitted["model"])
     lines = ["| | " + " | ".join(methods) + " |", "|---|" + "---|" * len(methods)]
     for signal in signals:
@@ -330,25 +362,33 @@ def screen_top_table(name: str, outputs: str) -> str:
     return "\n".join(lines)
 
 
-def target_check_table(name: str, _: str) -> str:
-    """A fit's best against issue 19's target, from the fit's JSON: per table, the z1''
-    ratios B/A, C/A, D/A (of the mean cells) and the forces, model / paper, with the
-    difference and whether it is within 0.05 (ratios) or 20 % (forces)."""
-    lines = ["| table | cell | model | paper | difference | within the target |",
-             "|---|---|---|---|---|---|"]
-    for table, entry in load(name)["tables"].items():
+def target_check_table(name: str, paired: str) -> str:
+    """A fit's best against issue 19's target, from the fit's JSON (or a fitted rig's
+    reproduce file): per table, the z1'' ratios B/A, C/A, D/A (of the mean cells) and the
+    forces, model / paper, with the difference and whether it is within 0.05 (ratios) or
+    20 % (forces). ``paired`` (instead of ``-``) adds, last, the ratios' mean over the seeds
+    of the per-seed ratio to the same seed's A, from the evaluation's per-seed cells
+    (:func:`_record`)."""
+    extra = paired == "paired"
+    lines = ["| table | cell | model | paper | difference | within the target |"
+             + (" paired per seed |" if extra else ""),
+             "|---|---|---|---|---|---|" + ("---|" if extra else "")]
+    for table, entry in _fit_tables(name).items():
         model, paper = entry["model"], entry["paper"]
         for method in ("B", "C", "D"):
             ours = model[method]["body_acc"] / model["A"]["body_acc"]
             theirs = paper[method]["body_acc"] / paper["A"]["body_acc"]
             within = "yes" if abs(ours - theirs) <= 0.05 else "no"
+            seeds = (f" {_paired_ratio(_record(name)['cells'][table], method):.3f} |"
+                     if extra else "")
             lines.append(f"| {table} | {method}/A z1'' | {ours:.3f} | {theirs:.3f} | "
-                         f"{ours - theirs:+.3f} | {within} |")
+                         f"{ours - theirs:+.3f} | {within} |{seeds}")
         for method in ("B", "C", "D"):
             ours, theirs = model[method]["force"], paper[method]["force"]
             rel = ours / theirs - 1
             lines.append(f"| {table} | {method} u [N] | {ours:.1f} | {theirs:.1f} | "
-                         f"{100 * rel:+.0f} % | {'yes' if abs(rel) <= 0.2 else 'no'} |")
+                         f"{100 * rel:+.0f} % | {'yes' if abs(rel) <= 0.2 else 'no'} |"
+                         + (" |" if extra else ""))
     return "\n".join(lines)
 
 
@@ -654,6 +694,460 @@ def comfort_table(name: str, _: str) -> str:
     return "\n".join(lines)
 
 
+# The fits of rounds two to four (docs/fit-2026-12-round2.md and -round3.md): what their
+# pages say of the evaluations, derived at build time from the committed states, fit
+# JSONs, rig files and the fitted rigs' reproduce files with the fit's own objective
+# (onewheel_mj.experiments.fit.objective), so no figure of theirs is typed.
+
+_CACHED: list = []
+HUNT = 3.0  # a seed's force above HUNT times the median over its seeds: a limit cycle
+SIGNAL_UNITS = {"controller.output_gain": "", "controller.membership_width": "",
+                "controller.s_max": "", "actuator.dead_time": " [ms]",
+                "actuator.natural_freq": " [rad/s]", "actuator.dead_band": " [V]",
+                "actuator.air_stiffness": " [N/m]", "actuator.air_damping": " [N s/m]",
+                "friction_level": " [N]", "road_rms": " [mm]", "vibrator_freq": " [Hz]"}
+SCALE = {"actuator.dead_time": 1e3, "road_rms": 1e3}  # shown in ms and mm
+
+
+def _cached(function):
+    """:func:`functools.cache`, cleared with :func:`load`'s on every build."""
+    cached = cache(function)
+    _CACHED.append(cached)
+    return cached
+
+
+@_cached
+def _paper_tables() -> dict:
+    """The paper's tables by name: ``{"2": (5.0, cells), "3": (2.5, cells)}``."""
+    from onewheel_mj.paper import TABLES as PAPER
+
+    return dict(PAPER)
+
+
+@_cached
+def _targets() -> dict:
+    from onewheel_mj.experiments.fit.targets import paper_targets
+
+    return paper_targets()
+
+
+@_cached
+def _chosen(table: str | None = None) -> list:
+    """The fits' cells (:data:`FIT_SIGNALS` of both tables, A's force left out), or one
+    table's."""
+    from onewheel_mj.experiments.fit import objective
+
+    targets = _targets()
+    return objective.cells(targets, [table] if table else list(targets), FIT_SIGNALS)
+
+
+@_cached
+def _history(state: str) -> list[dict]:
+    """A state's finished evaluations (each with its per-seed cells)."""
+    return [r for r in load(state)["history"] if "cells" in r]
+
+
+def _cell_arrays(records: list[dict]) -> dict:
+    """Per fitted cell, its per-seed values over ``records``: an (evaluations, seeds)
+    array, for the rankings over a whole state at once."""
+    import numpy as np
+
+    return {cell: np.array([r["cells"][cell[0]][cell[1]][cell[2]] for r in records],
+                           dtype=float) for cell in _chosen()}
+
+
+def _vector_sigmas(records: list[dict], robust: bool) -> dict:
+    """:func:`objective.median_sigmas` (``robust`` False) or :func:`objective.fixed_sigmas`
+    over ``records`` (True), for every record at once (``tests/test_results_pages.py``
+    holds them to the objective's own)."""
+    import numpy as np
+
+    from onewheel_mj.experiments.fit import objective
+
+    floor, out = objective.DEFAULT_FLOOR, {}
+    for cell, values in _cell_arrays(records).items():
+        if robust:
+            median = np.median(values, axis=1)
+            mad = np.median(np.abs(values - median[:, None]), axis=1)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                rel = np.where(median > 0, objective.MAD_TO_SD * mad
+                               / math.sqrt(values.shape[1]) / median, 0.0)
+        else:
+            mean = values.mean(axis=1)
+            se = values.std(axis=1, ddof=1) / math.sqrt(values.shape[1])
+            with np.errstate(divide="ignore", invalid="ignore"):
+                rel = (se / mean)[mean > 0]
+        out[cell] = math.sqrt(floor ** 2 + float(np.median(rel)) ** 2)
+    return out
+
+
+def _vector_scores(records: list[dict], sigmas: dict | None) -> list[float]:
+    """:func:`objective.misfit` of every record at once (the fits' cells; ``sigmas`` None:
+    each candidate's own)."""
+    import numpy as np
+
+    from onewheel_mj.experiments.fit import objective
+
+    total = np.zeros(len(records))
+    for cell, values in _cell_arrays(records).items():
+        mean = values.mean(axis=1)
+        target = _paper_cell(*cell)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            if sigmas is None:
+                se = values.std(axis=1, ddof=1) / math.sqrt(values.shape[1])
+                sigma = np.sqrt((se / mean) ** 2 + objective.DEFAULT_FLOOR ** 2)
+            else:
+                sigma = sigmas[cell]
+            term = np.where(mean > 0, (np.log(mean / target) / sigma) ** 2, np.inf)
+        total += term
+    return [float(x) for x in total]
+
+
+@_cached
+def _sigmas(spec: str) -> dict | None:
+    """Cell sigmas of a ranking: ``candidate`` (each candidate's own seed spread, the fits'
+    chi^2 before ``fit --sigma fixed``), ``median:STATE`` (``scripts/fit_finding.py --sigma
+    median``: the median over STATE's evaluations of each cell's relative standard error),
+    ``robust:STATE`` (the median of the robust one, as a pilot's) or ``own:FIT`` (the fixed
+    sigmas a fit's JSON records: its reference's or pilot's)."""
+    kind, _, name = spec.partition(":")
+    if kind == "candidate":
+        return None
+    if kind in ("median", "robust"):
+        return _vector_sigmas(_history(name), robust=kind == "robust")
+    if kind == "own":
+        recorded = load(name)["reference"]["sigmas"]
+        return {cell: recorded[cell[0]][cell[1]][cell[2]] for cell in _chosen()}
+    raise ValueError(f"no sigmas {spec!r} (candidate, median:STATE, robust:STATE, own:FIT)")
+
+
+def _chi2(record: dict, sigmas: str, table: str | None = None) -> float:
+    """``record``'s chi^2 under ``sigmas`` (of one table's cells), by the fit's objective."""
+    from onewheel_mj.experiments.fit import objective
+
+    return objective.misfit(record, _targets(), _chosen(table), sigmas=_sigmas(sigmas))
+
+
+@_cached
+def _scores(state: str, sigmas: str) -> list[float]:
+    """chi^2 of every evaluation of ``state`` under ``sigmas``."""
+    return _vector_scores(_history(state), _sigmas(sigmas))
+
+
+@_cached
+def _record(who: str) -> dict:
+    """An evaluation's per-seed cells (``{"cells": {table: {method: {signal: [...]}}}}``):
+    of a fit's or rig file's best (found in its state, :data:`STATE_OF`), of a fitted rig's
+    reproduce file (its per-seed values), or ``STATE@SIGMAS[@N]``: the best of the state's
+    (first N) evaluations under those sigmas (:func:`_sigmas`)."""
+    if "@" in who:
+        state, sigmas, *first = who.split("@")
+        scores = _scores(state, sigmas)[:int(first[0])] if first else _scores(state, sigmas)
+        return _history(state)[min(range(len(scores)), key=scores.__getitem__)]
+    data = load(who)
+    if data.get("schema") == "onewheel-mj/reproduce":
+        return {"cells": {table: {m: {s: entry["per_seed"][s] for s in FIT_SIGNALS}
+                                  for m, entry in data[str(bw)].items()}
+                          for table, (bw, _) in _paper_tables().items() if str(bw) in data}}
+    if who not in STATE_OF:
+        raise ValueError(f"{FILES[who]}: no state of its evaluations (STATE_OF)")
+    best = data["best"]["params"]
+    found = [r for r in _history(STATE_OF[who]) if r["params"] == best]
+    if not found:
+        raise ValueError(f"{FILES[STATE_OF[who]]} holds no evaluation of {FILES[who]}'s best")
+    return found[0]
+
+
+def _seeds(who: str) -> list[int]:
+    """The seeds of :func:`_record`'s per-seed lists, in their order."""
+    name = who.split("@")[0]
+    data = load(STATE_OF.get(name, name))
+    return data["seeds"] if data.get("schema") == "onewheel-mj/reproduce" else (
+        data["config"]["seeds"])
+
+
+@_cached
+def _fit_tables(name: str) -> dict:
+    """A fit's tables (``model``, ``paper`` and log ``residual`` per method and signal): its
+    JSON's, or built from a fitted rig's reproduce file (its means over the seeds beside
+    the paper's tables)."""
+    data = load(name)
+    if data.get("schema") != "onewheel-mj/reproduce":
+        return data["tables"]
+    out = {}
+    for table, (bw, paper) in _paper_tables().items():
+        if str(bw) not in data:
+            continue
+        model = {m: {s: entry[s] for s in FIT_SIGNALS} for m, entry in data[str(bw)].items()}
+        out[table] = {"model": model, "paper": {m: dict(paper[m]) for m in model},
+                      "residual": {m: {s: math.log(model[m][s] / paper[m][s])
+                                       if paper[m][s] and model[m][s] > 0 else None
+                                       for s in FIT_SIGNALS} for m in model}}
+    return out
+
+
+def _mean(who: str, table: str, method: str, signal: str) -> float:
+    return statistics.fmean(_record(who)["cells"][table][method][signal])
+
+
+def _paper_cell(table: str, method: str, signal: str) -> float:
+    return _targets()[table].cells[method][signal]
+
+
+def _hunting(cells: dict) -> list[int]:
+    """The positions of the seeds on which a method hunts: its force above :data:`HUNT`
+    times the median of its seeds' (a passive method's, zero, never)."""
+    median = statistics.median(cells["force"])
+    return [i for i, f in enumerate(cells["force"]) if median > 0 and f > HUNT * median]
+
+
+def _hunts(record: dict) -> bool:
+    return any(_hunting(c) for methods in record["cells"].values() for c in methods.values())
+
+
+def _join(items: list) -> str:
+    """``0``, ``0 and 5``, ``B, C and D``; ``none`` for none."""
+    items = [str(i) for i in items]
+    if not items:
+        return "none"
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def _over(methods: str, value, end: str | None = None) -> float:
+    """``value(method)`` for one method, or the ``end`` (``min``, ``max``, ``absmax``) over
+    several (``BCD``)."""
+    values = [value(m) for m in methods]
+    if end is None:
+        if len(values) != 1:
+            raise ValueError(f"several methods {methods!r} need min, max or absmax")
+        return values[0]
+    return {"min": min, "max": max, "absmax": lambda v: max(map(abs, v))}[end](values)
+
+
+def _seed_values(who: str, table: str, methods: str, signal: str, which: str) -> list[float]:
+    """The per-seed values of ``methods``' ``signal`` (``calm``: on the seeds where the
+    method does not hunt)."""
+    out = []
+    for m in methods:
+        cells = _record(who)["cells"][table][m]
+        skip = set(_hunting(cells)) if which == "calm" else set()
+        out += [v for i, v in enumerate(cells[signal]) if i not in skip]
+    return out
+
+
+def _ratio(who: str, table: str, method: str) -> float:
+    """``method``'s mean z1'' over A's (the ratio of the mean cells)."""
+    return _mean(who, table, method, "body_acc") / _mean(who, table, "A", "body_acc")
+
+
+def _ratio_diff(who: str, table: str, method: str) -> float:
+    paper = _paper_cell(table, method, "body_acc") / _paper_cell(table, "A", "body_acc")
+    return _ratio(who, table, method) - paper
+
+
+def _share(who: str, sigmas: str, table: str, methods: str, signal: str) -> float:
+    """The share of ``who``'s chi^2 (under ``sigmas``) in ``methods``' ``signal`` cells."""
+    z2 = _contributions(who, sigmas)
+    return sum(z2[table, m, signal] for m in methods) / sum(z2.values())
+
+
+@_cached
+def _residuals(who: str, sigmas: str) -> dict:
+    """Each cell's (log residual, sigma) for ``who`` under ``sigmas``."""
+    from onewheel_mj.experiments.fit import objective
+
+    return objective.residuals(_record(who), _targets(), _chosen(), sigmas=_sigmas(sigmas))
+
+
+def _contributions(who: str, sigmas: str) -> dict:
+    """Each cell's (log residual / sigma)^2: its term of chi^2."""
+    return {cell: (r / s) ** 2 for cell, (r, s) in _residuals(who, sigmas).items()}
+
+
+def _rank(who: str, sigmas: str, state: str) -> int:
+    """``who``'s rank among ``state``'s evaluations under ``sigmas`` (1 the best)."""
+    own = _chi2(_record(who), sigmas)
+    return 1 + sum(score < own for score in _scores(state, sigmas))
+
+
+def _reach(state: str, table: str, method: str, signal: str, den: str, end: str) -> float:
+    """The lowest or highest, over ``state``'s evaluations, of the mean over seeds of
+    ``method``'s per-seed ``signal`` over its ``den`` (``scripts/fit_finding.py``'s
+    reach of a shape ratio)."""
+    values = [statistics.fmean(x / d for x, d in zip(r["cells"][table][method][signal],
+                                                      r["cells"][table][method][den],
+                                                      strict=True))
+              for r in _history(state)]
+    return {"min": min, "max": max}[end](values)
+
+
+def _step_rows(name: str) -> list[dict]:
+    return load(name)["rows"]
+
+
+def _step_spread(name: str, which: str, n: str) -> float:
+    """The spread of chi^2 (at the ``screen`` or ``fine`` step) over the ``n`` rows of
+    lowest chi^2 at the screening step."""
+    rows = sorted(_step_rows(name), key=lambda r: r["chi2_screen"])[:int(n)]
+    values = [r[f"chi2_{which}"] for r in rows]
+    return max(values) - min(values)
+
+
+def _profile_bins(fit: str) -> int:
+    return len(next(v["values"] for v in load(fit)["uncertainty"]["profile"]["unknowns"].values()
+                    if "values" in v))
+
+
+def _shape_low(table: str, signal: str) -> float:
+    """Round one's (``rigs/fitted-2026-12.json``'s state) lowest candidate of Method A's
+    ``signal`` over its z1'', relative to the paper's, minus 1."""
+    label = f"Table {table}, A {LABELS[signal]}/z1''"
+    row = next(r for r in _shape_rows("fit", "fitstate") if r[0] == label)
+    return row[3] / row[1] - 1
+
+
+def _unreached(state: str) -> list[str]:
+    """The cells, ratios to A and shape ratios (``scripts/fit_finding.py``'s rows) whose
+    paper value no evaluation of ``state`` reaches: outside the range of their means."""
+    finding, targets = _script("fit_finding"), _targets()
+    rows = [(t, m, s, False) for t, m, s in _chosen()]
+    rows += [(t, m, "body_acc", True) for t in targets for m in ("B", "C", "D")]
+    rows += [(t, m, s, "body_acc") for t in targets for m in targets[t].cells
+             for s in ("body_vel", "body_disp", "susp_defl")]
+    out = []
+    for t, m, s, ratio in rows:
+        values = [finding.cell_values(r, t, m, s, ratio) for r in _history(state)]
+        if not min(values) <= finding.target_of(targets, t, m, s, ratio) <= max(values):
+            name = {True: f"{m}/A {s}", False: f"{m} {s}"}.get(ratio, f"{m} {s}/{ratio}")
+            out.append(f"Table {t} {name}")
+    return out
+
+
+def _frontier_z1_max(step: str) -> float:
+    """The largest error of RMS z1 against the ODE over the methods at ``step`` [s] in the
+    frontier's file."""
+    row = min(load("frontier")["steps"], key=lambda r: abs(r["timestep"] - float(step)))
+    return max(row["z1_error"].values())
+
+
+# Values of arguments, ``{{ derived:NAME/ARG/ARG | FORMAT }}``; WHO is :func:`_record`'s,
+# SIGMAS :func:`_sigmas`', METHODS one or several letters (``BCD``) with ``min``, ``max``
+# or ``absmax`` over several.
+DERIVED_OF = {
+    "chi2": lambda who, sigmas, table=None: _chi2(_record(who), sigmas, table),
+    "chi2_per_dof": lambda who, sigmas, fit: (_chi2(_record(who), sigmas)
+                                              / load(fit)["best"]["dof"]),
+    "rank": _rank,
+    "evaluations": lambda state: len(load(state)["history"]),
+    "hunting": lambda state: sum(_hunts(r) for r in _history(state)),
+    "hunting_methods": lambda who, table: _join(
+        [m for m, c in _record(who)["cells"][table].items() if _hunting(c)]),
+    "hunting_seeds": lambda who, table, method: _join(
+        [_seeds(who)[i] for i in _hunting(_record(who)["cells"][table][method])]),
+    "seeds": lambda who, table, methods, signal, end, which="all": {"min": min, "max": max}[
+        end](_seed_values(who, table, methods, signal, which)),
+    "seed": lambda who, table, method, signal, seed: _record(who)["cells"][table][method][
+        signal][_seeds(who).index(int(seed))],
+    "ratio": lambda who, table, methods, end=None: _over(
+        methods, lambda m: _ratio(who, table, m), end),
+    "paper_to_A": lambda table, methods, end=None: _over(
+        methods, lambda m: _paper_cell(table, m, "body_acc") / _paper_cell(table, "A",
+                                                                           "body_acc"), end),
+    "ratio_diff": lambda who, table, methods, end=None: _over(
+        methods, lambda m: _ratio_diff(who, table, m), end),
+    "rel": lambda who, table, methods, signal, end=None: _over(
+        methods, lambda m: _mean(who, table, m, signal) / _paper_cell(table, m, signal) - 1,
+        end),
+    "share": _share,
+    "sigma": lambda sigmas, table, methods, signal, end=None: _over(
+        methods, lambda m: _sigmas(sigmas)[table, m, signal], end),
+    "sigma_median": lambda sigmas: statistics.median(_sigmas(sigmas).values()),
+    "underweight": lambda sigmas, table, method, signal: (
+        _sigmas(sigmas)[table, method, signal] / statistics.median(_sigmas(sigmas).values())
+    ) ** 2,
+    "reach": _reach,
+    "paper_ratio": lambda table, method, signal, den: (_paper_cell(table, method, signal)
+                                                       / _paper_cell(table, method, den)),
+    "step_max_rel": lambda name: max(abs(r["chi2_fine"] / r["chi2_screen"] - 1)
+                                     for r in _step_rows(name)),
+    "step_max_shift": lambda name: max(r["largest_cell_shift_sigma"] for r in _step_rows(name)),
+    "step_spread": _step_spread,
+    "identified": lambda fit: sum(load(fit)["uncertainty"]["identified"].values()),
+    "profile_bins": _profile_bins,
+    "per_bin": lambda fit: sum(load(fit)["evaluations"].values()) / _profile_bins(fit),
+    "holdout_factor": lambda fit: math.exp(
+        load(fit)["uncertainty"]["posterior"]["surrogate"]["holdout_rmse"]),
+    "shape_low": _shape_low,
+    "per_dof": lambda fit: load(fit)["best"]["misfit"] / load(fit)["best"]["dof"],
+    "unreached": lambda state: _join(_unreached(state)),
+    "frontier_z1_max": _frontier_z1_max,
+}
+
+
+def step_effect_table(name: str, _: str) -> str:
+    """``scripts/fit_step_effect.py --json``'s rows: chi^2 at the screening and the fine
+    step, their difference and the largest shift of a cell in units of its sigma."""
+    data = load(name)
+    screen, fine = (f"{data[k] * 1e3:g} ms" for k in ("screen_timestep", "fine_timestep"))
+    lines = [f"| chi^2 at {screen} | chi^2 at {fine} | difference | largest cell shift "
+             "[sigma] |", "|---|---|---|---|"]
+    for row in data["rows"]:
+        lines.append(f"| {row['chi2_screen']:.1f} | {row['chi2_fine']:.1f} | "
+                     f"{row['chi2_fine'] - row['chi2_screen']:+.1f} | "
+                     f"{row['largest_cell_shift_sigma']:.2f} |")
+    return "\n".join(lines)
+
+
+def chi2_shares_table(who: str, sigmas: str, n: int = 8) -> str:
+    """The ``n`` cells of largest share of ``who``'s chi^2 under ``sigmas``: model / paper,
+    log residual, sigma and share."""
+    residuals, z2 = _residuals(who, sigmas), _contributions(who, sigmas)
+    total = sum(z2.values())
+    lines = ["| cell | model / paper | log residual | sigma | share of chi^2 |",
+             "|---|---|---|---|---|"]
+    for cell in sorted(z2, key=lambda c: -z2[c])[:n]:
+        table, method, signal = cell
+        (residual, sigma), model = residuals[cell], _mean(who, *cell)
+        lines.append(f"| Table {table} {method} {LABELS[signal]} [{UNITS[signal]}] | "
+                     f"{model:.4g} / {_paper_cell(*cell):.4g} | {residual:+.2f} | "
+                     f"{sigma:.3f} | {100 * z2[cell] / total:.0f} % |")
+    return "\n".join(lines)
+
+
+def uncertainty_table(fit: str, _: str) -> str:
+    """A fit's intervals per unknown (its JSON's ``uncertainty``): the best value, the
+    profile's interval, the bootstrap's 16-84 % and, when the fit ran ``--posterior``, the
+    posterior's median [16-84 %], and whether the fit counts it identified."""
+    data = load(fit)
+    unc = data["uncertainty"]
+    posterior = unc.get("posterior", {}).get("unknowns", {})
+    head = ["unknown", "best", "profile", "bootstrap 16-84 %"]
+    head += ["posterior median [16-84 %]"] if posterior else []
+    lines = ["| " + " | ".join(head + ["identified"]) + " |", "|---|" * 1 + "---|" * len(head)]
+    for name, profile in unc["profile"]["unknowns"].items():
+        scale = SCALE.get(name, 1.0)
+
+        def show(x, scale=scale):
+            return f"{x * scale:,.0f}" if abs(x * scale) >= 1000 else f"{x * scale:.3g}"
+        best = data["best"]["params"][name]
+        if "choices" in profile:
+            cells = [f"`{best}`", "within: " + ", ".join(profile["within"]), "-"]
+            cells += ["-"] if posterior else []
+        else:
+            low, high = profile["interval"]
+            boot = unc["bootstrap"]["unknowns"].get(name)
+            cells = [show(best), f"{show(low)}-{show(high)}",
+                     f"{show(boot['p16'])}-{show(boot['p84'])}" if boot else "-"]
+            if posterior:
+                post = posterior.get(name)
+                cells.append(f"{show(post['median'])} [{show(post['p16'])}-{show(post['p84'])}]"
+                             if post else "-")
+        identified = "yes" if unc["identified"].get(name) else "no"
+        lines.append(f"| {name}{SIGNAL_UNITS.get(name, '')} | " + " | ".join(cells)
+                     + f" | {identified} |")
+    return "\n".join(lines)
+
+
 TABLES = {"reproduce": reproduce_table, "frontier": frontier_table, "fit": fit_table,
           "comfort": comfort_table,
           "fit_ratios": fit_ratios, "fit_shape": fit_shape, "convergence": convergence_table,
@@ -662,7 +1156,8 @@ TABLES = {"reproduce": reproduce_table, "frontier": frontier_table, "fit": fit_t
           "compare": compare_table, "compare_ratios": compare_ratios_table,
           "measured_on": measured_on, "pool_cells": pool_cells_table,
           "pool_ratios": pool_ratios_table, "screen_top": screen_top_table,
-          "target_check": target_check_table}
+          "target_check": target_check_table, "step_effect": step_effect_table,
+          "chi2_shares": chi2_shares_table, "uncertainty": uncertainty_table}
 # Values derived from the files, for ``{{ derived:NAME | FORMAT }}``.
 DERIVED = {
     "fit5h_chi2_per_dof": lambda: load("fit5h")["best"]["misfit"] / load("fit5h")["best"]["dof"],
@@ -771,6 +1266,8 @@ def render(markdown: str) -> str:
 def on_config(config):
     """Read the result files afresh on every build (``mkdocs serve`` rebuilds)."""
     load.cache_clear()
+    for cached in _CACHED:
+        cached.cache_clear()
     return config
 
 
