@@ -46,7 +46,8 @@ def test_the_site_builds_in_strict_mode(tmp_path):
     api = (tmp_path / "api" / "index.html").read_text()
     for name in ("tasks.onewheel.load", "tasks.policies.run_policy", "tasks.gym_env.OneWheelEnv"):
         assert f'id="{name}"' in api, name  # the tasks on the API page
-    for page in ("reproducing", "fit-2026-12"):  # numbers rendered from the result files
+    for page in ("reproducing", "fit-2026-12", "fit-2026-12-round2", "fit-2026-12-round3"):
+        # numbers rendered from the result files
         html = (tmp_path / page / "index.html").read_text()
         assert "{{" not in html and "results-table" not in html, page
 

@@ -152,6 +152,43 @@ def test_a_gzipped_result_file_is_read_transparently(tmp_path, monkeypatch):
         results.load.cache_clear()
 
 
+# The fit pages of issue 19's rounds: what is left typed is the inputs (bounds, bandwidths,
+# steps, the floor, the target, Table 1's constant) and paragraphs marked historical.
+ROUND_PAGES = ("fit-2026-12-round2.md", "fit-2026-12-round3.md", "fit-2026-12-round5.md")
+TYPED_INPUTS = {"0.02", "0.05", "0.3", "0.5", "0.6", "2.5", "1,000"}
+
+
+def _typed_prose(text: str) -> str:
+    """A page without its code, placeholders, table markers and historical paragraphs."""
+    for pattern in (r"```.*?```", r"\{\{.*?\}\}", r"`[^`]*`", r"<!--.*?-->"):
+        text = re.sub(pattern, "", text, flags=re.S)
+    return "\n\n".join(p for p in text.split("\n\n") if "istorical*" not in p)
+
+
+def test_the_fit_rounds_pages_type_no_measured_number():
+    """No chi^2 value but the target's (chi^2/dof 2) and no decimal or thousands figure but
+    an input is typed in the prose of the rounds' pages: the hook renders them."""
+    for name in ROUND_PAGES:
+        prose = _typed_prose((ROOT / "docs" / name).read_text())
+        chi2 = re.findall(r"chi\^2(?:/dof)?\s*(?:of|=|is)?\s*\**\s*(\d[\d.,]*\d|\d)", prose)
+        assert set(chi2) <= {"2"}, (name, chi2)
+        figures = set(re.findall(r"(?<![\w.])\d[\d,]*\.\d+|(?<![\w.])\d{1,3}(?:,\d{3})+", prose))
+        assert figures <= TYPED_INPUTS, (name, figures - TYPED_INPUTS)
+
+
+def test_the_rounds_pages_render_their_tables_from_files():
+    for name, fit, rig in (("fit-2026-12-round2.md", None, "reproduce2b"),
+                           ("fit-2026-12-round3.md", "fit3c", "reproduce3c")):
+        text = (ROOT / "docs" / name).read_text()
+        tables = [f"fit {rig} 2", f"fit {rig} 3", f"target_check {rig} paired",
+                  f"step_effect step{name[-4]}{rig[-1]} -"]
+        if fit:
+            tables += [f"fit {fit} 2", f"fit {fit} 3", f"target_check {fit} paired",
+                       f"uncertainty {fit} -"]
+        for table in tables:
+            assert f"<!-- results-table: {table} -->" in text, (name, table)
+
+
 def test_the_fitted_rigs_are_their_states_best_and_their_reproduce_runs_the_fits_cells():
     """A rig file of rounds two and three is the best of its state under the median sigmas
     (its chi^2 the same), and ``reproduce --rig fitted`` gave the fit's cells: the reproduce
