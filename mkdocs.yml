@@ -3,7 +3,7 @@
 # failed API import fails it). Source in docs/; the CLI reference and the tasks' manual are
 # generated at build time by the hooks below, from the argparse parser and the tasks'
 # docstrings; results.py renders the pages' measured numbers from the committed result
-# files (docs/results/, rigs/, the fit's state and screen).
+# files (docs/results/, rigs/, the fits' states and screens, gzipped or not).
 site_name: onewheel-mj
 site_description: A MuJoCo model of a pneumatic active-suspension quarter-car rig
 docs_dir: docs
