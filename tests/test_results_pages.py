@@ -135,3 +135,112 @@ def test_the_committed_sweeps_are_the_commands_their_page_lists():
         values = [float(w) for w in words[:next((i for i, w in enumerate(words)
                                                  if w.startswith("--")), len(words))]]
         assert [row["value"] for row in study["rows"]] == values, name
+
+
+def test_a_gzipped_result_file_is_read_transparently(tmp_path, monkeypatch):
+    """A fit's state is committed gzipped (``*.state.gz``); the hook reads it as JSON."""
+    import gzip
+
+    path = tmp_path / "fit.state.gz"
+    with gzip.open(path, "wt") as f:
+        json.dump({"history": [{"params": {"x": 1.5}}]}, f)
+    monkeypatch.setitem(results.FILES, "gz_test", str(path))  # absolute: ROOT / path is path
+    results.load.cache_clear()
+    try:
+        assert results.render("{{ gz_test:history/0/params/x | .2f }}") == "1.50"
+    finally:
+        results.load.cache_clear()
+
+
+# The fit pages of issue 19's rounds: what is left typed is the inputs (bounds, bandwidths,
+# steps, the floor, the target, Table 1's constant) and paragraphs marked historical.
+ROUND_PAGES = ("fit-2026-12-round2.md", "fit-2026-12-round3.md", "fit-2026-12-round5.md")
+TYPED_INPUTS = {"0.02", "0.05", "0.3", "0.5", "0.6", "2.5", "1,000"}
+
+
+def _typed_prose(text: str) -> str:
+    """A page without its code, placeholders, table markers and historical paragraphs."""
+    for pattern in (r"```.*?```", r"\{\{.*?\}\}", r"`[^`]*`", r"<!--.*?-->"):
+        text = re.sub(pattern, "", text, flags=re.S)
+    return "\n\n".join(p for p in text.split("\n\n") if "istorical*" not in p)
+
+
+def test_the_fit_rounds_pages_type_no_measured_number():
+    """No chi^2 value but the target's (chi^2/dof 2) and no decimal or thousands figure but
+    an input is typed in the prose of the rounds' pages: the hook renders them."""
+    for name in ROUND_PAGES:
+        prose = _typed_prose((ROOT / "docs" / name).read_text())
+        chi2 = re.findall(r"chi\^2(?:/dof)?\s*(?:of|=|is)?\s*\**\s*(\d[\d.,]*\d|\d)", prose)
+        assert set(chi2) <= {"2"}, (name, chi2)
+        figures = set(re.findall(r"(?<![\w.])\d[\d,]*\.\d+|(?<![\w.])\d{1,3}(?:,\d{3})+", prose))
+        assert figures <= TYPED_INPUTS, (name, figures - TYPED_INPUTS)
+
+
+def test_the_rounds_pages_render_their_tables_from_files():
+    for name, fit, rig in (("fit-2026-12-round2.md", None, "reproduce2b"),
+                           ("fit-2026-12-round3.md", "fit3c", "reproduce3c")):
+        text = (ROOT / "docs" / name).read_text()
+        tables = [f"fit {rig} 2", f"fit {rig} 3", f"target_check {rig} paired",
+                  f"step_effect step{name[-4]}{rig[-1]} -"]
+        if fit:
+            tables += [f"fit {fit} 2", f"fit {fit} 3", f"target_check {fit} paired",
+                       f"uncertainty {fit} -"]
+        for table in tables:
+            assert f"<!-- results-table: {table} -->" in text, (name, table)
+
+
+def test_the_fitted_rigs_are_their_states_best_and_their_reproduce_runs_the_fits_cells():
+    """A rig file of rounds two and three is the best of its state under the median sigmas
+    (its chi^2 the same), and ``reproduce --rig fitted`` gave the fit's cells: the reproduce
+    file's means are the rig file's (what the pages' tables render)."""
+    for rig, state in (("rig2b", "state2b"), ("rig3c", "state3c")):
+        best = results.load(rig)["best"]
+        assert results._record(f"{state}@median:{state}")["params"] == best["params"], rig
+        chi2 = results.DERIVED_OF["chi2"](rig, f"median:{state}")
+        assert abs(chi2 - best["misfit"]) <= 1e-9 * best["misfit"], rig
+        reproduce = results._fit_tables("reproduce" + rig[3:])
+        for table, methods in best["cell_means"].items():
+            for method, cells in methods.items():
+                for signal in results.FIT_SIGNALS:
+                    ours = reproduce[table]["model"][method][signal]
+                    assert abs(ours - cells[signal]) <= 1e-9 * max(abs(ours), 1e-12), (
+                        rig, table, method, signal)
+
+
+def test_the_fits_tables_are_their_states_evaluations():
+    """A fit's JSON holds the means of its best's evaluation in the state, and its chi^2
+    is the state's under the fit's own sigmas (each candidate's in round two)."""
+    for fit, sigmas in (("fit2b", "candidate"), ("fit3c", "own:fit3c"), ("fit4d", "own:fit4d")):
+        tables = results._fit_tables(fit)
+        for table, entry in tables.items():
+            for method, cells in entry["model"].items():
+                for signal in results.FIT_SIGNALS:
+                    mean = results._mean(fit, table, method, signal)
+                    assert abs(mean - cells[signal]) <= 1e-9 * max(abs(mean), 1e-12), fit
+        misfit = results.load(fit)["best"]["misfit"]
+        assert abs(results.DERIVED_OF["chi2"](fit, sigmas) - misfit) <= 1e-9 * misfit, fit
+
+
+def test_which_of_the_rounds_bests_hunt():
+    """Round two's own best hunts on some seeds; the rigs chosen and round three's best do
+    not (the pages say so)."""
+    assert results._hunts(results._record("fit2b"))
+    for who in ("reproduce2b", "fit3c", "reproduce3c", "rig2b", "rig3c"):
+        assert not results._hunts(results._record(who)), who
+
+
+def test_the_hooks_rankings_are_the_fits_objective():
+    """The hook ranks a whole state at once; on a sample of evaluations its chi^2 and its
+    median and robust sigmas are :mod:`onewheel_mj.experiments.fit.objective`'s."""
+    from onewheel_mj.experiments.fit import objective
+
+    records, targets, chosen = results._history("state2b")[::25], results._targets(), \
+        results._chosen()
+    for sigmas in (None, results._sigmas("own:fit3c")):
+        fast = results._vector_scores(records, sigmas)
+        slow = [objective.misfit(r, targets, chosen, sigmas=sigmas) for r in records]
+        assert all(a == b or abs(a - b) <= 1e-9 * b for a, b in zip(fast, slow, strict=True))
+    for robust, reference in ((False, objective.median_sigmas(records, chosen)),
+                              (True, objective.fixed_sigmas(records, targets, chosen))):
+        fast = results._vector_sigmas(records, robust)
+        assert all(abs(fast[c] - reference[c]) <= 1e-12 for c in chosen), robust
