@@ -210,6 +210,50 @@ def fit_residuals(out: Path) -> None:
     fit_plots._residuals(out, json.loads(FIT_JSON.read_text())["tables"])  # fit --plots' own
 
 
+@figure("img/policy-training.png", "the learned baseline: SAC's training curve and its J "
+        "beside A-D, skyhook and LQR at both bandwidths (docs/results/policy-baseline.json, "
+        "scripts/compare_policy.py)")
+def policy_training(out: Path) -> None:
+    import json
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from onewheel_mj.report.style import save_figure
+
+    study = json.loads((DOCS / "results" / "policy-baseline.json").read_text())
+    curve = [p for p in study["policy"]["curve"] if p["J"] is not None]
+    at5 = study["bandwidths"]["5"]
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 3.8),
+                                      gridspec_kw={"width_ratios": [1.3, 1]})
+    steps = np.array([p["steps"] for p in curve]) / 1e6
+    left.semilogy(steps, [p["J"] for p in curve], "k-", lw=1.3,
+                  label="training episodes (exploring; the last 20's mean)")
+    for method, colour in (("A", "tab:gray"), ("D", "tab:blue"), ("lqr", "tab:green"),
+                           ("policy", "tab:red")):
+        left.axhline(at5[method]["J"], color=colour, ls="--", lw=1,
+                     label=f"{method}, {study['seeds']} seeds, deterministic")
+    left.set(xlabel="environment steps [millions]", ylabel="J over an episode [-]",
+             title=f"SAC on Random5Hz-v0: {study['policy']['trained_on']['wall_s'] / 60:.0f} "
+                   f"min on {study['measured_on']['cores']} cores")
+    left.grid(alpha=0.3, which="both")
+    left.legend(fontsize=7)
+    methods = list(at5)
+    x = np.arange(len(methods))
+    for offset, bandwidth, colour in ((-0.2, "5", "tab:red"), (0.2, "2.5", "tab:orange")):
+        right.bar(x + offset, [study["bandwidths"][bandwidth][m]["J_ratio"] for m in methods],
+                  0.4, color=colour, label=f"{bandwidth} Hz")
+    right.axhline(1.0, color="k", lw=0.8)
+    right.set_xticks(x, methods)
+    right.set(ylabel="J / J of A (passive)", title="Trained at 5 Hz, run unchanged at 2.5 Hz")
+    right.grid(alpha=0.3, axis="y")
+    right.legend(fontsize=8)
+    save_figure(fig, out)
+
+
 @figure("img/comfort-wk.png", "the ISO 2631-1 Wk weighting's magnitude, as "
         "onewheel_mj.comfort applies it (analog, and the digital filter of a 100 Hz record)")
 def comfort_weighting(out: Path) -> None:

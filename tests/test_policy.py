@@ -1,9 +1,11 @@
 """A trained policy as a method (``policy:FILE``): the file's round trip with NumPy weights,
 the same bits alone and in a batch, in the studies and the tasks, and every refusal."""
 
+import importlib.util
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -196,3 +198,32 @@ def test_action_history_in_training_is_the_controller_s(tmp_path):
     recorded = episode.series["valve_voltage"]
     assert np.array_equal(np.array(volts[20:20 + len(recorded)]), recorded)
     assert np.ptp(recorded) > 0.1
+
+
+ROOT = Path(__file__).resolve().parents[1]
+BASELINE = ROOT / "docs" / "results" / "policy-baseline.json"
+BASELINE_POLICY = ROOT / "docs" / "results" / "policy-sac-random5hz.zip"
+
+
+def test_committed_learned_baseline_is_what_its_policy_gives():
+    """The docs' learned baseline (docs/tasks.md): the committed comparison's policy and
+    passive rows are what the committed policy file and the code give now, on the same
+    seeds, and its training record is the file's own. rtol 1e-9: the runs are
+    deterministic, so only a change of the physics, the controller or the file moves them
+    (beyond a libm's last bits on another machine)."""
+    spec = importlib.util.spec_from_file_location("compare_policy",
+                                                  ROOT / "scripts" / "compare_policy.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    study = json.loads(BASELINE.read_text())
+    policy = load_policy(BASELINE_POLICY)
+    assert study["policy"]["trained_on"]["steps"] == policy.trained_on["steps"]
+    assert study["policy"]["action_history"] == policy.action_history > 0
+    assert len(study["policy"]["curve"]) == len(policy.trained_on["curve"]) > 10
+    for bandwidth, rows in study["bandwidths"].items():
+        for method in ("A", f"policy:{BASELINE_POLICY}"):
+            got = script.measures(method, float(bandwidth), study["seeds"])
+            want = rows["policy" if method != "A" else "A"]
+            for key in study["columns"]:
+                assert got[key] == pytest.approx(want[key], rel=1e-9, abs=1e-12), (
+                    bandwidth, method, key)

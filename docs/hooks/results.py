@@ -89,6 +89,7 @@ FILES = {
     "reproduce3c": "docs/results/reproduce-fitted-2026-12c.json",
     "fit4d": "docs/fit-2026-12d.json",
     "state4d": "docs/fit-2026-12d-cma.state.gz",
+    "policy": "docs/results/policy-baseline.json",
 }
 # The state holding the evaluation of a fit's (or rig file's) best, for its per-seed cells.
 STATE_OF = {"fit": "fitstate", "fit2b": "state2b", "rig2b": "state2b", "fit3c": "state3c",
@@ -1148,6 +1149,24 @@ def uncertainty_table(fit: str, _: str) -> str:
     return "\n".join(lines)
 
 
+def policy_table(name: str, bandwidth: str) -> str:
+    """A learned baseline beside the methods at one bandwidth (``scripts/compare_policy.py
+    --json``): each column's mean +- standard deviation over the seeds, and J over A's."""
+    study = load(name)
+    rows = study["bandwidths"][bandwidth]
+    keys = list(study["columns"])
+    scale = {"susp_travel_used": 1e3}  # m -> mm
+    titles = [study["columns"][k].replace("travel m", "max travel mm") for k in keys]
+    lines = ["| method | " + " | ".join(titles) + " | J / J of A |",
+             "|---|" + "---:|" * (len(keys) + 1)]
+    for method, values in rows.items():
+        cells = [f"{values[k] * scale.get(k, 1):.3g} \u00b1 "
+                 f"{values[k + '_sd'] * scale.get(k, 1):.2g}" for k in keys]
+        label = f"**{method}**" if method == "policy" else method
+        lines.append(f"| {label} | " + " | ".join(cells) + f" | {values['J_ratio']:.3f} |")
+    return "\n".join(lines)
+
+
 TABLES = {"reproduce": reproduce_table, "frontier": frontier_table, "fit": fit_table,
           "comfort": comfort_table,
           "fit_ratios": fit_ratios, "fit_shape": fit_shape, "convergence": convergence_table,
@@ -1157,9 +1176,11 @@ TABLES = {"reproduce": reproduce_table, "frontier": frontier_table, "fit": fit_t
           "measured_on": measured_on, "pool_cells": pool_cells_table,
           "pool_ratios": pool_ratios_table, "screen_top": screen_top_table,
           "target_check": target_check_table, "step_effect": step_effect_table,
-          "chi2_shares": chi2_shares_table, "uncertainty": uncertainty_table}
+          "chi2_shares": chi2_shares_table, "uncertainty": uncertainty_table,
+          "policy": policy_table}
 # Values derived from the files, for ``{{ derived:NAME | FORMAT }}``.
 DERIVED = {
+    "policy_hours": lambda: load("policy")["policy"]["trained_on"]["steps"] * 0.01 / 3600,
     "fit5h_chi2_per_dof": lambda: load("fit5h")["best"]["misfit"] / load("fit5h")["best"]["dof"],
     "pool_chi2_per_dof": lambda: load("pool")["best"]["chi2"] / load("pool")["best"]["dof"],
     **{f"wk_{key}": (lambda key=key: _wk()[key])
