@@ -232,9 +232,9 @@ def policy_training(out: Path) -> None:
     steps = np.array([p["steps"] for p in curve]) / 1e6
     left.semilogy(steps, [p["J"] for p in curve], "k-", lw=1.3,
                   label="training episodes (exploring; the last 20's mean)")
-    for method, colour in (("A", "tab:gray"), ("D", "tab:blue"), ("lqr", "tab:green"),
-                           ("policy", "tab:red")):
-        left.axhline(at5[method]["J"], color=colour, ls="--", lw=1,
+    for method, colour, style in (("A", "tab:gray", ":"), ("D", "tab:blue", "--"),
+                                  ("lqr", "tab:green", "--"), ("policy", "tab:red", "--")):
+        left.axhline(at5[method]["J"], color=colour, ls=style, lw=2 if style == ":" else 1,
                      label=f"{method}, {study['seeds']} seeds, deterministic")
     left.set(xlabel="environment steps [millions]", ylabel="J over an episode [-]",
              title=f"SAC on Random5Hz-v0: {study['policy']['trained_on']['wall_s'] / 60:.0f} "
