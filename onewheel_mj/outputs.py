@@ -25,6 +25,7 @@ import stat
 import sys
 import tempfile
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
 
@@ -144,17 +145,22 @@ def write_json(path: str | Path, obj, what: str = "--json") -> None:
         f.write(json_text(obj).encode())
 
 
-def measured_on(load_at_start: tuple[float, float, float]) -> dict:
-    """Where a benchmark's numbers were measured, for its result file (the docs' performance
-    page states it beside them): the command as typed (script path, arguments), the date,
-    the code's git commit (and whether its code had uncommitted changes), the cores,
-    the load average at the start (``load_at_start``, from :func:`os.getloadavg`) and at
-    the end, and the versions that set the speed."""
-    import datetime
-    import platform
-    import subprocess
+@dataclass(frozen=True)
+class MeasurementStart:
+    """What :func:`measured_on` must read before a measurement, not after it: the load
+    average, the date, and the code's commit and whether it had uncommitted changes (a
+    commit landing while a long run goes on must not be named as the code that ran)."""
 
-    import mujoco
+    load: tuple[float, float, float]
+    date: str
+    commit: str | None
+    uncommitted_changes: bool | None
+
+
+def measurement_start() -> MeasurementStart:
+    """Take :class:`MeasurementStart` now: call it before the first timed or run step."""
+    import datetime
+    import subprocess
 
     root = Path(__file__).resolve().parents[1]
 
@@ -166,14 +172,30 @@ def measured_on(load_at_start: tuple[float, float, float]) -> dict:
             return None
         return out.stdout.strip()
 
-    script = Path(sys.argv[0]).resolve()
-    name = script.relative_to(root) if script.is_relative_to(root) else Path(sys.argv[0])
     status = git("status", "--porcelain", "--untracked-files=no", "--", "onewheel_mj", "models",
                  "tasks", "scripts", "pyproject.toml")  # the code, not the docs
+    return MeasurementStart(tuple(os.getloadavg()), datetime.date.today().isoformat(),
+                            git("rev-parse", "HEAD"),
+                            bool(status) if status is not None else None)
+
+
+def measured_on(start: MeasurementStart) -> dict:
+    """Where a benchmark's numbers were measured, for its result file (the docs' performance
+    page states it beside them): the command as typed (script path, arguments), the date,
+    the code's git commit (and whether its code had uncommitted changes), the cores and the
+    load average, all as they were at ``start`` (:func:`measurement_start`); the load
+    average at the end; and the versions that set the speed."""
+    import platform
+
+    import mujoco
+
+    root = Path(__file__).resolve().parents[1]
+    script = Path(sys.argv[0]).resolve()
+    name = script.relative_to(root) if script.is_relative_to(root) else Path(sys.argv[0])
     return {"command": " ".join(["python", str(name), *sys.argv[1:]]),
-            "date": datetime.date.today().isoformat(), "commit": git("rev-parse", "HEAD"),
-            "uncommitted_changes": bool(status) if status is not None else None,
-            "cores": os.cpu_count(), "load_average_start": list(load_at_start),
+            "date": start.date, "commit": start.commit,
+            "uncommitted_changes": start.uncommitted_changes,
+            "cores": os.cpu_count(), "load_average_start": list(start.load),
             "load_average_end": list(os.getloadavg()), "python": platform.python_version(),
             "mujoco": mujoco.__version__, "numpy": np.__version__}
 

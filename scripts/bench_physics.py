@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import argparse
 import gc
-import os
 import statistics
 import sys
 import time
@@ -46,6 +45,7 @@ import time
 import mujoco
 import numpy as np
 
+from onewheel_mj.outputs import measurement_start
 from onewheel_mj.spec import ModelSettings
 
 CONTROL_DT = 0.01
@@ -278,7 +278,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     args.steps = args.steps or (10_000 if args.quick else 40_000)
     args.repeats = args.repeats or (3 if args.quick else 7)
-    load = os.getloadavg()
+    start = measurement_start()
 
     costs = _first_call_costs()
     cases = build_cases(args.timestep, args.nstep, args.friction_level, args.integrator)
@@ -289,7 +289,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         from onewheel_mj.outputs import measured_on, write_json
 
-        write_json(args.json, {"measured_on": measured_on(load), **results})
+        write_json(args.json, {"measured_on": measured_on(start), **results})
     return 0
 
 

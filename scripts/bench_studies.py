@@ -46,6 +46,7 @@ from onewheel_mj.controllers import kernels
 from onewheel_mj.experiments import batch as study_batch
 from onewheel_mj.experiments.reproduce import reproduce
 from onewheel_mj.model import CONTROL_DT, build_model
+from onewheel_mj.outputs import measurement_start
 
 RIGS = (1, 16, 64, 256)
 RIG_DURATION = 2.0  # s of record per rig in the steps/s section (plus 0.5 s settle)
@@ -196,7 +197,8 @@ def main(argv: list[str] | None = None) -> int:
     global CLOCK
     CLOCK = time.process_time if args.cpu_time else time.perf_counter
     sections = args.only or ["single", "rigs", "reproduce"]
-    report = {"cores": os.cpu_count(), "load average": os.getloadavg(),
+    start = measurement_start()
+    report = {"cores": os.cpu_count(), "load average": start.load,
               "mujoco": mujoco.__version__, "repeats": args.repeats,
               "clock": "process CPU time" if args.cpu_time else "wall time"}
     with callbacks.installed("compiled"):
@@ -210,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         from onewheel_mj.outputs import measured_on, write_json
 
-        write_json(args.json, {"measured_on": measured_on(tuple(report["load average"])),
+        write_json(args.json, {"measured_on": measured_on(start),
                                **json.loads(text)})
     return 0
 

@@ -23,14 +23,13 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 
 import numpy as np
 
 from onewheel_mj.controllers import method_info
 from onewheel_mj.controllers.policy import load_policy
-from onewheel_mj.outputs import check_output, measured_on, write_json
+from onewheel_mj.outputs import check_output, measured_on, measurement_start, write_json
 from onewheel_mj.params import ParameterError
 from onewheel_mj.runner import run_batch
 from onewheel_mj.spec import RunSpec
@@ -86,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     except ParameterError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    load = os.getloadavg()
+    start = measurement_start()
     study = {}
     for bandwidth in (5.0, 2.5):
         print(f"\n{bandwidth:g} Hz, {args.seeds} seeds (means)")
@@ -102,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
                   + f"{values['J_ratio']:>10.3f}")
         study[f"{bandwidth:g}"] = rows
     if args.json:
-        write_json(args.json, {"measured_on": measured_on(load), "seeds": args.seeds,
+        write_json(args.json, {"measured_on": measured_on(start), "seeds": args.seeds,
                                "columns": dict(COLUMNS), "policy": training(args.policy),
                                "bandwidths": study})
         print(f"wrote {args.json}")

@@ -17,15 +17,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
+
+from onewheel_mj.outputs import measurement_start
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--json", metavar="PATH", help="also write the readings as JSON")
     args = parser.parse_args(argv)
-    load = os.getloadavg()
+    start = measurement_start()
 
     from onewheel_mj.experiments.verification import readings
 
@@ -33,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         from onewheel_mj.outputs import measured_on, write_json
 
-        write_json(args.json, {"measured_on": measured_on(load), **values})
+        write_json(args.json, {"measured_on": measured_on(start), **values})
     print(json.dumps(values, indent=2))
     return 0
 

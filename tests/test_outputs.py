@@ -141,3 +141,18 @@ def test_run_result_save_writes_what_run_save_writes(tmp_path):
     with pytest.raises(OSError, match="api.npz"):  # as numpy's own writer raised
         result.save_npz(tmp_path / "missing" / "api.npz")
     assert not (tmp_path / "missing").exists()
+
+
+def test_measured_on_names_the_code_and_load_of_the_start():
+    """A benchmark's ``measured_on`` gives the commit, date and load read at its start
+    (:func:`measurement_start`), not at its end: a commit landing during a long run is not
+    named as the code that ran."""
+    from onewheel_mj.outputs import MeasurementStart, measured_on, measurement_start
+
+    start = measurement_start()
+    assert len(start.load) == 3 and start.date.count("-") == 2
+    earlier = MeasurementStart((9.0, 8.0, 7.0), "2000-01-01", "f" * 40, False)
+    facts = measured_on(earlier)
+    assert facts["commit"] == "f" * 40 and facts["date"] == "2000-01-01"
+    assert facts["load_average_start"] == [9.0, 8.0, 7.0]
+    assert facts["uncommitted_changes"] is False and len(facts["load_average_end"]) == 3
