@@ -100,10 +100,18 @@ def bare_rollout(spec, n_rigs: int, nthread: int = 1):
     return go
 
 
+# The step the single-run target (D within 1.5x bare mj_step) was set and met at: bare
+# stepping does more steps per 10 ms sample there, so the same Python weighs less.
+TARGET_STEP = 1e-3
+
+
 def section_single(repeats: int) -> dict:
     spec_a = onewheel_mj.RunSpec()
     spec_d = spec_a.replace(method="D")
+    fine_d = spec_d.replace(**{"model.timestep": TARGET_STEP})
     cases = {"bare mj_step": bare_step(spec_a),
+             "bare mj_step, 1 ms": bare_step(fine_d),
+             "D run, 1 ms": lambda: onewheel_mj.run(fine_d),
              "A run": lambda: onewheel_mj.run(spec_a),
              "D run": lambda: onewheel_mj.run(spec_d),
              # the per-run loop (MujocoRig, one mj_step call per substep), for comparison
@@ -117,7 +125,9 @@ def section_single(repeats: int) -> dict:
             "ratio A / bare mj_step": t["A run"] / bare,
             "ratio D / bare mj_step": t["D run"] / bare,
             "ratio D mj_step loop / bare mj_step": t["D run, mj_step loop"] / bare,
-            "ratio D numpy controllers / bare mj_step": t["D run, numpy controllers"] / bare}
+            "ratio D numpy controllers / bare mj_step": t["D run, numpy controllers"] / bare,
+            "steps at 1 ms": _steps(fine_d),
+            "ratio D / bare mj_step at 1 ms": t["D run, 1 ms"] / t["bare mj_step, 1 ms"]}
 
 
 def _numpy_controllers(fn, *args):
