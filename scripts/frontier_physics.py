@@ -28,12 +28,13 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import json
 import resource
 import statistics
 import sys
 from dataclasses import replace
 from pathlib import Path
+
+from onewheel_mj.outputs import check_output, measured_on, measurement_start, write_json
 
 # Steps [s] dividing 10 ms and the 35 ms dead time (5 ms / n), fine to coarse.
 STEPS = (1e-3, 1.25e-3, 5e-3 / 3, 2.5e-3, 5e-3)
@@ -131,6 +132,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=10.0, help="ODE-error record [s]")
     parser.add_argument("--json", metavar="PATH", help="also write the measurements as JSON")
     args = parser.parse_args(argv)
+    if args.json:
+        check_output(args.json, "--json")  # before the minutes of work
+    start = measurement_start()
     steps = STEPS
     errors = ode_errors(steps, args.duration)
     cost = costs(steps, args.repeats)
@@ -138,17 +142,14 @@ def main(argv: list[str] | None = None) -> int:
     shifts = table_shifts(results, steps[0])
     print(markdown(steps, errors, cost, shifts))
     if args.json:
-        from onewheel_mj.jsonio import atomic_file
-
-        doc = {"seeds": args.seeds, "repeats": args.repeats, "z1_limit": Z1_LIMIT,
-               "table_limit": TABLE_LIMIT,
+        doc = {"measured_on": measured_on(start), "seeds": args.seeds,
+               "repeats": args.repeats, "z1_limit": Z1_LIMIT, "table_limit": TABLE_LIMIT,
                "steps": [{"timestep": h,
                           "z1_error": {m: errors[(m, h)] for m in METHODS},
                           "cpu_seconds_8_runs": {m: cost[(m, h)] for m in ("A", "D")},
                           "table_shift_over_stderr": shifts[h][0],
                           "worst_cell": shifts[h][1]} for h in steps]}
-        with atomic_file(args.json) as tmp:
-            tmp.write_text(json.dumps(doc, indent=2))
+        write_json(args.json, doc)
     return 0
 
 
