@@ -95,7 +95,9 @@ def main() -> None:
             raise SystemExit(f"{exc}: use --sigma median or --sigma-pilot") from None
     scored = [(objective.misfit(r, targets, chosen, sigmas=sigmas), r) for r in history]
     chi2, best = min(scored, key=lambda pair: pair[0])
-    dof = len(chosen) - sum(isinstance(v, float) for v in best["params"].values())
+    unknowns = unknowns_from_bounds(state["config"]["unknowns"],
+                                    RunSpec.from_dict(state["config"]["spec"]))
+    dof = objective.dof(len(chosen), unknowns)
     screen = json.load(open(args.screen))["morris"]["indices"] if args.screen else {}
     print(f"{len(history)} candidates; best chi^2 ({args.sigma} sigmas) {chi2:.1f} over "
           f"{len(chosen)} cells "

@@ -36,8 +36,10 @@ import math
 import numpy as np
 
 from onewheel_mj.experiments.fit import objective
+from onewheel_mj.experiments.fit.ranges import unknowns_from_bounds
 from onewheel_mj.experiments.fit.search import _key
 from onewheel_mj.experiments.fit.targets import paper_targets
+from onewheel_mj.spec import RunSpec
 
 SIGNALS = ("body_acc", "body_vel", "body_disp", "susp_defl", "force")
 PAIRS = (("C", "B"), ("D", "B"), ("D", "C"))
@@ -81,11 +83,15 @@ def load(path: str) -> dict:
         return json.load(f)
 
 
-def pooled(paths: list[str]) -> tuple[list[dict], list[int]]:
-    """The finished evaluations of the states, each candidate once, and each state's count."""
-    seen, out, counts = set(), [], []
+def pooled(paths: list[str]) -> tuple[list[dict], list[int], dict]:
+    """The finished evaluations of the states, each candidate once; each state's count; and
+    the unknowns the states declare, by name."""
+    seen, out, counts, unknowns = set(), [], [], {}
     for path in paths:
         state = load(path)
+        config = state["config"]
+        unknowns.update((u.name, u) for u in unknowns_from_bounds(
+            config["unknowns"], RunSpec.from_dict(config["spec"])))
         n = 0
         for record in state["history"]:
             if "cells" not in record:
@@ -96,7 +102,7 @@ def pooled(paths: list[str]) -> tuple[list[dict], list[int]]:
                 seen.add(key)
                 out.append(record)
         counts.append(n)
-    return out, counts
+    return out, counts, unknowns
 
 
 def movers(screen: dict | None, table: str, method: str, signal: str, n: int = 3) -> str:
@@ -128,7 +134,7 @@ def main() -> None:
     args = p.parse_args()
     if args.top < 1:
         raise SystemExit(f"--top must be >= 1, got {args.top}")
-    history, counts = pooled(args.states)
+    history, counts, unknowns = pooled(args.states)
     targets = paper_targets()
     chosen = objective.cells(targets, list(targets), SIGNALS)
     sigmas = objective.median_sigmas(history, chosen)
@@ -136,8 +142,7 @@ def main() -> None:
                      for i, r in enumerate(history)), key=lambda pair: pair[0])
     top = [history[i] for chi2, i in scored[:args.top] if math.isfinite(chi2)]
     best_chi2 = scored[0][0]
-    n_numeric = sum(isinstance(v, float) for v in top[0]["params"].values())
-    dof = len(chosen) - n_numeric
+    dof = objective.dof(len(chosen), [unknowns[name] for name in top[0]["params"]])
     screen = load(args.screen) if args.screen else None
     res = [objective.residuals(r, targets, chosen, sigmas=sigmas) for r in top]
     print(f"{len(history)} pooled candidates ({' + '.join(map(str, counts))} in the states); "

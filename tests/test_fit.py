@@ -628,3 +628,19 @@ def test_unknowns_round_trip_through_their_bounds_two_integer_choices_included()
     assert [(u.name, u.choices, u.low, u.high) for u in back] == [
         (u.name, u.choices, u.low, u.high) for u in unknowns]
     assert back[1].value(0.5) == 1  # a sign, never 0
+
+
+def test_dof_counts_numeric_unknowns_integer_ranges_included():
+    """chi^2/dof divides by the cells less the numeric unknowns: a filter's order (an
+    integer range) is fitted like a float and counts; a choice among named values does
+    not. The fit, fit_finding.py and fit_pool.py all use this one count (the scripts once
+    counted the float values only, so their chi^2/dof was lower than the fit's)."""
+    from onewheel_mj.experiments.fit import objective
+    from onewheel_mj.experiments.fit.ranges import parse_unknown
+    from onewheel_mj.spec import RunSpec
+
+    spec = RunSpec()
+    unknowns = [parse_unknown(text, spec) for text in (
+        "actuator.dead_time=5..40ms", "order@2=1..8", "controller.consequents=paper,constant")]
+    assert [u.numeric for u in unknowns] == [True, True, False]
+    assert objective.dof(38, unknowns) == 36

@@ -179,6 +179,13 @@ def misfit(record: dict, targets: dict[str, TargetTable], chosen: list[tuple],
 DEFAULT_PILOT = 16  # candidates whose median seed spread sets the fixed sigmas
 
 
+def dof(n_cells: int, unknowns: list[Unknown]) -> int:
+    """The degrees of freedom of a fit of ``unknowns`` to ``n_cells`` cells: the cells less
+    the numeric unknowns (an integer range, a filter's order, counts; a choice among named
+    values does not). Every chi^2/dof the project prints divides by this."""
+    return n_cells - sum(1 for u in unknowns if u.numeric)
+
+
 def reference_params(unknowns: list[Unknown]) -> dict:
     """The pilot's first candidate (:func:`pilot_params`): every unknown at the middle of its
     bounds (the middle choice of a list)."""

@@ -466,7 +466,7 @@ def _summary(search: Search, unknowns, targets, chosen, use, on, chi2, n_seeds, 
     if best is None:
         return {"best": None, "history": history, "tables": {}, "uncertainty": {},
                 "evaluations": {"run": search.evaluated, "from_state": search.replayed}}
-    dof = len(use) - len([u for u in unknowns if u.numeric])
+    dof = objective.dof(len(use), unknowns)
     records, points = list(extra[0]), extra[1]
     profile = uncertainty.profiles(search.history + records, unknowns, dof)
     if points:
