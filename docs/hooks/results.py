@@ -1198,6 +1198,11 @@ DERIVED = {
     "batch_ratio_max": lambda: max(_batch_ratios()),
     "single_D_target": lambda: _verdict(
         load("bench_studies")["single"]["ratio D / bare mj_step"], 1.5),
+    "single_D_1ms_target": lambda: _verdict(
+        load("bench_studies")["single"]["ratio D / bare mj_step at 1 ms"], 1.5),
+    "single_D_overhead_1ms_ms": lambda: 1e3 * (
+        load("bench_studies")["single"]["seconds"]["D run, 1 ms"]
+        - load("bench_studies")["single"]["seconds"]["bare mj_step, 1 ms"]),
     "reproduce_target": lambda: _verdict(
         load("bench_studies")["reproduce"]["ratio jobs=1 / bare batched"], 1.2),
     "jobs_target": lambda: _verdict(
