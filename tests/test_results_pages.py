@@ -117,19 +117,24 @@ def test_a_page_rendering_a_benchmark_says_where_it_was_measured():
 
 def test_the_committed_sweeps_are_the_commands_their_page_lists():
     """Each sweep file's parameter, values and seeds are those of a `onewheel sweep` line
-    of docs/reproducing.md (values compared as numbers: exact, they are typed inputs)."""
+    of the page that renders it (values compared as numbers: exact, they are typed
+    inputs); a line that names its --json names this file."""
     import shlex
 
-    page = (ROOT / "docs" / "reproducing.md").read_text()
-    commands = [shlex.split(line.split("#")[0]) for line in page.splitlines()
-                if line.startswith("onewheel sweep ")]
     sweeps = [name for name in results.FILES if name.startswith("sweep_")]
     assert sweeps
     for name in sweeps:
+        pages = [p.read_text() for p in (ROOT / "docs").glob("*.md")
+                 if f"results-table: sweep {name} " in p.read_text()]
+        assert pages, name
+        commands = [shlex.split(line.split("#")[0]) for page in pages
+                    for line in page.splitlines() if line.startswith("onewheel sweep ")]
         study = results.load(name)
         assert study["bandwidth"] == 5.0 and study["seeds"] == list(range(16)), name
         matching = [c for c in commands if c[c.index("--param") + 1] == study["param"]
-                    and "--seeds" in c and c[c.index("--seeds") + 1] == "16"]
+                    and "--seeds" in c and c[c.index("--seeds") + 1] == "16"
+                    and ("--json" not in c or c[c.index("--json") + 1]
+                         == results.FILES[name])]
         assert matching, name
         words = matching[0][matching[0].index("--values") + 1:]
         values = [float(w) for w in words[:next((i for i, w in enumerate(words)

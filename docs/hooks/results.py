@@ -72,6 +72,7 @@ FILES = {
     "sweep_natural_freq": "docs/results/sweep-natural-freq.json",
     "sweep_friction": "docs/results/sweep-friction.json",
     "sweep_g_d": "docs/results/sweep-g-d.json",
+    "sweep_policy_dead_time": "docs/results/sweep-policy-dead-time.json",
     "pool": "docs/fit-2026-12-pool.json",
     "screen5": "docs/fit-2026-12e-screen.json",
     "screenglobal": "docs/fit-2026-12e-screen-global.json",
@@ -471,7 +472,8 @@ def sweep_table(name: str, unit: str) -> str:
         base = base.get(key) if isinstance(base, dict) else None
     scale, suffix = (1e3, " ms") if unit == "ms" else (1.0, "" if unit == "-" else f" {unit}")
     mark = " (paper)" if study["path"].startswith("rig.") else " (default)"
-    head = [study["path"], "A z1'' [m/s^2]"] + [f"{m}/A" for m in methods]
+    head = [study["path"], "A z1'' [m/s^2]"] + [
+        f"{'policy' if m.startswith('policy:') else m}/A" for m in methods]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in study["rows"]:
         label = f"{row['value'] * scale:g}{suffix}" + (mark if row["value"] == base else "")
