@@ -122,13 +122,15 @@ def linearised_eigenvalue_errors(params: RigParams, timestep: float) -> np.ndarr
     return relative
 
 
-def actuator_step_reference(t: np.ndarray, params: RigParams,
-                            voltage: float = 1.0) -> np.ndarray:
+def actuator_step_reference(t: np.ndarray, params: RigParams, voltage: float = 1.0,
+                            grid: float = REFERENCE_GRID) -> np.ndarray:
     """scipy.signal's response of force_per_volt * wn^2/(s^2 + 2 zeta wn s + wn^2) to a
     ``voltage`` step at t = 0, delayed by the dead time [N].
 
-    One ``signal.step`` on a uniform 0.1 ms grid (exact for a constant input), read at the
-    instants ``t - dead_time``, which must lie on that grid; zero before the dead time.
+    One ``signal.step`` on a uniform grid from 0 (exact for a constant input; scipy takes
+    uniform instants only), read at the instants ``t - dead_time``, which must lie on that
+    grid: 0.1 ms by default, or a physics step that divides the dead time, as the
+    default ``auto`` step does; zero before the dead time.
     """
     from scipy import signal
 
@@ -136,11 +138,10 @@ def actuator_step_reference(t: np.ndarray, params: RigParams,
     wn, zeta = act.natural_freq, act.damping_ratio
     system = signal.lti([act.force_per_volt * voltage * wn**2], [1.0, 2 * zeta * wn, wn**2])
     tau = np.asarray(t, dtype=float) - act.dead_time
-    index = np.rint(tau / REFERENCE_GRID).astype(int)
-    if not np.allclose(index * REFERENCE_GRID, tau, atol=1e-12):
-        raise ValueError("instants off the reference's 0.1 ms grid")
-    grid = np.arange(max(int(index.max()), 1) + 1) * REFERENCE_GRID
-    _, response = signal.step(system, T=grid)
+    index = np.rint(tau / grid).astype(int)
+    if not np.allclose(index * grid, tau, atol=1e-12):
+        raise ValueError(f"instants off the reference's {grid * 1e3:g} ms grid")
+    _, response = signal.step(system, T=np.arange(max(int(index.max()), 1) + 1) * grid)
     return np.where(index > 0, response[np.clip(index, 0, None)], 0.0)
 
 

@@ -24,7 +24,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from scipy import signal  # noqa: E402
 
 from onewheel_mj.params import RigParams, susp_spring_force  # noqa: E402
 from onewheel_mj.report.style import (  # noqa: E402
@@ -42,45 +41,15 @@ PHASE_TICK = 90  # degrees between phase ticks
 BODE_BAND = (0.1, 20.0)  # Hz
 
 
-def actuator_reference(params: RigParams, t: np.ndarray, voltage: float = 1.0) -> np.ndarray:
-    """77 Ga(s) response to a ``voltage`` step at t = 0, delayed by the dead time [N] (scipy)."""
-    act = params.actuator
-    wn, zeta = act.natural_freq, act.damping_ratio
-    system = signal.lti([act.force_per_volt * wn**2], [1.0, 2 * zeta * wn, wn**2])
-    shifted = t - act.dead_time
-    out = np.zeros_like(t)
-    positive = shifted > 0
-    if np.any(positive):
-        _, y = signal.step(system, T=np.concatenate([[0.0], shifted[positive]]))
-        out[positive] = voltage * y[1:]
-    return out
-
-
-def actuator_step_mujoco(params: RigParams, duration: float = 0.4,
-                         voltage: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """Cylinder force [N] at every physics step after a valve step at t = 0, rig held still."""
-    import mujoco
-
-    from onewheel_mj import callbacks
-    from onewheel_mj.model import build_model
-
-    model = build_model(rig=params)
-    data = mujoco.MjData(model)
-    cyl = model.actuator("cylinder").id
-    n = int(round(duration / model.opt.timestep))
-    force = np.zeros(n)
-    with callbacks.installed():
-        data.ctrl[cyl] = voltage
-        for k in range(n):
-            mujoco.mj_forward(model, data)
-            force[k] = data.actuator_force[cyl]
-            mujoco.mj_step(model, data)
-    return np.arange(n) * model.opt.timestep, force
-
-
 def fig_actuator_step(params: RigParams, path: Path) -> Path:
-    t, force = actuator_step_mujoco(params)
-    ref = actuator_reference(params, t)
+    """The valve step at the default physics step against scipy's (the verification's own
+    pair, :mod:`onewheel_mj.experiments.verification`)."""
+    from onewheel_mj.experiments.verification import actuator_step, actuator_step_reference
+    from onewheel_mj.spec import ModelSettings, RunSpec
+
+    step = RunSpec(rig=params).physics_step
+    t, force = actuator_step(params, ModelSettings().integrator, step, duration=0.4)
+    ref = actuator_step_reference(t, params, grid=step)
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(t * 1e3, ref, "k-", lw=2.5, alpha=0.4, label="scipy: 77 Ga(s), 35 ms delay")
     ax.plot(t * 1e3, force, "tab:purple", lw=1.2, label="MuJoCo rig (history delay + act_dyn)")
