@@ -137,6 +137,7 @@ def test_action_history_policy_keeps_its_own_actions_alone_and_in_a_batch(tmp_pa
     path = tmp_path / "history.zip"
     save_policy(path, policy)
     assert load_policy(path).action_history == 3
+    assert policy.header()["version"] == 2 and small_policy().header()["version"] == 1
     controller = make_controller(f"policy:{path}")
     obs = np.random.default_rng(2).normal(0, [1, 5, .05, .05, .003, .003, .003], (6, 7))
     readings = [SensorReading(0.01 * k, *row) for k, row in enumerate(obs)]

@@ -63,6 +63,26 @@ def test_resume_refuses_a_missing_or_foreign_checkpoint(tmp_path):
         checkpoint.load_checked(config)
 
 
+def test_resume_reads_a_checkpoint_from_before_the_action_history(tmp_path):
+    """A checkpoint written before --action-history existed (no such field; action scale
+    None, the valve's whole range) resumes a run asking for no history at 10 V, and is
+    refused, naming the field, by a run asking for a history."""
+    from onewheel_mj.training import checkpoint
+
+    old = TrainConfig(algo="td3", steps=100, action_scale=None).to_dict()
+    del old["action_history"]
+    saved = {"format": checkpoint.FORMAT, "version": checkpoint.VERSION, "steps": 50,
+             "config": old}
+    same = TrainConfig(algo="td3", steps=100, out=str(tmp_path / "p.zip"),
+                       action_history=0, action_scale=10.0)
+    with open(same.checkpoint_path(), "wb") as f:
+        pickle.dump(saved, f)
+    assert checkpoint.load_checked(same)["steps"] == 50
+    with pytest.raises(ParameterError, match="--action-history 0; this run asks 8"):
+        checkpoint.load_checked(TrainConfig(algo="td3", steps=100, out=same.out,
+                                            action_scale=10.0))
+
+
 def test_exported_actor_is_the_trained_actor():
     jax = pytest.importorskip("jax")
     from onewheel_mj.controllers.policy import Policy

@@ -473,7 +473,7 @@ def sweep_table(name: str, unit: str) -> str:
     scale, suffix = (1e3, " ms") if unit == "ms" else (1.0, "" if unit == "-" else f" {unit}")
     mark = " (paper)" if study["path"].startswith("rig.") else " (default)"
     head = [study["path"], "A z1'' [m/s^2]"] + [
-        f"{'policy' if m.startswith('policy:') else m}/A" for m in methods]
+        f"{'policy ' + Path(m[7:]).stem if m.startswith('policy:') else m}/A" for m in methods]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in study["rows"]:
         label = f"{row['value'] * scale:g}{suffix}" + (mark if row["value"] == base else "")

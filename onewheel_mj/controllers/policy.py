@@ -36,7 +36,10 @@ from onewheel_mj.params import ParameterError, RigParams
 
 PREFIX = "policy:"
 FORMAT = "onewheel-policy"
-VERSION = 1
+# Version 2 adds the action history; a policy without one is still written as version 1,
+# so that readers of version 1 keep reading it (and refuse, by version, one they cannot run).
+VERSION = 2
+READS = (1, 2)
 LOOP_FIELDS = ("control_period", "sensor_cutoff", "sensor_order", "sensor_delay")
 
 
@@ -83,7 +86,8 @@ class Policy:
 
     def header(self) -> dict:
         """The JSON header of the file."""
-        return {"format": FORMAT, "version": VERSION, "obs_keys": list(self.obs_keys),
+        return {"format": FORMAT, "version": VERSION if self.action_history else 1,
+                "obs_keys": list(self.obs_keys),
                 "obs_clip": self.obs_clip, "action_scale": self.action_scale,
                 "control_dt": self.control_dt, "layers": len(self.weights),
                 "action_history": self.action_history, "trained_on": self.trained_on}
@@ -135,10 +139,10 @@ def load_policy(path: str | Path) -> Policy:
         header = json.loads(str(arrays["header"]))
     except ValueError:
         raise ParameterError(f"{where}: its header is not JSON") from None
-    if header.get("format") != FORMAT or header.get("version") != VERSION:
+    if header.get("format") != FORMAT or header.get("version") not in READS:
         raise ParameterError(f"{where}: format {header.get('format')!r} version "
                              f"{header.get('version')!r}; this version reads {FORMAT!r} "
-                             f"version {VERSION}")
+                             f"versions {', '.join(map(str, READS))}")
     return _from_arrays(where, header, arrays)
 
 

@@ -51,7 +51,9 @@ def fig_actuator_step(params: RigParams, path: Path) -> Path:
     t, force = actuator_step(params, ModelSettings().integrator, step, duration=0.4)
     ref = actuator_step_reference(t, params, grid=step)
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(t * 1e3, ref, "k-", lw=2.5, alpha=0.4, label="scipy: 77 Ga(s), 35 ms delay")
+    act = params.actuator
+    ax.plot(t * 1e3, ref, "k-", lw=2.5, alpha=0.4,
+            label=f"scipy: {act.force_per_volt:g} Ga(s), {act.dead_time * 1e3:g} ms delay")
     ax.plot(t * 1e3, force, "tab:purple", lw=1.2, label="MuJoCo rig (history delay + act_dyn)")
     error = np.max(np.abs(force - ref))
     ax.set(xlabel="time after the 1 V valve step [ms]", ylabel="cylinder force u [N]",

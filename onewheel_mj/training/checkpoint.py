@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import pickle
 
-from onewheel_mj.params import ParameterError
+from onewheel_mj.params import ParameterError, RigParams
 from onewheel_mj.training.config import TrainConfig
 
 FORMAT, VERSION = "onewheel-train-checkpoint", 1
+# What a checkpoint written before a learner field existed was trained with.
+OLD_DEFAULTS = {"action_history": 0}
 
 
 def save(config: TrainConfig, run, learner) -> None:
@@ -47,7 +49,11 @@ def load_checked(config: TrainConfig) -> dict:
     if not (isinstance(data, dict) and data.get("format") == FORMAT
             and data.get("version") == VERSION):
         raise ParameterError(f"--resume: {path!r} is not a {FORMAT} version {VERSION}")
-    saved, asked = data["config"], config.to_dict()
+    saved, asked = {**OLD_DEFAULTS, **data["config"]}, config.to_dict()
+    if saved["action_scale"] is None:  # the valve's whole range, as a run names it now
+        saved["action_scale"] = RigParams().actuator.max_voltage
+    if asked["action_scale"] is None:
+        asked["action_scale"] = RigParams().actuator.max_voltage
     for name in TrainConfig.LEARNER_FIELDS:
         if saved.get(name) != asked[name]:
             flag = "--" + name.replace("_", "-")

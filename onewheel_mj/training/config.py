@@ -44,10 +44,10 @@ class TrainConfig:
         end; ``none``.
     action_scale : float or None
         Volts for an action of 1 (None: the rig's ``max_voltage``, the whole valve range).
-        The default, 2 V (154 N at 77 N/V), spans what the rig's controllers use (their
-        force RMS 14-65 N, peaks about three times that): exploring over the whole 10 V
-        range shakes the body far harder than the road does, and SAC's critic and
-        temperature then grow without bound (docs/tasks.md).
+        The default, 2 V (154 N at 77 N/V), spans what the rig's controllers use (force
+        RMS of tens of newtons, docs/tasks.md): exploring over the whole 10 V range
+        shakes the body far harder than the road does, and SAC's critic and temperature
+        then grow without bound.
     action_history : int
         The last actions the networks observe beside the sensors (the valve's dead time
         and filter hold their force; 0: the sensors only).
