@@ -210,9 +210,9 @@ def fit_residuals(out: Path) -> None:
     fit_plots._residuals(out, json.loads(FIT_JSON.read_text())["tables"])  # fit --plots' own
 
 
-@figure("img/policy-training.png", "the learned baseline: SAC's training curve and its J "
-        "beside A-D, skyhook and LQR at both bandwidths (docs/results/policy-baseline.json, "
-        "scripts/compare_policy.py)")
+@figure("img/policy-training.png", "the learned baselines: SAC's, TD3's and PPO's training "
+        "curves, and J over passive of every method and policy at both bandwidths "
+        "(docs/results/policy-baseline*.json, scripts/compare_policy.py)")
 def policy_training(out: Path) -> None:
     import json
 
@@ -224,30 +224,36 @@ def policy_training(out: Path) -> None:
 
     from onewheel_mj.report.style import save_figure
 
-    study = json.loads((DOCS / "results" / "policy-baseline.json").read_text())
-    curve = [p for p in study["policy"]["curve"] if p["J"] is not None]
-    at5 = study["bandwidths"]["5"]
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 3.8),
-                                      gridspec_kw={"width_ratios": [1.3, 1]})
-    steps = np.array([p["steps"] for p in curve]) / 1e6
-    left.semilogy(steps, [p["J"] for p in curve], "k-", lw=1.3,
-                  label="training episodes (exploring; the last 20's mean)")
+    studies = [json.loads((DOCS / "results" / f"policy-baseline{suffix}.json").read_text())
+               for suffix in ("", "-td3", "-ppo")]
+    colours = {"sac": "tab:red", "td3": "tab:purple", "ppo": "tab:orange"}
+    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4),
+                                      gridspec_kw={"width_ratios": [1.2, 1]})
+    for study in studies:
+        algo = study["policy"]["trained_on"]["algo"]
+        curve = [p for p in study["policy"]["curve"] if p["J"] is not None]
+        left.semilogy(np.array([p["steps"] for p in curve]) / 1e6, [p["J"] for p in curve],
+                      color=colours[algo], lw=1.2,
+                      label=f"{algo.upper()}, {study['policy']['trained_on']['wall_s'] / 60:.0f}"
+                            f" min")
+    at5 = studies[0]["bandwidths"]["5"]
     for method, colour, style in (("A", "tab:gray", ":"), ("D", "tab:blue", "--"),
-                                  ("lqr", "tab:green", "--"), ("policy", "tab:red", "--")):
+                                  ("lqr", "tab:green", "--")):
         left.axhline(at5[method]["J"], color=colour, ls=style, lw=2 if style == ":" else 1,
-                     label=f"{method}, {study['seeds']} seeds, deterministic")
+                     label=f"{method} ({studies[0]['seeds']} seeds)")
     left.set(xlabel="environment steps [millions]", ylabel="J over an episode [-]",
-             title=f"SAC on Random5Hz-v0: {study['policy']['trained_on']['wall_s'] / 60:.0f} "
-                   f"min on {study['measured_on']['cores']} cores")
+             title="Training on Random5Hz-v0 (exploring; mean of the last 20 episodes)")
     left.grid(alpha=0.3, which="both")
-    left.legend(fontsize=7)
-    methods = list(at5)
-    x = np.arange(len(methods))
+    left.legend(fontsize=7, ncol=2)
+    methods = [m for m in at5 if m != "policy"]
+    labels = methods + [s["policy"]["trained_on"]["algo"].upper() for s in studies]
+    x = np.arange(len(labels))
     for offset, bandwidth, colour in ((-0.2, "5", "tab:red"), (0.2, "2.5", "tab:orange")):
-        right.bar(x + offset, [study["bandwidths"][bandwidth][m]["J_ratio"] for m in methods],
-                  0.4, color=colour, label=f"{bandwidth} Hz")
+        values = [studies[0]["bandwidths"][bandwidth][m]["J_ratio"] for m in methods]
+        values += [s["bandwidths"][bandwidth]["policy"]["J_ratio"] for s in studies]
+        right.bar(x + offset, values, 0.4, color=colour, label=f"{bandwidth} Hz")
     right.axhline(1.0, color="k", lw=0.8)
-    right.set_xticks(x, methods)
+    right.set_xticks(x, labels, fontsize=8)
     right.set(ylabel="J / J of A (passive)", title="Trained at 5 Hz, run unchanged at 2.5 Hz")
     right.grid(alpha=0.3, axis="y")
     right.legend(fontsize=8)

@@ -91,6 +91,8 @@ FILES = {
     "fit4d": "docs/fit-2026-12d.json",
     "state4d": "docs/fit-2026-12d-cma.state.gz",
     "policy": "docs/results/policy-baseline.json",
+    "policy_td3": "docs/results/policy-baseline-td3.json",
+    "policy_ppo": "docs/results/policy-baseline-ppo.json",
 }
 # The state holding the evaluation of a fit's (or rig file's) best, for its per-seed cells.
 STATE_OF = {"fit": "fitstate", "fit2b": "state2b", "rig2b": "state2b", "fit3c": "state3c",
@@ -473,7 +475,7 @@ def sweep_table(name: str, unit: str) -> str:
     scale, suffix = (1e3, " ms") if unit == "ms" else (1.0, "" if unit == "-" else f" {unit}")
     mark = " (paper)" if study["path"].startswith("rig.") else " (default)"
     head = [study["path"], "A z1'' [m/s^2]"] + [
-        f"{'policy ' + Path(m[7:]).stem if m.startswith('policy:') else m}/A" for m in methods]
+        f"{Path(m[7:]).stem if m.startswith('policy:') else m}/A" for m in methods]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in study["rows"]:
         label = f"{row['value'] * scale:g}{suffix}" + (mark if row["value"] == base else "")
@@ -1169,6 +1171,23 @@ def policy_table(name: str, bandwidth: str) -> str:
     return "\n".join(lines)
 
 
+def learners_table(_: str, names: str) -> str:
+    """Learned baselines side by side (``names``: comma-separated files of
+    ``scripts/compare_policy.py --json``): the learner, its budget and wall time, and the
+    policy's J over passive's, force and a_w at each bandwidth."""
+    lines = ["| learner | steps | wall time | J / J of A, 5 Hz | 2.5 Hz (unchanged) "
+             "| u [N], 5 Hz | a_w [m/s^2], 5 Hz |", "|---|---:|---:|---:|---:|---:|---:|"]
+    for name in names.split(","):
+        study = load(name)
+        trained = study["policy"]["trained_on"]
+        at5, at25 = study["bandwidths"]["5"]["policy"], study["bandwidths"]["2.5"]["policy"]
+        lines.append(f"| {trained['algo'].upper()} (`{Path(study['policy']['file']).name}`) "
+                     f"| {trained['steps']:,} | {trained['wall_s'] / 60:.0f} min "
+                     f"| {at5['J_ratio']:.3f} | {at25['J_ratio']:.3f} | {at5['force']:.0f} "
+                     f"| {at5['a_w']:.3f} |")
+    return "\n".join(lines)
+
+
 TABLES = {"reproduce": reproduce_table, "frontier": frontier_table, "fit": fit_table,
           "comfort": comfort_table,
           "fit_ratios": fit_ratios, "fit_shape": fit_shape, "convergence": convergence_table,
@@ -1179,7 +1198,7 @@ TABLES = {"reproduce": reproduce_table, "frontier": frontier_table, "fit": fit_t
           "pool_ratios": pool_ratios_table, "screen_top": screen_top_table,
           "target_check": target_check_table, "step_effect": step_effect_table,
           "chi2_shares": chi2_shares_table, "uncertainty": uncertainty_table,
-          "policy": policy_table}
+          "policy": policy_table, "learners": learners_table}
 # Values derived from the files, for ``{{ derived:NAME | FORMAT }}``.
 DERIVED = {
     "policy_hours": lambda: load("policy")["policy"]["trained_on"]["steps"] * 0.01 / 3600,
