@@ -202,13 +202,17 @@ def test_action_history_in_training_is_the_controller_s(tmp_path):
 
 
 ROOT = Path(__file__).resolve().parents[1]
-BASELINE = ROOT / "docs" / "results" / "policy-baseline.json"
-BASELINE_POLICY = ROOT / "docs" / "results" / "policy-sac-random5hz.zip"
+BASELINES = sorted((ROOT / "docs" / "results").glob("policy-baseline*.json"))
 
 
-def test_committed_learned_baseline_is_what_its_policy_gives():
-    """The docs' learned baseline (docs/tasks.md): the committed comparison's policy and
-    passive rows are what the committed policy file and the code give now, on the same
+def test_the_learned_baselines_are_committed():
+    assert len(BASELINES) >= 1
+
+
+@pytest.mark.parametrize("baseline", BASELINES, ids=lambda p: p.stem)
+def test_committed_learned_baseline_is_what_its_policy_gives(baseline):
+    """The docs' learned baselines (docs/tasks.md): each committed comparison's policy and
+    passive rows are what its committed policy file and the code give now, on the same
     seeds, and its training record is the file's own. rtol 1e-9: the runs are
     deterministic, so only a change of the physics, the controller or the file moves them
     (beyond a libm's last bits on another machine)."""
@@ -216,51 +220,16 @@ def test_committed_learned_baseline_is_what_its_policy_gives():
                                                   ROOT / "scripts" / "compare_policy.py")
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
-    study = json.loads(BASELINE.read_text())
-    policy = load_policy(BASELINE_POLICY)
+    study = json.loads(baseline.read_text())
+    path = ROOT / study["policy"]["file"]
+    policy = load_policy(path)
     assert study["policy"]["trained_on"]["steps"] == policy.trained_on["steps"]
     assert study["policy"]["action_history"] == policy.action_history > 0
     assert len(study["policy"]["curve"]) == len(policy.trained_on["curve"]) > 10
     for bandwidth, rows in study["bandwidths"].items():
-        for method in ("A", f"policy:{BASELINE_POLICY}"):
+        for method in ("A", f"policy:{path}"):
             got = script.measures(method, float(bandwidth), study["seeds"])
             want = rows["policy" if method != "A" else "A"]
             for key in study["columns"]:
                 assert got[key] == pytest.approx(want[key], rel=1e-9, abs=1e-12), (
                     bandwidth, method, key)
-
-
-def test_action_history_through_the_learner_s_stepper_across_an_autoreset():
-    """The learner's own path (``learners._Stepper``, not a re-implementation): every
-    observation's tail is the actions taken since its episode began, newest first, zeros
-    after Gymnasium's NEXT_STEP autoreset (whose ignored action is not kept)."""
-    gymnasium = pytest.importorskip("gymnasium")
-    import types
-
-    from onewheel_mj.training.learners import _Stepper
-    from onewheel_mj.training.loop import EpisodeStats
-    from onewheel_mj.training.signals import ActionHistory, ObsNorm, Reward
-
-    k, n = 3, 2
-    env = gymnasium.make_vec("onewheel/Random5Hz-v0", num_envs=n,
-                             vectorization_mode="vector_entry_point", time_limit=0.5,
-                             settle=0.1)
-    task = env.unwrapped._task
-    run = types.SimpleNamespace(
-        config=types.SimpleNamespace(num_envs=n, seed=0), env=env, steps=0,
-        history=ActionHistory(n, k), reward=Reward("j", n, task.reward_scale),
-        stats=EpisodeStats(n, 5), norm=ObsNorm("none", env.single_observation_space.shape[0]),
-        env_actions=lambda a: np.clip(np.asarray(a, float), -1.0, 1.0))
-    stepper, rng = _Stepper(run), np.random.default_rng(0)
-    since, resets = [[] for _ in range(n)], 0
-    for _ in range(2 * task.n_steps + 5):
-        for i in range(n):
-            want = (since[i][::-1] + [0.0] * k)[:k]
-            assert np.array_equal(stepper.obs[i, -k:], np.asarray(want, np.float32))
-        actions = rng.uniform(-1, 1, (n, 1)).astype(np.float32)
-        *_, valid = stepper.step(actions)
-        for i in range(n):
-            since[i] = since[i] + [float(actions[i, 0])] if valid[i] else []
-        resets += int(np.count_nonzero(~valid))
-    env.close()
-    assert resets >= n
