@@ -44,7 +44,7 @@ def main() -> None:
     u = unknowns[0]
     candidates = [{u.name: u.value(i / max(args.candidates - 1, 1))}
                   for i in range(args.candidates)]
-    start = measurement_start()
+    measuring = measurement_start()
     wall0, cpu0 = time.perf_counter(), _cpu()
     objective.run_candidates(spec, targets, unknowns, list(range(args.seeds)), candidates,
                              None, None, args.jobs)
@@ -57,7 +57,7 @@ def main() -> None:
     n = args.candidates
     print(f"{n} candidates x {args.seeds} seeds x 8 runs at {args.timestep * 1e3:g} ms, "
           f"friction {args.friction_level:g} N, jobs {args.jobs}: wall "
-          f"{wall / n:.1f} s, CPU {cpu / n:.1f} s per candidate; load {start.load[0]:.1f} -> "
+          f"{wall / n:.1f} s, CPU {cpu / n:.1f} s per candidate; load {measuring.load[0]:.1f} -> "
           f"{os.getloadavg()[0]:.1f}")
     print(f"1,000 candidates at this CPU cost on 2 free cores: {1000 * cpu / n / 2 / 60:.0f} "
           f"min; at this wall time: {1000 * wall / n / 60:.0f} min (target 30)")
@@ -65,7 +65,7 @@ def main() -> None:
         from onewheel_mj.outputs import measured_on, write_json
 
         write_json(args.json, {
-            "measured_on": measured_on(start), "candidates": n, "seeds": args.seeds,
+            "measured_on": measured_on(measuring), "candidates": n, "seeds": args.seeds,
             "jobs": args.jobs, "timestep": args.timestep, "friction_level": args.friction_level,
             "wall_s_per_candidate": wall / n, "cpu_s_per_candidate": cpu / n,
             "minutes_1000_candidates_2_cores_at_cpu_cost": 1000 * cpu / n / 2 / 60,

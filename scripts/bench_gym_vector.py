@@ -72,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--json", metavar="PATH", help="also write the rates as JSON")
     args = parser.parse_args(argv)
-    start = measurement_start()
+    measuring = measurement_start()
     if args.steps < 1 or args.repeats < 1 or min(args.num_envs) < 1:
         print("error: --steps, --repeats and --num-envs must be >= 1", file=sys.stderr)
         return 2
@@ -101,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
         from onewheel_mj.outputs import measured_on, write_json
 
         write_json(args.json, {
-            "measured_on": measured_on(start), "steps": args.steps, "repeats": args.repeats,
+            "measured_on": measured_on(measuring), "steps": args.steps, "repeats": args.repeats,
             "env_steps_per_s": rates,
             "ratio_to_single": {name: rate / rates["single"] for name, rate in rates.items()}})
     return 0

@@ -41,7 +41,7 @@ def main() -> None:
     p.add_argument("--samples", type=int, nargs="+", default=[250])
     p.add_argument("--json", metavar="PATH")
     args = p.parse_args()
-    start = measurement_start()
+    measuring = measurement_start()
     rows = []
     for samples in args.samples:  # one child at a time: RUSAGE_CHILDREN is the largest so far
         mb, wall = peak_mb(samples)
@@ -49,7 +49,7 @@ def main() -> None:
                      "wall_s": wall})
         print(f"{samples * SEEDS} runs: peak resident {mb:.0f} MB, {wall:.0f} s")
     if args.json:
-        write_json(args.json, {"measured_on": measured_on(start), "seeds": SEEDS,
+        write_json(args.json, {"measured_on": measured_on(measuring), "seeds": SEEDS,
                                "studies": rows})
 
 

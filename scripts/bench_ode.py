@@ -163,7 +163,7 @@ def main() -> None:
                              "'4dde7a3^', before the compiled ODE)")
     parser.add_argument("--json", metavar="PATH", help="also write the report as JSON")
     args = parser.parse_args()
-    start = measurement_start()
+    measuring = measurement_start()
     if args.repeats < 0 or args.compare_repeats < 0 or args.jobs < 1:
         raise SystemExit("--jobs must be >= 1, --repeats and --compare-repeats >= 0")
     report = {"runs": bench_runs(args.repeats)} if args.repeats else {"runs": {}}
@@ -187,7 +187,7 @@ def main() -> None:
     if args.json:
         from onewheel_mj.outputs import measured_on, write_json
 
-        write_json(args.json, {"measured_on": measured_on(start), **report})
+        write_json(args.json, {"measured_on": measured_on(measuring), **report})
 
 
 if __name__ == "__main__":

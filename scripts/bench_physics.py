@@ -278,7 +278,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     args.steps = args.steps or (10_000 if args.quick else 40_000)
     args.repeats = args.repeats or (3 if args.quick else 7)
-    start = measurement_start()
+    measuring = measurement_start()
 
     costs = _first_call_costs()
     cases = build_cases(args.timestep, args.nstep, args.friction_level, args.integrator)
@@ -289,7 +289,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         from onewheel_mj.outputs import measured_on, write_json
 
-        write_json(args.json, {"measured_on": measured_on(start), **results})
+        write_json(args.json, {"measured_on": measured_on(measuring), **results})
     return 0
 
 

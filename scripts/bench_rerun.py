@@ -25,7 +25,7 @@ def main() -> None:
     p.add_argument("--duration", type=float, default=12.0)
     p.add_argument("--json", metavar="PATH", help="also write the figures as JSON")
     args = p.parse_args()
-    start = measurement_start()
+    measuring = measurement_start()
     result = run(method="D", duration=args.duration)
     sizes, times, closing = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
@@ -49,7 +49,7 @@ def main() -> None:
         from onewheel_mj.outputs import measured_on, write_json
 
         write_json(args.json, {
-            "measured_on": measured_on(start), "repeats": args.repeats,
+            "measured_on": measured_on(measuring), "repeats": args.repeats,
             "duration": args.duration, "samples": len(result.series["t"]),
             "median_bytes": statistics.median(sizes), "median_logging_s": statistics.median(times),
             "median_close_s": statistics.median(closing)})

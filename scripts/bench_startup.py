@@ -35,7 +35,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--json", metavar="PATH", help="also write the times as JSON")
     args = parser.parse_args()
-    start = measurement_start()
+    measuring = measurement_start()
     base = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     once(base)  # make sure the user cache is warm
     warm, cold = [], []
@@ -51,7 +51,7 @@ def main() -> None:
     if args.json:
         from onewheel_mj.outputs import measured_on, write_json
 
-        write_json(args.json, {"measured_on": measured_on(start), "repeats": args.repeats,
+        write_json(args.json, {"measured_on": measured_on(measuring), "repeats": args.repeats,
                                "warm_s": warm, "no_cache_s": cold, "median_warm_s": w,
                                "median_no_cache_s": c, "ratio": c / w})
 

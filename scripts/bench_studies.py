@@ -207,8 +207,8 @@ def main(argv: list[str] | None = None) -> int:
     global CLOCK
     CLOCK = time.process_time if args.cpu_time else time.perf_counter
     sections = args.only or ["single", "rigs", "reproduce"]
-    start = measurement_start()
-    report = {"cores": os.cpu_count(), "load average": start.load,
+    measuring = measurement_start()
+    report = {"cores": os.cpu_count(), "load average": measuring.load,
               "mujoco": mujoco.__version__, "repeats": args.repeats,
               "clock": "process CPU time" if args.cpu_time else "wall time"}
     with callbacks.installed("compiled"):
@@ -222,7 +222,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         from onewheel_mj.outputs import measured_on, write_json
 
-        write_json(args.json, {"measured_on": measured_on(start),
+        write_json(args.json, {"measured_on": measured_on(measuring),
                                **json.loads(text)})
     return 0
 

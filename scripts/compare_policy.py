@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     except ParameterError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    start = measurement_start()
+    measuring = measurement_start()
     study = {}
     for bandwidth in (5.0, 2.5):
         print(f"\n{bandwidth:g} Hz, {args.seeds} seeds (means)")
@@ -101,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
                   + f"{values['J_ratio']:>10.3f}")
         study[f"{bandwidth:g}"] = rows
     if args.json:
-        write_json(args.json, {"measured_on": measured_on(start), "seeds": args.seeds,
+        write_json(args.json, {"measured_on": measured_on(measuring), "seeds": args.seeds,
                                "columns": dict(COLUMNS), "policy": training(args.policy),
                                "bandwidths": study})
         print(f"wrote {args.json}")

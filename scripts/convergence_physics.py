@@ -105,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", metavar="PATH", help="also write the errors as JSON")
     args = parser.parse_args(argv)
     steps = sorted(args.steps, reverse=True)
-    start = measurement_start()
+    measuring = measurement_start()
     errors = _runs(args.methods, args.integrators, steps, args.duration, args.settle,
                    args.rtol, args.linear_spring)
     print(_table(errors, args.methods, args.integrators, steps))
@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
 
         rows = [{"method": k[0], "integrator": k[1], "timestep": k[2], "z1_error": v}
                 for k, v in errors.items()]
-        write_json(args.json, {"measured_on": measured_on(start), "rtol": args.rtol,
+        write_json(args.json, {"measured_on": measured_on(measuring), "rtol": args.rtol,
                                "duration": args.duration, "linear_spring": args.linear_spring,
                                "settle": args.settle, "errors": rows})
     return 0

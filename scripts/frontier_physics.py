@@ -134,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.json:
         check_output(args.json, "--json")  # before the minutes of work
-    start = measurement_start()
+    measuring = measurement_start()
     steps = STEPS
     errors = ode_errors(steps, args.duration)
     cost = costs(steps, args.repeats)
@@ -142,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     shifts = table_shifts(results, steps[0])
     print(markdown(steps, errors, cost, shifts))
     if args.json:
-        doc = {"measured_on": measured_on(start), "seeds": args.seeds,
+        doc = {"measured_on": measured_on(measuring), "seeds": args.seeds,
                "repeats": args.repeats, "z1_limit": Z1_LIMIT, "table_limit": TABLE_LIMIT,
                "steps": [{"timestep": h,
                           "z1_error": {m: errors[(m, h)] for m in METHODS},

@@ -26,7 +26,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--json", metavar="PATH", help="also write the readings as JSON")
     args = parser.parse_args(argv)
-    start = measurement_start()
+    measuring = measurement_start()
 
     from onewheel_mj.experiments.verification import readings
 
@@ -34,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         from onewheel_mj.outputs import measured_on, write_json
 
-        write_json(args.json, {"measured_on": measured_on(start), **values})
+        write_json(args.json, {"measured_on": measured_on(measuring), **values})
     print(json.dumps(values, indent=2))
     return 0
 
