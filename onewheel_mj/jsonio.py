@@ -30,6 +30,18 @@ def _clean(obj):
     return obj
 
 
+def read_json(path: str | Path):
+    """A JSON file, read through gzip when its name ends in ``.gz`` (a fit's state as
+    committed)."""
+    import gzip
+
+    path = Path(path)
+    if path.suffix == ".gz":
+        with gzip.open(path, "rt") as f:
+            return json.load(f)
+    return json.loads(path.read_text())
+
+
 def json_text(obj) -> str:
     """``obj`` as indented JSON text ending in a newline: numpy values as Python's, NaN and
     infinities as null, anything else unknown as its ``str``."""

@@ -29,8 +29,6 @@ between methods that the declared model does not make.
 from __future__ import annotations
 
 import argparse
-import gzip
-import json
 import math
 
 import numpy as np
@@ -39,6 +37,7 @@ from onewheel_mj.experiments.fit import objective
 from onewheel_mj.experiments.fit.ranges import unknowns_from_bounds
 from onewheel_mj.experiments.fit.search import _key
 from onewheel_mj.experiments.fit.targets import paper_targets
+from onewheel_mj.jsonio import read_json
 from onewheel_mj.spec import RunSpec
 
 SIGNALS = ("body_acc", "body_vel", "body_disp", "susp_defl", "force")
@@ -77,18 +76,12 @@ def markdown_ratios(data: dict) -> str:
     return "\n".join(lines)
 
 
-def load(path: str) -> dict:
-    opener = gzip.open if path.endswith(".gz") else open
-    with opener(path, "rt") as f:
-        return json.load(f)
-
-
 def pooled(paths: list[str]) -> tuple[list[dict], list[int], dict]:
     """The finished evaluations of the states, each candidate once; each state's count; and
     the unknowns the states declare, by name."""
     seen, out, counts, unknowns = set(), [], [], {}
     for path in paths:
-        state = load(path)
+        state = read_json(path)
         config = state["config"]
         unknowns.update((u.name, u) for u in unknowns_from_bounds(
             config["unknowns"], RunSpec.from_dict(config["spec"])))
@@ -143,7 +136,7 @@ def main() -> None:
     top = [history[i] for chi2, i in scored[:args.top] if math.isfinite(chi2)]
     best_chi2 = scored[0][0]
     dof = objective.dof(len(chosen), [unknowns[name] for name in top[0]["params"]])
-    screen = load(args.screen) if args.screen else None
+    screen = read_json(args.screen) if args.screen else None
     res = [objective.residuals(r, targets, chosen, sigmas=sigmas) for r in top]
     print(f"{len(history)} pooled candidates ({' + '.join(map(str, counts))} in the states); "
           f"best chi^2 {best_chi2:.1f} over {len(chosen)} cells, chi^2/dof "
@@ -169,7 +162,7 @@ def main() -> None:
              for n, (chi2, i) in enumerate(scored, start=1)}
     data["ranked"] = {}
     for path in args.rank:
-        params = load(path)["best"]["params"]
+        params = read_json(path)["best"]["params"]
         if _key(params) not in ranks:
             raise SystemExit(f"--rank {path}: its best is not among the pooled evaluations")
         rank, chi2 = ranks[_key(params)]

@@ -36,8 +36,6 @@ checks that no placeholder is left unrendered.
 
 from __future__ import annotations
 
-import gzip
-import json
 import math
 import re
 import statistics
@@ -114,11 +112,9 @@ def load(name: str) -> dict:
     (a fit's state, as committed) is read through gzip."""
     if name not in FILES:
         raise ValueError(f"no result file named {name!r} (known: {', '.join(FILES)})")
-    path = ROOT / FILES[name]
-    if path.suffix == ".gz":
-        with gzip.open(path, "rt") as f:
-            return json.load(f)
-    return json.loads(path.read_text())
+    from onewheel_mj.jsonio import read_json
+
+    return read_json(ROOT / FILES[name])
 
 
 def lookup(name: str, path: str):
