@@ -177,6 +177,18 @@ def _from_arrays(where: str, header: dict, arrays: dict) -> Policy:
     return policy
 
 
+def with_history(obs: np.ndarray, history: np.ndarray) -> np.ndarray:
+    """A policy's input: the observations (..., sensors), then its last actions
+    (..., action_history), newest first. Training (``ActionHistory``) and the controller
+    build it with this, so a policy runs on what it was trained on."""
+    return np.concatenate([obs, history], axis=-1)
+
+
+def shifted_in(history: np.ndarray, action: np.ndarray) -> np.ndarray:
+    """``history`` (..., K >= 1) after ``action`` (...): it first, the oldest dropped."""
+    return np.concatenate([action[..., None], history[..., :-1]], axis=-1)
+
+
 def _history(value) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:
         raise ValueError(f"action_history {value!r} is not an integer >= 0")
@@ -208,11 +220,10 @@ class PolicyController:
         if k:
             if self._history is None or self._history.shape[:-1] != obs.shape[:-1]:
                 self._history = np.zeros((*obs.shape[:-1], k))
-            obs = np.concatenate([obs, self._history], axis=-1)
+            obs = with_history(obs, self._history)
         action = self.policy.act(obs)[..., 0]
         if k:
-            self._history = np.concatenate([action[..., None], self._history[..., :-1]],
-                                           axis=-1)
+            self._history = shifted_in(self._history, action)
         volts = action * self.policy.action_scale
         return float(volts) if np.ndim(volts) == 0 else volts
 

@@ -16,6 +16,7 @@ import numpy as np
 from scipy import signal
 
 from onewheel_mj import comfort
+from onewheel_mj.controllers.policy import shifted_in, with_history
 from onewheel_mj.model import CONTROL_DT
 
 OBS_CLIP = 10.0
@@ -91,12 +92,11 @@ class ActionHistory:
     def push(self, actions: np.ndarray) -> None:
         """The actions just taken, (n, 1)."""
         if self.actions.shape[1]:
-            self.actions = np.concatenate(
-                [np.asarray(actions, float).reshape(-1, 1), self.actions[:, :-1]], axis=1)
+            self.actions = shifted_in(self.actions, np.asarray(actions, float).reshape(-1))
 
     def observe(self, obs: np.ndarray) -> np.ndarray:
         """``obs`` (n, dim) with the history appended, (n, dim + length)."""
-        return np.concatenate([obs, self.actions], axis=1) if self.actions.shape[1] else obs
+        return with_history(obs, self.actions) if self.actions.shape[1] else obs
 
 
 class Reward:
