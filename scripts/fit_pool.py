@@ -98,6 +98,12 @@ def pooled(paths: list[str]) -> tuple[list[dict], list[int], dict]:
     return out, counts, unknowns
 
 
+def largest_st(indices: dict, n: int) -> list[tuple[str, dict]]:
+    """One output's ``n`` unknowns of largest total Sobol index, largest first, as
+    ``(unknown, {"ST": ..., "ST_conf": ...})`` (a screen's ``sobol.indices`` entry)."""
+    return sorted(indices.items(), key=lambda kv: -kv[1]["ST"])[:n]
+
+
 def movers(screen: dict | None, table: str, method: str, signal: str, n: int = 3) -> str:
     """The unknowns that move a cell most: Sobol ST with its half-width, else Morris mu*."""
     if not screen:
@@ -105,8 +111,8 @@ def movers(screen: dict | None, table: str, method: str, signal: str, n: int = 3
     key = f"{table} {method} {signal}"
     sobol = (screen.get("sobol") or {}).get("indices", {}).get(key)
     if sobol:
-        top = sorted(sobol.items(), key=lambda kv: -kv[1]["ST"])[:n]
-        return ", ".join(f"{k} {v['ST']:.2f}+-{v['ST_conf']:.2f}" for k, v in top)
+        return ", ".join(f"{k} {v['ST']:.2f}+-{v['ST_conf']:.2f}" for k, v in
+                         largest_st(sobol, n))
     morris = screen.get("morris", {}).get("indices", {}).get(key)
     if morris:
         top = sorted(morris.items(), key=lambda kv: -kv[1]["mu_star"])[:n]

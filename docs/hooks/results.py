@@ -355,7 +355,7 @@ def screen_top_table(name: str, outputs: str) -> str:
         entry = indices.get(key)
         if entry is None:
             raise ValueError(f"{FILES[name]}: no Sobol indices for {key!r}")
-        top = sorted(entry.items(), key=lambda kv: -kv[1]["ST"])[:3]
+        top = _script("fit_pool").largest_st(entry, 3)
         lines.append(f"| {key} | " + "; ".join(
             f"{unknown.removeprefix('controller.').removeprefix('actuator.')} "
             f"{v['ST']:.2f} +- {v['ST_conf']:.2f}" for unknown, v in top) + " |")

@@ -50,10 +50,9 @@ def load_checked(config: TrainConfig) -> dict:
             and data.get("version") == VERSION):
         raise ParameterError(f"--resume: {path!r} is not a {FORMAT} version {VERSION}")
     saved, asked = {**OLD_DEFAULTS, **data["config"]}, config.to_dict()
-    if saved["action_scale"] is None:  # the valve's whole range, as a run names it now
-        saved["action_scale"] = RigParams().actuator.max_voltage
-    if asked["action_scale"] is None:
-        asked["action_scale"] = RigParams().actuator.max_voltage
+    for side in (saved, asked):  # None: the valve's whole range, as a run names it now
+        if side["action_scale"] is None:
+            side["action_scale"] = RigParams().actuator.max_voltage
     for name in TrainConfig.LEARNER_FIELDS:
         if saved.get(name) != asked[name]:
             flag = "--" + name.replace("_", "-")
